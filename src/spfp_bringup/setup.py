@@ -1,0 +1,23 @@
+from glob import glob
+
+from setuptools import setup
+
+package_name = "spfp_bringup"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=[package_name],
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/scenarios", glob("scenarios/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="spfp developers",
+    maintainer_email="dev@spfp.invalid",
+    description="Tools of spfp: command line, scenarios, bags, figures, metrics.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": ["spfp = spfp_bringup.cli:main"]},
+)

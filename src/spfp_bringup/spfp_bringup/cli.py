@@ -1,0 +1,151 @@
+"""The command line behind ./spfp (run `./spfp --help`). Exit codes: 0 done, 1 failed run or failed
+checks with --strict, 2 bad input (the message names what was wrong; nothing was written)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+from spfp_core.errors import SpfpError
+from spfp_core.scenario import Uncertainty, load_scenario
+
+
+def default_scenario() -> Path:
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("spfp_bringup")) / "scenarios" / "paper.yaml"
+
+
+class UsageError(Exception):
+    """Bad input on the command line (exit code 2)."""
+
+
+def _fresh_dir(path: Path) -> Path:
+    if path.exists() and (not path.is_dir() or any(path.iterdir())):
+        raise UsageError(f"output folder {path} exists and is not empty; it is never overwritten")
+    if path.is_dir():
+        path.rmdir()
+    return path
+
+
+def _load(args: argparse.Namespace):  # noqa: ANN202
+    path = Path(args.scenario) if args.scenario else default_scenario()
+    sc = load_scenario(path)
+    if getattr(args, "nominal", False):
+        sc = sc.with_options(uncertainty=Uncertainty())
+    elif getattr(args, "seed", None) is not None:
+        u = sc.uncertainty
+        sc = sc.with_options(uncertainty=Uncertainty(u.armature, u.damping, u.mass, args.seed))
+    if getattr(args, "duration", None) is not None:
+        if not args.duration > 0:
+            raise UsageError(f"--duration must be > 0, got {args.duration}")
+        sc = sc.with_options(duration=args.duration)
+    if getattr(args, "control_rate", None) is not None:
+        if not args.control_rate > 0:
+            raise UsageError(f"--control-rate must be > 0, got {args.control_rate}")
+        sc = sc.with_options(control_rate=args.control_rate, record_rate=min(sc.record_rate, args.control_rate))
+    return sc, path.read_text()
+
+
+def _print_checks(metrics: dict) -> None:
+    for c in metrics["checks"]:
+        mark = "PASS" if c["pass"] else "FAIL"
+        if "limit" in c:
+            print(f"  {mark}  {c['name']}: {c['value']:.4g} (limit {c['limit']:.4g})")
+        else:
+            print(f"  {mark}  {c['name']}")
+    pk = metrics["peak_inputs"]
+    print(f"  peak inputs: |u1| {pk['u1_mps2']:.3g} m/s^2, |u2| {pk['u2_radps']:.3g} rad/s, |tau| {[round(x, 3) for x in pk['tau_Nm']]} N m")
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .run_embedded import run_embedded
+
+    sc, raw = _load(args)
+    out = _fresh_dir(Path(args.out) if args.out else Path("runs") / time.strftime("demo-%Y%m%d-%H%M%S"))
+    kind = "nominal plant" if sc.uncertainty.nominal else f"uncertain plant, seed {sc.uncertainty.seed}"
+    print(f"spfp demo (embedded): {sc.source}, {sc.duration:g} s at {sc.control_rate:g} Hz, {kind}")
+    res = run_embedded(sc, raw, out, figures=not args.no_figures)
+    m = res.metrics
+    print(f"simulated {sc.duration:g} s in {res.sim_seconds:.2f} s ({m['sim_real_time_factor']:.1f}x real time)")
+    _print_checks(m)
+    print(f"wrote {out}/bag, {out}/metrics.json" + ("" if args.no_figures else f", {out}/figures/"))
+    print("all checks passed" if m["passed"] else "SOME CHECKS FAILED")
+    return 1 if (args.strict and not m["passed"]) else 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from .bag_read import BagError
+    from .run_embedded import analyse
+
+    bag = Path(args.bag)
+    if not (bag / "metadata.yaml").is_file():
+        raise UsageError(f"{bag} is not a rosbag2 folder (no metadata.yaml)")
+    out = _fresh_dir(Path(args.out))
+    sc = None
+    if args.scenario:
+        sc, _ = _load(args)
+    try:
+        res = analyse(bag, out, scenario=sc)
+    except BagError as err:
+        raise UsageError(str(err)) from None
+    _print_checks(res.metrics)
+    print(f"wrote {out}/metrics.json, {out}/figures/")
+    return 0
+
+
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run_bench
+
+    return run_bench(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="spfp", description="Synchronized closed path following (ROS 2 Jazzy).")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    d = sub.add_parser("demo", help="run the paper scenario; writes a bag, metrics.json and figures")
+    d.add_argument("--out", help="output folder (new; default runs/demo-<time>)")
+    d.add_argument("--scenario", help="scenario YAML (default: the paper's, share/spfp_bringup/scenarios/paper.yaml)")
+    g = d.add_mutually_exclusive_group()
+    g.add_argument("--nominal", action="store_true", help="plant = the controllers' model (no uncertainty)")
+    g.add_argument("--seed", type=int, help="seed of the uncertainty draw")
+    d.add_argument("--duration", type=float, help="override the duration [s]")
+    d.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
+    d.add_argument("--embedded", action="store_true", help="run in one process without DDS (the only mode for now)")
+    d.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    d.add_argument("--strict", action="store_true", help="exit 1 if an acceptance check fails")
+    d.set_defaults(func=cmd_demo)
+
+    pl = sub.add_parser("plot", help="Figures 3-7 and metrics.json from a bag with the spfp topics")
+    pl.add_argument("bag", help="rosbag2 folder")
+    pl.add_argument("--out", required=True, help="output folder (new)")
+    pl.add_argument("--scenario", help="scenario YAML (default: the one stored in the bag)")
+    pl.set_defaults(func=cmd_plot)
+
+    b = sub.add_parser("bench", help="benchmark: embedded speed and per-step controller times")
+    b.add_argument("--duration", type=float, default=50.0, help="simulated seconds (default 50)")
+    b.add_argument("--json", help="also write the results to this JSON file")
+    b.set_defaults(func=cmd_bench, scenario=None)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except UsageError as err:
+        print(f"spfp {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except SpfpError as err:
+        print(f"spfp {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"spfp {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,132 @@
+"""Figures 3-7 of the paper redrawn from a recorded run (a Trace read from a bag). PNG, SI units
+(lengths shown in mm where the paper uses mm)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from spfp_core.arm_model import ArmKinematics, ArmModel  # noqa: E402
+from spfp_core.curve import ClosedCurve  # noqa: E402
+from spfp_core.metrics import Trace  # noqa: E402
+from spfp_core.scenario import Scenario  # noqa: E402
+
+
+def _switch_time(sc: Scenario) -> float | None:
+    return sc.schedule[1][0] if len(sc.schedule) > 1 else None
+
+
+def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out: Path) -> list[Path]:
+    """Write fig3 ... fig7 PNGs into `out`; returns their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    ca = ClosedCurve(sc.curve_a, "unicycle.curve")
+    cb = ClosedCurve(sc.curve_b, "manipulator.curve")
+    kin = ArmKinematics(ArmModel.from_urdf(sc.urdf))
+    wrist = np.array([kin.position(q) for q in trace.joint_q[:: max(1, len(trace.joint_q) // 5000)]])
+    ts = _switch_time(sc)
+    paths = []
+
+    # Fig. 3: output trajectories
+    fig = plt.figure(figsize=(11, 4.8))
+    ax = fig.add_subplot(1, 2, 1)
+    pa = ca.sample(400)
+    ax.plot(pa[:, 0], pa[:, 1], "k--", lw=1, label="$C_a$")
+    ax.plot(trace.odom[:, 0], trace.odom[:, 1], "b", lw=1, label="$y_a(t)$")
+    ax.plot(trace.odom[0, 0], trace.odom[0, 1], "bo", ms=4, label="start")
+    ax.set_xlabel("$y_{a,1}$ [m]")
+    ax.set_ylabel("$y_{a,2}$ [m]")
+    ax.set_aspect("equal")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title("unicycle")
+    ax3 = fig.add_subplot(1, 2, 2, projection="3d")
+    pb = cb.sample(400)
+    ax3.plot(pb[:, 0], pb[:, 1], pb[:, 2], "k--", lw=1, label="$C_b$")
+    ax3.plot(wrist[:, 0], wrist[:, 1], wrist[:, 2], "r", lw=1, label="$y_b(t)$")
+    ax3.set_xlabel("x [m]")
+    ax3.set_ylabel("y [m]")
+    ax3.set_zlabel("z [m]")
+    ax3.legend(loc="best", fontsize=8)
+    ax3.set_title("manipulator wrist")
+    fig.suptitle("Fig. 3: output trajectories")
+    paths.append(_save(fig, out / "fig3_outputs.png"))
+
+    # Fig. 4: distance to the paths (attractivity, no jump at the switch)
+    fig, ax = plt.subplots(figsize=(9, 4.2))
+    ax.semilogy(trace.odom_t, np.maximum(da, 1e-12) * 1e3, "b", lw=1, label="unicycle")
+    ax.semilogy(trace.joint_t, np.maximum(db, 1e-12) * 1e3, "r", lw=1, label="manipulator")
+    if ts is not None:
+        ax.axvline(ts, color="k", ls=":", lw=1, label="constraint switch")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("distance to path [mm]")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Fig. 4: attractivity and invariance of the paths")
+    paths.append(_save(fig, out / "fig4_distance.png"))
+
+    # Fig. 5: eta1_a vs eta1_b with the constraints' zero sets
+    fig, ax = plt.subplots(figsize=(6, 6))
+    gs = np.linspace(0.0, ca.length, 300), np.linspace(0.0, cb.length, 300)
+    A, B = np.meshgrid(*gs)
+    colors = ["tab:blue", "black", "tab:green", "tab:purple"]
+    used = []
+    for _, name in sc.schedule:
+        if name not in used:
+            used.append(name)
+    for i, name in enumerate(used):
+        c = sc.constraints[name].build(ca.length, cb.length)
+        if c.domain != "position":
+            continue
+        G = np.vectorize(lambda a, b: c.evaluate(a, b).g)(A, B)
+        ax.contour(A, B, G, levels=[0.0], colors=colors[i % 4], linewidths=1.0, linestyles="--")
+        ax.plot([], [], ls="--", color=colors[i % 4], label=f"$G^{{-1}}(0)$: {name}")
+    eta = trace.extra.get("eta")
+    if eta is not None:
+        t_eta, ea, eb = eta
+        before = t_eta < (ts if ts is not None else np.inf)
+        ax.plot(ea[before], eb[before], ".", ms=1, color="tab:blue", label="before switch")
+        ax.plot(ea[~before], eb[~before], ".", ms=1, color="tab:red", label="after switch")
+    ax.set_xlim(0, ca.length)
+    ax.set_ylim(0, cb.length)
+    ax.set_xlabel(r"$\eta_1^a$ [m]")
+    ax.set_ylabel(r"$\eta_1^b$ [m]")
+    ax.legend(fontsize=7, loc="upper right")
+    ax.set_title(r"Fig. 5: $\eta_1^a$ vs $\eta_1^b$")
+    paths.append(_save(fig, out / "fig5_phase.png"))
+
+    # Fig. 6: G vs time
+    fig, ax = plt.subplots(figsize=(9, 4.2))
+    t = trace.status_t
+    before = t <= (ts if ts is not None else np.inf)
+    ax.plot(t[before], trace.status_g[before], color="tab:blue", lw=1, label="before switch")
+    ax.plot(t[~before], trace.status_g[~before], color="black", lw=1, label="after switch")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$G(\eta_1^a, \eta_1^b)$")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("Fig. 6: synchronization function")
+    paths.append(_save(fig, out / "fig6_G.png"))
+
+    # Fig. 7: velocity tracking error (24)
+    fig, ax = plt.subplots(figsize=(9, 4.2))
+    ax.plot(t, trace.status_ev * 1e3, "b", lw=1)
+    if ts is not None:
+        ax.axvline(ts, color="k", ls=":", lw=1)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"$e_v$ [mm/s]")
+    ax.set_ylim(-5, 5)
+    ax.grid(True, alpha=0.3)
+    ax.set_title("Fig. 7: velocity tracking error (24)")
+    paths.append(_save(fig, out / "fig7_ev.png"))
+    return paths
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,56 @@
+"""Arc-length map s(lam) of a periodic parameterization, as an exact Fourier series.
+
+The speed g(lam) = |c'(lam)| of a smooth closed curve is smooth and periodic, so its Fourier coefficients
+decay geometrically; integrating the truncated series term by term gives s(lam) to machine precision.
+The paper needs unit-speed curves (eta1 is arc length, Section VI) but does not give this map.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from .errors import ConfigError
+
+
+class ArcLengthMap:
+    """s(lam) = a0 lam + sum_k (a_k sin(k lam) + b_k (1 - cos(k lam))) / k, with L = 2 pi a0."""
+
+    def __init__(self, speed: Callable[[float], float], samples: int = 512, tol: float = 1e-15) -> None:
+        lam = 2.0 * math.pi * np.arange(samples) / samples
+        g = np.array([speed(x) for x in lam])
+        if not np.all(np.isfinite(g)) or np.min(g) <= 0.0:
+            raise ConfigError("curve", "the parameterization is not regular (|c'(lam)| must stay > 0)")
+        coef = np.fft.rfft(g) / samples
+        a0 = float(coef[0].real)
+        a = 2.0 * coef[1:].real
+        b = -2.0 * coef[1:].imag
+        mag = np.hypot(a, b)
+        keep = int(np.max(np.nonzero(mag > tol * a0)[0], initial=-1)) + 1
+        if keep >= samples // 2 - 1:
+            raise ConfigError("curve", "the curve is not smooth enough for its arc-length series")
+        k = np.arange(1, keep + 1, dtype=float)
+        self._a0 = a0
+        self._k = 1j * k
+        # a_k sin(k lam) - b_k cos(k lam) = Im((a_k - i b_k) e^{i k lam})
+        self._c = (a[:keep] - 1j * b[:keep]) / k
+        self._bsum = float(np.sum(b[:keep] / k))
+        self._speed = speed
+        self.length = 2.0 * math.pi * a0
+
+    def __call__(self, lam: float) -> float:
+        """Arc length from lam = 0 to lam (not wrapped) [m]."""
+        return self._a0 * lam + (self._c @ np.exp(lam * self._k)).imag + self._bsum
+
+    def inverse(self, s: float, tol: float = 1e-14, max_iter: int = 50) -> float:
+        """The parameter lam in [0, 2 pi) with s(lam) = s mod L (Newton on the monotone map)."""
+        s = s % self.length
+        lam = 2.0 * math.pi * s / self.length
+        for _ in range(max_iter):
+            step = (self(lam) - s) / self._speed(lam)
+            lam -= step
+            if abs(step) < tol:
+                return lam % (2.0 * math.pi)
+        raise ArithmeticError(f"arc-length inversion did not converge for s = {s}")

@@ -1,0 +1,155 @@
+"""Acceptance figures of a run, computed from recorded signals (a bag or an embedded RunLog).
+
+Distances to the paths are recomputed from the recorded plant states (odometry, joint positions) through
+the curves and the arm's kinematics, not taken from the controllers' own path states. Windows are placed
+relative to the first constraint switch t_s of the schedule (the paper's: t_s = 25 s, end 50 s):
+before [t_s - 10, t_s), through [t_s, t_s + 5], after [t_s + 10, end], late [end - 10, end].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .arm_model import ArmKinematics, ArmModel
+from .curve import ClosedCurve
+from .scenario import Scenario
+from .unicycle_control import MODE_SINGULAR, MODE_STARTUP
+
+# Acceptance limits (issue 2): nominal plant, and with the paper's uncertainty.
+LIMITS = {
+    "nominal": {"distance": 5e-5, "g_before": 1e-3, "g_late_r2": 5e-3, "e_v": 2.5e-4},
+    "uncertain": {"distance": 1e-3, "g_before": 1.5e-2, "g_late_r2": 3e-2, "e_v": 2e-3},
+}
+
+
+@dataclass
+class Trace:
+    """Recorded signals, each with its own time base [s]. SI units.
+
+    odom: (n, 4) = (x1, x2, x3, x4); joint_q: (n, 4); status_*: G, e_v, active constraint name;
+    mode_a: unicycle controller mode; cmd_a: (n, 2) = (u1, u2); cmd_b: (n, 4) joint torques.
+    """
+
+    odom_t: np.ndarray
+    odom: np.ndarray
+    joint_t: np.ndarray
+    joint_q: np.ndarray
+    status_t: np.ndarray
+    status_g: np.ndarray
+    status_ev: np.ndarray
+    status_constraint: list[str]
+    mode_t: np.ndarray
+    mode_a: np.ndarray
+    cmd_a_t: np.ndarray
+    cmd_a: np.ndarray
+    cmd_b_t: np.ndarray
+    cmd_b: np.ndarray
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def distances(trace: Trace, sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
+    """Distance of each recorded unicycle position and wrist position to its path [m]."""
+    ca = ClosedCurve(sc.curve_a, "unicycle.curve")
+    cb = ClosedCurve(sc.curve_b, "manipulator.curve")
+    kin = ArmKinematics(ArmModel.from_urdf(sc.urdf))
+    da = np.empty(len(trace.odom_t))
+    lam = None
+    for i, row in enumerate(trace.odom):
+        pr = ca.project([float(row[0]), float(row[1])], lam)
+        lam, da[i] = pr.lam, pr.distance
+    db = np.empty(len(trace.joint_t))
+    lam = None
+    for i, q in enumerate(trace.joint_q):
+        pr = cb.project(kin.position(q).tolist(), lam)
+        lam, db[i] = pr.lam, pr.distance
+    return da, db
+
+
+def _window_max(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bool) -> float:
+    m = (t >= lo - 1e-9) & ((t <= hi + 1e-9) if closed else (t < hi - 1e-9))
+    if not np.any(m):
+        return math.nan
+    return float(np.max(np.abs(x[m])))
+
+
+def compute_metrics(trace: Trace, sc: Scenario, da: np.ndarray | None = None, db: np.ndarray | None = None) -> dict[str, Any]:
+    """The acceptance figures as a JSON-ready dict, with each check's limit and verdict."""
+    if da is None or db is None:
+        da, db = distances(trace, sc)
+    end = sc.duration
+    ts = sc.schedule[1][0] if len(sc.schedule) > 1 else end - 10.0
+    windows = {
+        "before": (ts - 10.0, ts, False),
+        "through": (ts, ts + 5.0, True),
+        "after": (ts + 10.0, end, True),
+        "late": (end - 10.0, end, True),
+    }
+
+    def wname(key: str) -> str:
+        lo, hi, closed = windows[key]
+        return f"[{lo:g}, {hi:g}{']' if closed else ')'}"
+
+    dist = {
+        robot: {wname(k): _window_max(t, d, *windows[k]) for k in ("before", "through", "after")}
+        for robot, t, d in (("unicycle", trace.odom_t, da), ("manipulator", trace.joint_t, db))
+    }
+    spec_late = sc.constraints[sc.schedule[-1][1]]
+    r2 = spec_late.params["radius"] ** 2 if spec_late.kind == "circle" else 1.0
+    g_before = _window_max(trace.status_t, trace.status_g, *windows["before"])
+    g_late = _window_max(trace.status_t, trace.status_g, *windows["late"])
+    ev = {wname(k): _window_max(trace.status_t, trace.status_ev, *windows[k]) for k in ("before", "late")}
+
+    after = trace.odom_t >= ts
+    x4 = trace.odom[after, 3]
+    singular = trace.mode_a == MODE_SINGULAR
+    started = trace.mode_a != MODE_STARTUP
+    handover = float(trace.mode_t[np.argmax(started)]) if np.any(started) else math.nan
+    sing_t = trace.mode_t[singular]
+    sing_dist = float(np.max(np.interp(sing_t, trace.odom_t, da))) if len(sing_t) else math.nan
+
+    kind = "nominal" if sc.uncertainty.nominal else "uncertain"
+    lim = LIMITS[kind]
+    checks = []
+
+    def check(name: str, value: float, limit: float) -> None:
+        checks.append({"name": name, "value": value, "limit": limit, "pass": bool(value <= limit)})
+
+    for robot in ("unicycle", "manipulator"):
+        for w, v in dist[robot].items():
+            check(f"{robot} distance to path on {w} [m]", v, lim["distance"])
+    check(f"|G| on {wname('before')}", g_before, lim["g_before"])
+    check(f"|G| / r^2 on {wname('late')}", g_late / r2, lim["g_late_r2"])
+    for w, v in ev.items():
+        check(f"|e_v| on {w} [m/s]", v, lim["e_v"])
+    sign_change = bool(len(x4) and np.min(x4) < 0.0 < np.max(x4))
+    checks.append({"name": "unicycle speed x4 changes sign after the switch", "value": sign_change, "pass": sign_change})
+
+    return {
+        "scenario": sc.source,
+        "plant": kind,
+        "seed": None if sc.uncertainty.nominal else sc.uncertainty.seed,
+        "control_rate_hz": sc.control_rate,
+        "switch_time_s": ts,
+        "distance_to_path_max_m": dist,
+        "g_max": {wname("before"): g_before, wname("late"): g_late},
+        "g_late_over_r2": g_late / r2,
+        "e_v_max_mps": ev,
+        "unicycle": {
+            "x4_min_after_switch_mps": float(np.min(x4)) if len(x4) else math.nan,
+            "x4_max_after_switch_mps": float(np.max(x4)) if len(x4) else math.nan,
+            "singular_region_steps": int(np.count_nonzero(singular)),
+            "distance_max_in_singular_region_m": sing_dist,
+            "startup_handover_s": handover,
+        },
+        "peak_inputs": {
+            "u1_mps2": float(np.max(np.abs(trace.cmd_a[:, 0]))),
+            "u2_radps": float(np.max(np.abs(trace.cmd_a[:, 1]))),
+            "tau_Nm": [float(v) for v in np.max(np.abs(trace.cmd_b), axis=0)],
+        },
+        "checks": checks,
+        "passed": all(c["pass"] for c in checks),
+    }

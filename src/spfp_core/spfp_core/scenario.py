@@ -1,0 +1,368 @@
+"""Scenario files (YAML) -> frozen configuration -> library objects.
+
+Every key is checked: an unknown key, a wrong type, a non-finite number, a circle constraint outside
+(0, L_a) x (0, L_b) or a path out of the arm's reach raises ConfigError naming the field, before anything
+runs. SI units throughout (metres, seconds, radians).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .arm_control import ArmGains
+from .constraints import Circle, Constraint, Line, Periodic, VelocityRatio
+from .curve import ClosedCurve
+from .errors import ConfigError, ProjectionError
+from .parametric import Ellipse, Limacon, ParametricCurve
+from .sync_control import SyncGains, VelocityProfile
+from .unicycle import UnicycleState
+from .unicycle_control import UnicycleGains
+
+
+class _Fields:
+    """Reads one YAML mapping; every access names its path; leftover keys are an error."""
+
+    def __init__(self, data: Any, path: str) -> None:
+        if not isinstance(data, dict):
+            raise ConfigError(path, f"expected a mapping, got {type(data).__name__}")
+        self.data = dict(data)
+        self.path = path
+
+    def _name(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def number(self, key: str, default: float | None = None, positive: bool = False) -> float:
+        name = self._name(key)
+        if key not in self.data:
+            if default is None:
+                raise ConfigError(name, "is required")
+            return default
+        return _number(self.data.pop(key), name, positive)
+
+    def integer(self, key: str, default: int, minimum: int = 1) -> int:
+        name = self._name(key)
+        val = self.data.pop(key, default)
+        if isinstance(val, bool) or not isinstance(val, int) or val < minimum:
+            raise ConfigError(name, f"must be an integer >= {minimum}, got {val!r}")
+        return val
+
+    def vector(self, key: str, n: int, default: tuple[float, ...] | None = None) -> tuple[float, ...]:
+        name = self._name(key)
+        if key not in self.data:
+            if default is None:
+                raise ConfigError(name, "is required")
+            return default
+        val = self.data.pop(key)
+        if not isinstance(val, (list, tuple)) or len(val) != n:
+            raise ConfigError(name, f"must be a list of {n} numbers, got {val!r}")
+        return tuple(_number(x, f"{name}[{i}]") for i, x in enumerate(val))
+
+    def string(self, key: str, default: str | None = None) -> str:
+        name = self._name(key)
+        val = self.data.pop(key, default)
+        if not isinstance(val, str):
+            raise ConfigError(name, f"must be a string, got {val!r}")
+        return val
+
+    def sub(self, key: str, required: bool = True) -> _Fields:
+        name = self._name(key)
+        if key not in self.data:
+            if required:
+                raise ConfigError(name, "is required")
+            return _Fields({}, name)
+        return _Fields(self.data.pop(key), name)
+
+    def raw(self, key: str) -> Any:
+        if key not in self.data:
+            raise ConfigError(self._name(key), "is required")
+        return self.data.pop(key)
+
+    def done(self) -> None:
+        if self.data:
+            raise ConfigError(self._name(sorted(self.data)[0]), "unknown key")
+
+
+def _number(val: Any, name: str, positive: bool = False) -> float:
+    if isinstance(val, bool) or not isinstance(val, (int, float)):
+        hint = ""
+        if isinstance(val, str):
+            try:
+                float(val)
+                hint = " (YAML reads an exponent without a sign as text: write 1.0e+6, not 1.0e6)"
+            except ValueError:
+                pass
+        raise ConfigError(name, f"must be a number, got {val!r}{hint}")
+    x = float(val)
+    if not math.isfinite(x):
+        raise ConfigError(name, f"must be finite, got {val!r}")
+    if positive and x <= 0.0:
+        raise ConfigError(name, f"must be > 0, got {val!r}")
+    return x
+
+
+def _dataclass_fields(f: _Fields, default: Any) -> Any:
+    """Override fields of a frozen gains dataclass from a mapping (numbers and number tuples)."""
+    updates: dict[str, Any] = {}
+    for fl in fields(default):
+        if not f.has(fl.name):
+            continue
+        cur = getattr(default, fl.name)
+        updates[fl.name] = f.vector(fl.name, len(cur)) if isinstance(cur, tuple) else f.number(fl.name)
+    f.done()
+    return replace(default, **updates)
+
+
+# --- curves --------------------------------------------------------------------------------------
+def parse_curve(f: _Fields, dim: int) -> ParametricCurve:
+    kind = f.string("type")
+    if kind == "ellipse" and dim == 2:
+        c: ParametricCurve = Ellipse(*(f.number(k) for k in ("a1", "a2", "a3", "a4")))
+    elif kind == "limacon" and dim == 3:
+        c = Limacon(*(f.number(k) for k in ("b1", "b2", "b3", "b4", "b5", "b6", "b7")))
+    else:
+        want = "ellipse" if dim == 2 else "limacon"
+        raise ConfigError(f._name("type"), f"unknown {dim}-D curve type {kind!r} (known: {want})")
+    f.done()
+    return c
+
+
+# --- constraints ---------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ConstraintSpec:
+    """A named constraint: its type and coefficients (SI)."""
+
+    name: str
+    kind: str
+    params: dict[str, Any]
+
+    def build(self, la: float, lb: float) -> Constraint:
+        p = self.params
+        where = f"constraints.{self.name}"
+        try:
+            if self.kind == "line":
+                return Line(la, lb, p["c1"], p["c2"])
+            if self.kind == "periodic":
+                return Periodic(la, lb, p["c1"], p["c2"])
+            if self.kind == "circle":
+                c1, c2 = p["center"]
+                return Circle(la, lb, c1, c2, p["radius"])
+            if self.kind == "velocity":
+                return VelocityRatio(*p["weights"])
+        except ConfigError as err:
+            raise ConfigError(f"{where}.{err.field}", err.message) from None
+        raise ConfigError(f"{where}.type", f"unknown constraint type {self.kind!r}")
+
+
+CONSTRAINT_FIELDS: dict[str, dict[str, int]] = {
+    "line": {"c1": 0, "c2": 0},
+    "periodic": {"c1": 0, "c2": 0},
+    "circle": {"center": 2, "radius": 0},
+    "velocity": {"weights": 2},
+}
+
+
+def parse_constraint(name: str, f: _Fields) -> ConstraintSpec:
+    kind = f.string("type")
+    if kind not in CONSTRAINT_FIELDS:
+        raise ConfigError(f._name("type"), f"unknown constraint type {kind!r} (known: {sorted(CONSTRAINT_FIELDS)})")
+    params: dict[str, Any] = {}
+    for key, n in CONSTRAINT_FIELDS[kind].items():
+        params[key] = f.vector(key, n) if n else f.number(key)
+    f.done()
+    return ConstraintSpec(name, kind, params)
+
+
+# --- the scenario --------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Uncertainty:
+    """Relative half-widths of the plant's uniform parameter errors and the seed of their draw."""
+
+    armature: float = 0.0
+    damping: float = 0.0
+    mass: float = 0.0
+    seed: int = 0
+
+    @property
+    def nominal(self) -> bool:
+        return self.armature == 0.0 and self.damping == 0.0 and self.mass == 0.0
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Everything a run needs, validated."""
+
+    duration: float
+    control_rate: float
+    plant_substeps: int
+    record_rate: float
+    curve_a: ParametricCurve
+    curve_b: ParametricCurve
+    unicycle_initial: UnicycleState
+    unicycle_gains: UnicycleGains
+    urdf: Path
+    arm_wrist_initial: tuple[float, float, float]
+    arm_q_guess: tuple[float, float, float, float]
+    arm_qdot_initial: tuple[float, float, float, float]
+    arm_gains: ArmGains
+    sync_gains: SyncGains
+    profile: VelocityProfile
+    constraints: dict[str, ConstraintSpec]
+    schedule: tuple[tuple[float, str], ...]
+    uncertainty: Uncertainty
+    source: str = field(default="", compare=False)
+
+    @property
+    def dt(self) -> float:
+        return 1.0 / self.control_rate
+
+    def with_options(self, **kw: Any) -> Scenario:
+        return replace(self, **kw)
+
+
+def default_urdf() -> Path:
+    """The installed URDF of spfp_manipulator (share/spfp_manipulator/urdf/spfp_arm.urdf)."""
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("spfp_manipulator")) / "urdf" / "spfp_arm.urdf"
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as err:
+        raise ConfigError("scenario", f"cannot read {path}: {err.strerror}") from None
+    except yaml.YAMLError as err:
+        raise ConfigError("scenario", f"{path} is not valid YAML: {err}") from None
+    return parse_scenario(data, source=str(path))
+
+
+def parse_scenario(data: Any, source: str = "") -> Scenario:
+    """Validate a scenario mapping (the YAML's content)."""
+    f = _Fields(data, "")
+    duration = f.number("duration", positive=True)
+    rate = f.number("control_rate", 1000.0, positive=True)
+    substeps = f.integer("plant_substeps", 2, minimum=2)
+    record_rate = f.number("record_rate", rate, positive=True)
+    if record_rate > rate:
+        raise ConfigError("record_rate", f"must not exceed control_rate ({rate}), got {record_rate}")
+
+    unc = f.sub("uncertainty", required=False)
+    uncertainty = Uncertainty(
+        unc.number("armature", 0.0), unc.number("damping", 0.0), unc.number("mass", 0.0), unc.integer("seed", 0, 0)
+    )
+    for name in ("armature", "damping", "mass"):
+        if not 0.0 <= getattr(uncertainty, name) < 0.5:
+            raise ConfigError(f"uncertainty.{name}", f"must be in [0, 0.5), got {getattr(uncertainty, name)}")
+    unc.done()
+
+    pf = f.sub("velocity_profile", required=False)
+    profile = VelocityProfile(pf.number("mean", 0.05), pf.number("amplitude", 0.025), pf.number("period", 10.0, positive=True))
+    pf.done()
+    sync_gains = _dataclass_fields(f.sub("sync_gains", required=False), SyncGains())
+    if not (sync_gains.ke[0] < 0 and sync_gains.ke[1] < 0 and sync_gains.kv < 0 and max(sync_gains.kvel) < 0):
+        raise ConfigError("sync_gains", f"all gains must be negative, got {sync_gains}")
+
+    uf = f.sub("unicycle")
+    curve_a = parse_curve(uf.sub("curve"), 2)
+    ui = uf.sub("initial")
+    x0 = UnicycleState(ui.number("x1"), ui.number("x2"), ui.number("x3"), ui.number("x4", 0.0))
+    ui.done()
+    ugains = _dataclass_fields(uf.sub("gains", required=False), UnicycleGains())
+    uf.done()
+
+    mf = f.sub("manipulator")
+    urdf = Path(mf.string("urdf")) if mf.has("urdf") else default_urdf()
+    curve_b = parse_curve(mf.sub("curve"), 3)
+    mi = mf.sub("initial")
+    wrist = mi.vector("wrist", 3)
+    q_guess = mi.vector("q_guess", 4)
+    qdot = mi.vector("qdot", 4, (0.0, 0.0, 0.0, 0.0))
+    mi.done()
+    agains = _dataclass_fields(mf.sub("gains", required=False), ArmGains())
+    mf.done()
+
+    cf = f.sub("constraints")
+    constraints = {name: parse_constraint(name, cf.sub(name)) for name in list(cf.data)}
+    cf.done()
+    if not constraints:
+        raise ConfigError("constraints", "at least one constraint is required")
+
+    sched_raw = f.raw("schedule")
+    if not isinstance(sched_raw, list) or not sched_raw:
+        raise ConfigError("schedule", "must be a non-empty list of {time, constraint}")
+    schedule = []
+    for i, item in enumerate(sched_raw):
+        sf = _Fields(item, f"schedule[{i}]")
+        t = sf.number("time")
+        name = sf.string("constraint")
+        sf.done()
+        if name not in constraints:
+            raise ConfigError(f"schedule[{i}].constraint", f"unknown constraint {name!r} (defined: {sorted(constraints)})")
+        if schedule and t <= schedule[-1][0]:
+            raise ConfigError(f"schedule[{i}].time", f"times must increase, got {t} after {schedule[-1][0]}")
+        schedule.append((t, name))
+    if schedule[0][0] != 0.0:
+        raise ConfigError("schedule[0].time", f"the first entry must be at time 0, got {schedule[0][0]}")
+    f.done()
+
+    sc = Scenario(
+        duration, rate, substeps, record_rate, curve_a, curve_b, x0, ugains, urdf, wrist, q_guess, qdot,
+        agains, sync_gains, profile, constraints, tuple(schedule), uncertainty, source,
+    )
+    validate_geometry(sc)
+    return sc
+
+
+def validate_geometry(sc: Scenario) -> None:
+    """Checks that need the curves: constraints fit the path lengths, the arm reaches its whole path
+    away from singularities, both robots start inside their projection tubes."""
+    from .arm_model import ArmKinematics, ArmModel, inverse_kinematics
+
+    ca = ClosedCurve(sc.curve_a, "unicycle.curve")
+    cb = ClosedCurve(sc.curve_b, "manipulator.curve")
+    for spec in sc.constraints.values():
+        spec.build(ca.length, cb.length)
+    try:
+        ca.project_global([sc.unicycle_initial.x1, sc.unicycle_initial.x2])
+    except ProjectionError as err:
+        raise ConfigError("unicycle.initial", str(err)) from None
+    arm = ArmModel.from_urdf(sc.urdf)
+    kin = ArmKinematics(arm)
+    try:
+        cb.project_global(list(sc.arm_wrist_initial))
+    except ProjectionError as err:
+        raise ConfigError("manipulator.initial.wrist", str(err)) from None
+    q = inverse_kinematics(kin, np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
+    pts = cb.sample(96)[:-1]
+    i0 = int(np.argmin(np.linalg.norm(pts - np.asarray(sc.arm_wrist_initial), axis=1)))
+    qi = q
+    for k in range(len(pts)):
+        j = (i0 + k) % len(pts)
+        try:
+            qi = inverse_kinematics(kin, pts[j], qi)
+        except ConfigError:
+            raise ConfigError("manipulator.curve", f"point {pts[j].round(4).tolist()} of the path is out of the arm's reach") from None
+        _, jac, _ = kin.output(qi, np.zeros(4))
+        smin = float(np.linalg.svd(jac[:, :3], compute_uv=False)[-1])
+        if smin < 0.02:
+            raise ConfigError("manipulator.curve", f"point {pts[j].round(4).tolist()} of the path is near a kinematic singularity (sigma_min = {smin:.3g} m)")
+
+
+def active_constraint(schedule: tuple[tuple[float, str], ...], t: float) -> str:
+    """Name of the constraint the schedule has active at time t."""
+    name = schedule[0][1]
+    for ts, n in schedule:
+        if t + 1e-12 >= ts:
+            name = n
+    return name

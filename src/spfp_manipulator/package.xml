@@ -1,0 +1,17 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>spfp_manipulator</name>
+  <version>0.1.0</version>
+  <description>The 4-joint manipulator of spfp: its URDF (geared actuators) and, later, its controller node.</description>
+  <maintainer email="dev@spfp.invalid">spfp developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>spfp_core</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,22 @@
+from glob import glob
+
+from setuptools import setup
+
+package_name = "spfp_manipulator"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=[package_name],
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="spfp developers",
+    maintainer_email="dev@spfp.invalid",
+    description="The manipulator of spfp: URDF with geared actuators.",
+    license="Apache-2.0",
+)

@@ -1,0 +1,1 @@
+"""The 4-joint manipulator of spfp: its URDF lives in share/spfp_manipulator/urdf/."""

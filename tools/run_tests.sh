@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# Called by `./spfp test` inside the activated venv: lint, format check, then every test.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$ROOT"
+echo "[spfp test] ruff check"
+ruff check src tests tools
+echo "[spfp test] ruff format --check"
+ruff format --check src tests tools
+echo "[spfp test] pytest"
+exec python -m pytest -p no:cacheprovider "$@" tests
