@@ -36,8 +36,13 @@ def bag_scenario_text(bag: Path) -> str | None:
 def read_trace(bag: Path) -> Trace:
     """All signals the metrics and figures need, stamped by their headers."""
     want = (
-        "/unicycle/odom", "/manipulator/joint_states", "/sync/status", "/unicycle/path_state",
-        "/manipulator/path_state", "/unicycle/cmd", "/manipulator/cmd",
+        "/unicycle/odom",
+        "/manipulator/joint_states",
+        "/sync/status",
+        "/unicycle/path_state",
+        "/manipulator/path_state",
+        "/unicycle/cmd",
+        "/manipulator/cmd",
     )
     rows: dict[str, list] = {k: [] for k in want}
     try:
@@ -85,9 +90,20 @@ def read_trace(bag: Path) -> Trace:
     psb = arr("/manipulator/path_state")
     common, ia, ib = np.intersect1d(mode[:, 0], psb[:, 0], return_indices=True)
     trace = Trace(
-        odom[:, 0], odom[:, 1:], js[:, 0], js[:, 1:5],
-        np.array([r[0] for r in status]), np.array([r[1] for r in status]), np.array([r[2] for r in status]),
-        [r[3] for r in status], mode[:, 0], mode[:, 1].astype(int), ca[:, 0], ca[:, 1:], cb[:, 0], cb[:, 1:5],
+        odom[:, 0],
+        odom[:, 1:],
+        js[:, 0],
+        js[:, 1:5],
+        np.array([r[0] for r in status]),
+        np.array([r[1] for r in status]),
+        np.array([r[2] for r in status]),
+        [r[3] for r in status],
+        mode[:, 0],
+        mode[:, 1].astype(int),
+        ca[:, 0],
+        ca[:, 1:],
+        cb[:, 0],
+        cb[:, 1:5],
     )
     trace.extra["eta"] = (common, mode[ia, 2], psb[ib, 1])
     return trace

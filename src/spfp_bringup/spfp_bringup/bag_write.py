@@ -47,26 +47,48 @@ def write_bag(
             odom = Odom(
                 header=Header(stamp=stamp, frame_id=ODOM_FRAME),
                 child_frame_id=UNICYCLE_FRAME,
-                pose=PoseCov(pose=Pose(position=Point(x=x1, y=x2, z=0.0), orientation=Quat(x=qx, y=qy, z=qz, w=qw)), covariance=ZERO36),
-                twist=TwistCov(twist=Twist(linear=Vec3(x=x4, y=0.0, z=0.0), angular=Vec3(x=0.0, y=0.0, z=u2)), covariance=ZERO36),
+                pose=PoseCov(
+                    pose=Pose(position=Point(x=x1, y=x2, z=0.0), orientation=Quat(x=qx, y=qy, z=qz, w=qw)),
+                    covariance=ZERO36,
+                ),
+                twist=TwistCov(
+                    twist=Twist(linear=Vec3(x=x4, y=0.0, z=0.0), angular=Vec3(x=0.0, y=0.0, z=u2)), covariance=ZERO36
+                ),
             )
             arm_header = Header(stamp=stamp, frame_id=ARM_BASE_FRAME)
             js = JointState(header=arm_header, name=names, position=log.q[k], velocity=log.qdot[k], effort=log.tau[k])
             cmd_b = JointState(header=arm_header, name=names, position=zero3, velocity=zero3, effort=log.tau[k])
             ea, eb = log.eta_a[k], log.eta_b[k]
             ps_a = PathState(
-                header=Header(stamp=stamp, frame_id=ODOM_FRAME), eta1=float(ea[0]), eta2=float(ea[1]),
-                path_length=log.length_a, xi=log.xi_a[k], distance=float(log.dist_a[k]), mode=int(log.mode_a[k]),
+                header=Header(stamp=stamp, frame_id=ODOM_FRAME),
+                eta1=float(ea[0]),
+                eta2=float(ea[1]),
+                path_length=log.length_a,
+                xi=log.xi_a[k],
+                distance=float(log.dist_a[k]),
+                mode=int(log.mode_a[k]),
             )
             ps_b = PathState(
-                header=arm_header, eta1=float(eb[0]), eta2=float(eb[1]), path_length=log.length_b,
-                xi=log.xi_b[k], distance=float(log.dist_b[k]), mode=1,
+                header=arm_header,
+                eta1=float(eb[0]),
+                eta2=float(eb[1]),
+                path_length=log.length_b,
+                xi=log.xi_b[k],
+                distance=float(log.dist_b[k]),
+                mode=1,
             )
             g, e1, e2, e_v, v_ref, gn = (float(v) for v in log.sync[k])
             ci = int(log.constraint[k])
             status = SyncStatus(
-                header=Header(stamp=stamp, frame_id=""), constraint=log.constraint_names[ci],
-                kind=log.constraint_kinds[ci], g=g, e1=e1, e2=e2, e_v=e_v, v_ref=v_ref, grad_norm=gn,
+                header=Header(stamp=stamp, frame_id=""),
+                constraint=log.constraint_names[ci],
+                kind=log.constraint_kinds[ci],
+                g=g,
+                e1=e1,
+                e2=e2,
+                e_v=e_v,
+                v_ref=v_ref,
+                grad_norm=gn,
             )
             msgs = (
                 ("/clock", Clock(clock=stamp)),

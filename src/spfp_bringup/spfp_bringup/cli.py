@@ -57,7 +57,10 @@ def _print_checks(metrics: dict) -> None:
         else:
             print(f"  {mark}  {c['name']}")
     pk = metrics["peak_inputs"]
-    print(f"  peak inputs: |u1| {pk['u1_mps2']:.3g} m/s^2, |u2| {pk['u2_radps']:.3g} rad/s, |tau| {[round(x, 3) for x in pk['tau_Nm']]} N m")
+    print(
+        f"  peak inputs: |u1| {pk['u1_mps2']:.3g} m/s^2, |u2| {pk['u2_radps']:.3g} rad/s, "
+        f"|tau| {[round(x, 3) for x in pk['tau_Nm']]} N m"
+    )
 
 
 def cmd_demo(args: argparse.Namespace) -> int:

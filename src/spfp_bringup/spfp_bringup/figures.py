@@ -81,7 +81,7 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
         c = sc.constraints[name].build(ca.length, cb.length)
         if c.domain != "position":
             continue
-        G = np.vectorize(lambda a, b: c.evaluate(a, b).g)(A, B)
+        G = np.vectorize(lambda a, b, c=c: c.evaluate(a, b).g)(A, B)
         ax.contour(A, B, G, levels=[0.0], colors=colors[i % 4], linewidths=1.0, linestyles="--")
         ax.plot([], [], ls="--", color=colors[i % 4], label=f"$G^{{-1}}(0)$: {name}")
     eta = trace.extra.get("eta")

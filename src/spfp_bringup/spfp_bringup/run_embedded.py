@@ -9,11 +9,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.metrics import compute_metrics, distances
 from spfp_core.scenario import Scenario, parse_scenario
-
-import yaml
 
 from .bag_read import bag_scenario_text, read_trace
 from .bag_write import write_bag
@@ -58,7 +58,9 @@ def run_embedded(sc: Scenario, raw_text: str, out: Path, figures: bool = True) -
     return analyse(out / "bag", out, figures=figures, sim_seconds=sim_seconds)
 
 
-def analyse(bag: Path, out: Path, figures: bool = True, sim_seconds: float = math.nan, scenario: Scenario | None = None) -> RunResult:
+def analyse(
+    bag: Path, out: Path, figures: bool = True, sim_seconds: float = math.nan, scenario: Scenario | None = None
+) -> RunResult:
     """metrics.json (and figures) from a bag; the scenario comes from the bag unless given."""
     if scenario is None:
         text = bag_scenario_text(bag)

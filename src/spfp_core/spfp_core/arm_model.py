@@ -78,7 +78,9 @@ class ArmModel:
         model.armature = np.array([acts[n].reflected_inertia for n in names])
         damping = np.array(model.damping, dtype=float).copy()
         model.damping[:] = 0.0  # damping is applied explicitly (Pinocchio's algorithms ignore it)
-        return cls(model, damping, names, np.array(model.effortLimit, dtype=float), model.getFrameId(OUTPUT_FRAME), text)
+        return cls(
+            model, damping, names, np.array(model.effortLimit, dtype=float), model.getFrameId(OUTPUT_FRAME), text
+        )
 
     def with_uncertainty(self, rng: np.random.Generator, armature: float, damping: float, mass: float) -> ArmModel:
         """A copy with each armature and damping scaled by 1 + U(-armature, armature) (resp. damping) and
@@ -131,7 +133,9 @@ class ArmDynamics:
         return pin.aba(self.arm.model, self.data, q, v, tau - self.arm.damping * v).copy()
 
 
-def inverse_kinematics(kin: ArmKinematics, target: np.ndarray, q0: np.ndarray, tol: float = 1e-12, max_iter: int = 100) -> np.ndarray:
+def inverse_kinematics(
+    kin: ArmKinematics, target: np.ndarray, q0: np.ndarray, tol: float = 1e-12, max_iter: int = 100
+) -> np.ndarray:
     """q with h_b(q) = target (q4 kept from q0), by Gauss-Newton on (q1, q2, q3) from q0."""
     q = np.array(q0, dtype=float)
     for _ in range(max_iter):
@@ -140,4 +144,6 @@ def inverse_kinematics(kin: ArmKinematics, target: np.ndarray, q0: np.ndarray, t
         if float(np.linalg.norm(err)) < tol:
             return q
         q[:3] += np.linalg.lstsq(jac[:, :3], err, rcond=None)[0]
-    raise ConfigError("manipulator", f"point {np.asarray(target).tolist()} is out of the arm's reach from q0 = {list(q0)}")
+    raise ConfigError(
+        "manipulator", f"point {np.asarray(target).tolist()} is out of the arm's reach from q0 = {list(q0)}"
+    )

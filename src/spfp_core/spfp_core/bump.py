@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(48)
+_NODES, _WEIGHTS = np.polynomial.legendre.leggauss(96)
 
 
 def _f(tau: np.ndarray) -> np.ndarray:
@@ -23,13 +23,25 @@ def _f(tau: np.ndarray) -> np.ndarray:
     return out
 
 
-def h(theta: float) -> float:
-    """h(theta) of (12), by Gauss-Legendre quadrature on [-1, min(theta, 1)] (integrand is C-infinity)."""
-    if theta <= -1.0:
-        return 0.0
-    b = min(theta, 1.0)
+def _integral_from_minus_one(b: float) -> float:
+    """int_{-1}^{b} f(tau + 1) f(1 - tau) dtau for b in [-1, 0], Gauss-Legendre (integrand C-infinity)."""
     tau = 0.5 * (b + 1.0) * _NODES + 0.5 * (b - 1.0)
     return float(0.5 * (b + 1.0) * np.sum(_WEIGHTS * _f(tau + 1.0) * _f(1.0 - tau)))
+
+
+_H_HALF = _integral_from_minus_one(0.0)
+
+
+def h(theta: float) -> float:
+    """h(theta) of (12). The integrand is even, so h(theta) = 2 h(0) - h(-theta): only integrals over
+    [-1, b <= 0] are computed, where the quadrature keeps its relative accuracy."""
+    if theta <= -1.0:
+        return 0.0
+    if theta >= 1.0:
+        return 2.0 * _H_HALF
+    if theta <= 0.0:
+        return _integral_from_minus_one(theta)
+    return 2.0 * _H_HALF - _integral_from_minus_one(-theta)
 
 
 @lru_cache(maxsize=16)

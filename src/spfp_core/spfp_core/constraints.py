@@ -97,10 +97,16 @@ class Circle:
     def __post_init__(self) -> None:
         if not self.r > 0.0:
             raise ConfigError("radius", f"must be > 0, got {self.r}")
-        if not (0.0 < self.c1 - self.r and self.c1 + self.r < self.la):
-            raise ConfigError("center", f"circle eta1_a in [{self.c1 - self.r:.6g}, {self.c1 + self.r:.6g}] leaves (0, L_a = {self.la:.6g})")
-        if not (0.0 < self.c2 - self.r and self.c2 + self.r < self.lb):
-            raise ConfigError("center", f"circle eta1_b in [{self.c2 - self.r:.6g}, {self.c2 + self.r:.6g}] leaves (0, L_b = {self.lb:.6g})")
+        if not (self.c1 - self.r > 0.0 and self.c1 + self.r < self.la):
+            raise ConfigError(
+                "center",
+                f"circle eta1_a in [{self.c1 - self.r:.6g}, {self.c1 + self.r:.6g}] leaves (0, L_a = {self.la:.6g})",
+            )
+        if not (self.c2 - self.r > 0.0 and self.c2 + self.r < self.lb):
+            raise ConfigError(
+                "center",
+                f"circle eta1_b in [{self.c2 - self.r:.6g}, {self.c2 + self.r:.6g}] leaves (0, L_b = {self.lb:.6g})",
+            )
 
     def evaluate(self, a: float, b: float) -> Jet2:
         da, db = a - self.c1, b - self.c2

@@ -63,9 +63,28 @@ class RunLog:
     def allocate(cls, n: int, names: list[str], kinds: list[str], joints: list[str], la: float, lb: float) -> RunLog:
         z = np.zeros
         return cls(
-            z(n), z((n, 4)), z((n, 2)), z((n, 2)), z((n, 2)), z(n), z(n, dtype=np.uint8),
-            z((n, 4)), z((n, 4)), z((n, 4)), z((n, 2)), z((n, 4)), z((n, 2)), z(n), z((n, 3)),
-            z((n, 6)), z(n, dtype=np.uint8), names, kinds, joints, la, lb,
+            z(n),
+            z((n, 4)),
+            z((n, 2)),
+            z((n, 2)),
+            z((n, 2)),
+            z(n),
+            z(n, dtype=np.uint8),
+            z((n, 4)),
+            z((n, 4)),
+            z((n, 4)),
+            z((n, 2)),
+            z((n, 4)),
+            z((n, 2)),
+            z(n),
+            z((n, 3)),
+            z((n, 6)),
+            z(n, dtype=np.uint8),
+            names,
+            kinds,
+            joints,
+            la,
+            lb,
         )
 
 
@@ -78,7 +97,11 @@ class EmbeddedRun:
         self.curve_b = ClosedCurve(sc.curve_b, "manipulator.curve")
         nominal = ArmModel.from_urdf(sc.urdf)
         u = sc.uncertainty
-        plant_model = nominal if u.nominal else nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
+        plant_model = (
+            nominal
+            if u.nominal
+            else nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
+        )
         q0 = inverse_kinematics(ArmKinematics(nominal), np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
         self.arm_plant = ArmPlant(plant_model, q0, np.asarray(sc.arm_qdot_initial))
         self.x = sc.unicycle_initial
@@ -94,7 +117,14 @@ class EmbeddedRun:
         sc = self.sc
         dt, sub = sc.dt, sc.plant_substeps
         n = int(round(sc.duration * sc.control_rate)) + 1
-        log = RunLog.allocate(n, self.names, [self.built[k].kind for k in self.names], self.joint_names, self.curve_a.length, self.curve_b.length)
+        log = RunLog.allocate(
+            n,
+            self.names,
+            [self.built[k].kind for k in self.names],
+            self.joint_names,
+            self.curve_a.length,
+            self.curve_b.length,
+        )
         x, plant, uc, ac = self.x, self.arm_plant, self.uc, self.ac
         tick = max(1, n // 200)
         for k in range(n):
@@ -104,7 +134,12 @@ class EmbeddedRun:
             q, v = plant.q, plant.v
             pb = ac.observe(q, v)
             so = tangential_commands(
-                self.built[name], (pa.eta1, pa.eta2), (pb.eta1, pb.eta2), t, sc.profile, sc.sync_gains,
+                self.built[name],
+                (pa.eta1, pa.eta2),
+                (pb.eta1, pb.eta2),
+                t,
+                sc.profile,
+                sc.sync_gains,
                 uc.mode == MODE_STARTUP,
             )
             ua = uc.command(pa, so.va)

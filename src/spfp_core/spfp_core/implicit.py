@@ -53,9 +53,7 @@ def _denominator(curve: ClosedCurve, pr: Projection) -> float:
     return d
 
 
-def path_output(
-    curve: ClosedCurve, y: list[float], ydot: list[float], warm_lam: float | None = None
-) -> PathOutput:
+def path_output(curve: ClosedCurve, y: list[float], ydot: list[float], warm_lam: float | None = None) -> PathOutput:
     """Path following output (5) at y with the ingredients of its first two time derivatives."""
     pr = curve.project(y, warm_lam)
     t, t1, t2 = pr.jet[1], pr.jet[2], pr.jet[3]

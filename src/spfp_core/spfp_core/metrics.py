@@ -76,7 +76,9 @@ def _window_max(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bool
     return float(np.max(np.abs(x[m])))
 
 
-def compute_metrics(trace: Trace, sc: Scenario, da: np.ndarray | None = None, db: np.ndarray | None = None) -> dict[str, Any]:
+def compute_metrics(
+    trace: Trace, sc: Scenario, da: np.ndarray | None = None, db: np.ndarray | None = None
+) -> dict[str, Any]:
     """The acceptance figures as a JSON-ready dict, with each check's limit and verdict."""
     if da is None or db is None:
         da, db = distances(trace, sc)
@@ -126,7 +128,9 @@ def compute_metrics(trace: Trace, sc: Scenario, da: np.ndarray | None = None, db
     for w, v in ev.items():
         check(f"|e_v| on {w} [m/s]", v, lim["e_v"])
     sign_change = bool(len(x4) and np.min(x4) < 0.0 < np.max(x4))
-    checks.append({"name": "unicycle speed x4 changes sign after the switch", "value": sign_change, "pass": sign_change})
+    checks.append(
+        {"name": "unicycle speed x4 changes sign after the switch", "value": sign_change, "pass": sign_change}
+    )
 
     return {
         "scenario": sc.source,

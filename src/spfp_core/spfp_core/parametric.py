@@ -70,7 +70,11 @@ class Limacon:
         b1, b2, b3, b4 = self.b1, self.b2, self.b3, self.b4
         # (b1 + b2 c) c = b1 c + b2/2 (1 + c2); (b1 + b2 c) s = b1 s + b2/2 s2
         return (
-            [b1 * c + 0.5 * b2 * (1.0 + c2) + self.b5, b1 * s + 0.5 * b2 * s2 + self.b6, b3 * c + 0.5 * b4 * (1.0 + c2) + self.b7],
+            [
+                b1 * c + 0.5 * b2 * (1.0 + c2) + self.b5,
+                b1 * s + 0.5 * b2 * s2 + self.b6,
+                b3 * c + 0.5 * b4 * (1.0 + c2) + self.b7,
+            ],
             [-b1 * s - b2 * s2, b1 * c + b2 * c2, -b3 * s - b4 * s2],
             [-b1 * c - 2.0 * b2 * c2, -b1 * s - 2.0 * b2 * s2, -b3 * c - 2.0 * b4 * c2],
             [b1 * s + 4.0 * b2 * s2, -b1 * c - 4.0 * b2 * c2, b3 * s + 4.0 * b4 * s2],

@@ -267,7 +267,9 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
     unc.done()
 
     pf = f.sub("velocity_profile", required=False)
-    profile = VelocityProfile(pf.number("mean", 0.05), pf.number("amplitude", 0.025), pf.number("period", 10.0, positive=True))
+    profile = VelocityProfile(
+        pf.number("mean", 0.05), pf.number("amplitude", 0.025), pf.number("period", 10.0, positive=True)
+    )
     pf.done()
     sync_gains = _dataclass_fields(f.sub("sync_gains", required=False), SyncGains())
     if not (sync_gains.ke[0] < 0 and sync_gains.ke[1] < 0 and sync_gains.kv < 0 and max(sync_gains.kvel) < 0):
@@ -308,7 +310,9 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
         name = sf.string("constraint")
         sf.done()
         if name not in constraints:
-            raise ConfigError(f"schedule[{i}].constraint", f"unknown constraint {name!r} (defined: {sorted(constraints)})")
+            raise ConfigError(
+                f"schedule[{i}].constraint", f"unknown constraint {name!r} (defined: {sorted(constraints)})"
+            )
         if schedule and t <= schedule[-1][0]:
             raise ConfigError(f"schedule[{i}].time", f"times must increase, got {t} after {schedule[-1][0]}")
         schedule.append((t, name))
@@ -317,8 +321,25 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
     f.done()
 
     sc = Scenario(
-        duration, rate, substeps, record_rate, curve_a, curve_b, x0, ugains, urdf, wrist, q_guess, qdot,
-        agains, sync_gains, profile, constraints, tuple(schedule), uncertainty, source,
+        duration,
+        rate,
+        substeps,
+        record_rate,
+        curve_a,
+        curve_b,
+        x0,
+        ugains,
+        urdf,
+        wrist,
+        q_guess,
+        qdot,
+        agains,
+        sync_gains,
+        profile,
+        constraints,
+        tuple(schedule),
+        uncertainty,
+        source,
     )
     validate_geometry(sc)
     return sc
@@ -343,20 +364,29 @@ def validate_geometry(sc: Scenario) -> None:
         cb.project_global(list(sc.arm_wrist_initial))
     except ProjectionError as err:
         raise ConfigError("manipulator.initial.wrist", str(err)) from None
-    q = inverse_kinematics(kin, np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
     pts = cb.sample(96)[:-1]
     i0 = int(np.argmin(np.linalg.norm(pts - np.asarray(sc.arm_wrist_initial), axis=1)))
-    qi = q
+    qi = np.asarray(sc.arm_q_guess)
     for k in range(len(pts)):
         j = (i0 + k) % len(pts)
         try:
             qi = inverse_kinematics(kin, pts[j], qi)
         except ConfigError:
-            raise ConfigError("manipulator.curve", f"point {pts[j].round(4).tolist()} of the path is out of the arm's reach") from None
+            raise ConfigError(
+                "manipulator.curve", f"point {pts[j].round(4).tolist()} of the path is out of the arm's reach"
+            ) from None
         _, jac, _ = kin.output(qi, np.zeros(4))
         smin = float(np.linalg.svd(jac[:, :3], compute_uv=False)[-1])
         if smin < 0.02:
-            raise ConfigError("manipulator.curve", f"point {pts[j].round(4).tolist()} of the path is near a kinematic singularity (sigma_min = {smin:.3g} m)")
+            raise ConfigError(
+                "manipulator.curve",
+                f"point {pts[j].round(4).tolist()} of the path is near a kinematic singularity "
+                f"(sigma_min = {smin:.3g} m)",
+            )
+    try:
+        inverse_kinematics(kin, np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
+    except ConfigError as err:
+        raise ConfigError("manipulator.initial", err.message) from None
 
 
 def active_constraint(schedule: tuple[tuple[float, str], ...], t: float) -> str:

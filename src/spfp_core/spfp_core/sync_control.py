@@ -108,7 +108,9 @@ def follower_sync(
     return SyncOutput(0.0, vb, j.g, j.g, e2, e_v, v, nrm)
 
 
-def velocity_sync(c: Constraint, eta_a: tuple[float, float], eta_b: tuple[float, float], gains: SyncGains) -> SyncOutput:
+def velocity_sync(
+    c: Constraint, eta_a: tuple[float, float], eta_b: tuple[float, float], gains: SyncGains
+) -> SyncOutput:
     """(27): v_a = K_a^v dG/d(eta2_a) G, v_b = K_b^v dG/d(eta2_b) G; then dG/dt = (K_a^v G_a^2 + K_b^v G_b^2) G."""
     j = c.evaluate(eta_a[1], eta_b[1])
     va = gains.kvel[0] * j.ga * j.g

@@ -1,0 +1,34 @@
+"""spfp_core: the ROS-free library of spfp (synchronized closed path following).
+
+Curves and the projection (4), path following outputs (5), the unicycle's and the manipulator's
+controllers (6)-(14), synchronization constraints and tangential laws (16)-(27), plants and the embedded
+simulator. SI units throughout. Never imports rclpy.
+"""
+
+from .constraints import Circle, Constraint, Line, Periodic, VelocityRatio
+from .curve import ClosedCurve, Projection
+from .errors import ConfigError, ControlError, ProjectionError, SpfpError
+from .parametric import Ellipse, Limacon, ParametricCurve
+from .sync_control import SyncGains, VelocityProfile, position_sync, tangential_commands, velocity_sync
+
+__all__ = [
+    "Circle",
+    "ClosedCurve",
+    "ConfigError",
+    "Constraint",
+    "ControlError",
+    "Ellipse",
+    "Limacon",
+    "Line",
+    "ParametricCurve",
+    "Periodic",
+    "Projection",
+    "ProjectionError",
+    "SpfpError",
+    "SyncGains",
+    "VelocityProfile",
+    "VelocityRatio",
+    "position_sync",
+    "tangential_commands",
+    "velocity_sync",
+]

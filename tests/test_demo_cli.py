@@ -1,0 +1,78 @@
+"""./spfp demo and ./spfp plot: what a run leaves (bag, metrics.json, figures) and bad input."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+from rosbags.highlevel import AnyReader
+
+from spfp_bringup.topics import TOPICS
+
+
+def spfp(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "spfp_bringup.cli", *args], capture_output=True, text=True, cwd=cwd)
+
+
+@pytest.fixture(scope="module")
+def demo_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demo") / "run"
+    res = spfp("demo", "--out", str(out), "--duration", "3", "--nominal")
+    assert res.returncode == 0, res.stderr
+    return out, res
+
+
+def test_demo_leaves_a_bag_with_every_contract_topic_at_every_step(demo_out):
+    out, _ = demo_out
+    assert (out / "bag" / "metadata.yaml").is_file()
+    with AnyReader([out / "bag"]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        types = {c.topic: c.msgtype for c in reader.connections}
+        assert counts == {t: 3001 for t in TOPICS}
+        assert types == TOPICS
+        conn = next(c for c in reader.connections if c.topic == "/unicycle/path_state")
+        msgs = [reader.deserialize(raw, conn.msgtype) for _, _, raw in reader.messages(connections=[conn])]
+        stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs]
+        assert stamps[0] == 0.0 and stamps[-1] == pytest.approx(3.0)
+        assert msgs[-1].path_length == pytest.approx(0.41386, abs=1e-5)
+
+
+def test_demo_writes_metrics_and_five_figures(demo_out):
+    out, res = demo_out
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["plant"] == "nominal" and m["control_rate_hz"] == 1000.0
+    assert m["peak_inputs"]["u1_mps2"] > 0 and len(m["peak_inputs"]["tau_Nm"]) == 4
+    assert m["sim_real_time_factor"] > 1.0
+    figs = sorted(p.name for p in (out / "figures").glob("*.png"))
+    assert figs == ["fig3_outputs.png", "fig4_distance.png", "fig5_phase.png", "fig6_G.png", "fig7_ev.png"]
+    assert all((out / "figures" / f).stat().st_size > 10_000 for f in figs)
+    assert "simulated 3 s" in res.stdout
+
+
+def test_plot_redraws_from_the_bag(demo_out, tmp_path):
+    out, _ = demo_out
+    res = spfp("plot", str(out / "bag"), "--out", str(tmp_path / "figs"))
+    assert res.returncode == 0, res.stderr
+    again = json.loads((tmp_path / "figs" / "metrics.json").read_text())
+    first = json.loads((out / "metrics.json").read_text())
+    assert again["distance_to_path_max_m"] == first["distance_to_path_max_m"]
+
+
+def test_an_existing_output_folder_is_never_overwritten(demo_out):
+    out, _ = demo_out
+    before = sorted(p.name for p in out.iterdir())
+    res = spfp("demo", "--out", str(out), "--duration", "1")
+    assert res.returncode == 2 and "never overwritten" in res.stderr
+    assert sorted(p.name for p in out.iterdir()) == before
+
+
+def test_bad_scenario_and_bad_bag_give_exit_code_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("duration: -1\n")
+    res = spfp("demo", "--scenario", str(bad), "--out", str(tmp_path / "o"))
+    assert res.returncode == 2 and "duration" in res.stderr
+    assert not (tmp_path / "o").exists()
+    res = spfp("plot", str(tmp_path / "nothing"), "--out", str(tmp_path / "f"))
+    assert res.returncode == 2 and "metadata.yaml" in res.stderr

@@ -1,0 +1,97 @@
+"""The embedded simulator on a short run, and the paper scenario's acceptance figures (issue 2).
+
+The full runs (50 s of the paper scenario, several plants) take about a minute on two cores; they are the
+acceptance tests of the issue and run in CI."""
+
+from __future__ import annotations
+
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+
+from spfp_core.embedded import EmbeddedRun
+from spfp_core.metrics import LIMITS, Trace, compute_metrics
+from spfp_core.scenario import Uncertainty, load_scenario
+from spfp_core.unicycle_control import MODE_STARTUP
+
+
+def _trace(log) -> Trace:
+    return Trace(
+        log.t,
+        log.x,
+        log.t,
+        log.q,
+        log.t,
+        log.sync[:, 0],
+        log.sync[:, 3],
+        [log.constraint_names[i] for i in log.constraint],
+        log.t,
+        log.mode_a,
+        log.t,
+        log.u,
+        log.t,
+        log.tau,
+    )
+
+
+def _run(args):
+    """One full paper run in a worker process; returns its metrics (distances from the controllers)."""
+    path, nominal, seed, rate = args
+    sc = load_scenario(path)
+    sc = sc.with_options(uncertainty=Uncertainty() if nominal else Uncertainty(0.01, 0.01, 0.005, seed))
+    if rate:
+        sc = sc.with_options(control_rate=rate, record_rate=rate)
+    log = EmbeddedRun(sc).run()
+    return compute_metrics(_trace(log), sc, log.dist_a, log.dist_b)
+
+
+def test_short_run_starts_at_rest_off_both_paths_and_gets_onto_them(paper):
+    sc = paper.with_options(duration=6.0)
+    log = EmbeddedRun(sc).run()
+    assert log.x[0, 3] == 0.0 and np.all(log.qdot[0] == 0.0)
+    assert log.dist_a[0] > 0.015 and log.dist_b[0] > 0.005
+    assert log.mode_a[0] == MODE_STARTUP and log.mode_a[-1] != MODE_STARTUP
+    assert log.dist_a[-1] < 1e-4 and log.dist_b[-1] < 1e-4
+    assert np.all(np.isfinite(log.tau)) and np.all(np.isfinite(log.u))
+
+
+@pytest.fixture(scope="module")
+def paper_runs():
+    from conftest import paper_scenario_path
+
+    p = str(paper_scenario_path())
+    jobs = [(p, True, 0, None), (p, True, 0, 500.0)] + [(p, False, s, None) for s in (1, 2, 3, 4, 5)]
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        res = list(ex.map(_run, jobs))
+    return {"nominal": res[0], "nominal_500hz": res[1], "seeds": res[2:]}
+
+
+def test_nominal_plant_meets_the_issue_figures(paper_runs):
+    m = paper_runs["nominal"]
+    failed = [c for c in m["checks"] if not c["pass"]]
+    assert not failed, failed
+    assert m["unicycle"]["singular_region_steps"] > 0
+    assert m["unicycle"]["distance_max_in_singular_region_m"] < LIMITS["nominal"]["distance"]
+
+
+def test_halving_the_control_period_halves_each_residual(paper_runs):
+    fine, coarse = paper_runs["nominal"], paper_runs["nominal_500hz"]
+    pairs = []
+    for robot in ("unicycle", "manipulator"):
+        for w in fine["distance_to_path_max_m"][robot]:
+            pairs.append((fine["distance_to_path_max_m"][robot][w], coarse["distance_to_path_max_m"][robot][w]))
+    for w in fine["g_max"]:
+        pairs.append((fine["g_max"][w], coarse["g_max"][w]))
+    for w in fine["e_v_max_mps"]:
+        pairs.append((fine["e_v_max_mps"][w], coarse["e_v_max_mps"][w]))
+    ratios = [f / c for f, c in pairs]
+    assert all(0.35 < r < 0.65 for r in ratios), ratios
+
+
+def test_uncertain_plant_meets_the_issue_figures_for_five_seeds(paper_runs):
+    for m in paper_runs["seeds"]:
+        failed = [c for c in m["checks"] if not c["pass"]]
+        assert not failed, (m["seed"], failed)
+        assert m["plant"] == "uncertain"
+    assert len({m["g_max"]["[15, 25)"] for m in paper_runs["seeds"]}) == 5  # five different draws
