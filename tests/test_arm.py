@@ -61,7 +61,8 @@ def test_feedback_linearization_gives_the_commanded_output_accelerations(arm, cu
         p = ctrl.observe(q, v)
         tau = ctrl.command(p, q, v, 0.07)
         qdd = dyn.forward(q, v, tau)
-        out = p.a @ qdd + p.b  # second derivatives of (eta1, s1, s2, phi)
+        a, b = p.decoupling()
+        out = a @ qdd + b  # second derivatives of (eta1, s1, s2, phi)
         k1, k2 = ctrl.gains.transversal
         z1, z2 = ctrl.gains.zeta
         want = [0.07, k1 * p.xi[0] + k2 * p.xi[2], k1 * p.xi[1] + k2 * p.xi[3], z1 * p.zeta[0] + z2 * p.zeta[1]]
@@ -93,3 +94,21 @@ def test_arm_started_on_its_path_with_tangent_velocity_stays_on_it(arm, curve_b)
         worst = max(worst, p.distance)
         plant.step(ctrl.command(p, plant.q, plant.v, 0.03 * np.cos(k * 1e-3 * 3)), 1e-3, 2)
     assert worst < 2e-6  # zero-order hold residual only
+
+
+def test_unrolled_rk4_step_equals_textbook_rk4_on_the_plant_model(arm):
+    plant = ArmPlant(arm, Q0, np.array([0.1, -0.2, 0.3, 0.05]))
+    tau = np.array([0.2, 6.0, 2.0, 0.1])
+    q, v, h = plant.q.copy(), plant.v.copy(), 5e-4
+    for _ in range(2):
+        f = plant.acceleration
+        a1 = f(q, v, tau)
+        a2 = f(q + h / 2 * v, v + h / 2 * a1, tau)
+        a3 = f(q + h / 2 * (v + h / 2 * a1), v + h / 2 * a2, tau)
+        a4 = f(q + h * (v + h / 2 * a2), v + h * a3, tau)
+        q, v = (
+            q + h / 6 * (v + 2 * (v + h / 2 * a1) + 2 * (v + h / 2 * a2) + v + h * a3),
+            v + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4),
+        )
+    plant.step(tau, 1e-3, 2)
+    assert np.allclose(plant.q, q, atol=1e-15, rtol=0) and np.allclose(plant.v, v, atol=1e-13, rtol=0)

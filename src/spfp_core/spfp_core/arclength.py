@@ -3,6 +3,8 @@
 The speed g(lam) = |c'(lam)| of a smooth closed curve is smooth and periodic, so its Fourier coefficients
 decay geometrically; integrating the truncated series term by term gives s(lam) to machine precision.
 The paper needs unit-speed curves (eta1 is arc length, Section VI) but does not give this map.
+Evaluated every control period, the series is tabulated once on a fine grid with its exact derivative g
+and read back by cubic Hermite interpolation (error below 1e-13 m, checked in the tests).
 """
 
 from __future__ import annotations
@@ -18,7 +20,9 @@ from .errors import ConfigError
 class ArcLengthMap:
     """s(lam) = a0 lam + sum_k (a_k sin(k lam) + b_k (1 - cos(k lam))) / k, with L = 2 pi a0."""
 
-    def __init__(self, speed: Callable[[float], float], samples: int = 512, tol: float = 1e-15) -> None:
+    def __init__(
+        self, speed: Callable[[float], float], samples: int = 512, tol: float = 1e-15, table: int = 4096
+    ) -> None:
         lam = 2.0 * math.pi * np.arange(samples) / samples
         g = np.array([speed(x) for x in lam])
         if not np.all(np.isfinite(g)) or np.min(g) <= 0.0:
@@ -39,10 +43,25 @@ class ArcLengthMap:
         self._bsum = float(np.sum(b[:keep] / k))
         self._speed = speed
         self.length = 2.0 * math.pi * a0
+        self._h = 2.0 * math.pi / table
+        nodes = self._h * np.arange(table + 1)
+        self._s = [self.exact(float(x)) for x in nodes]
+        self._m = [speed(float(x)) * self._h for x in nodes]
+        self._n = table
+
+    def exact(self, lam: float) -> float:
+        """Arc length from lam = 0 to lam (not wrapped) [m], from the series."""
+        return self._a0 * lam + (self._c @ np.exp(lam * self._k)).imag + self._bsum
 
     def __call__(self, lam: float) -> float:
-        """Arc length from lam = 0 to lam (not wrapped) [m]."""
-        return self._a0 * lam + (self._c @ np.exp(lam * self._k)).imag + self._bsum
+        """Arc length from lam = 0 to lam (not wrapped) [m], from the table."""
+        turns = math.floor(lam / (2.0 * math.pi))
+        x = (lam - turns * 2.0 * math.pi) / self._h
+        i = min(int(x), self._n - 1)
+        t = x - i
+        s0, s1, m0, m1 = self._s[i], self._s[i + 1], self._m[i], self._m[i + 1]
+        ds = s1 - s0
+        return s0 + t * (m0 + t * (3.0 * ds - 2.0 * m0 - m1 + t * (m0 + m1 - 2.0 * ds))) + turns * self.length
 
     def inverse(self, s: float, tol: float = 1e-14, max_iter: int = 50) -> float:
         """The parameter lam in [0, 2 pi) with s(lam) = s mod L (Newton on the monotone map)."""

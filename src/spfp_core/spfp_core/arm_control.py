@@ -13,11 +13,13 @@ The torque realizing qddot is tau = M qddot + C qdot + G + D qdot (nominal model
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .arm_model import ArmDynamics, ArmKinematics, ArmModel
-from .curve import ClosedCurve
+from .curve import ClosedCurve, WarmStart
+from .errors import ConfigError, ControlError
 from .implicit import path_output
 
 
@@ -30,21 +32,42 @@ class ArmGains:
     pitch: float = 0.0
 
 
-@dataclass(frozen=True)
-class ArmPath:
+class ArmPath(NamedTuple):
     """The arm in the coordinates of (7): eta1 [m], eta2 [m/s], xi = (s1, s2, ds1/dt, ds2/dt) [m, m/s],
-    zeta = (phi - phi_ref, dphi/dt); distance of the wrist to the curve [m]; A, b of the module docstring;
-    lam: warm start of the next projection; y: wrist position [m]."""
+    zeta = (phi - phi_ref, dphi/dt); distance of the wrist to the curve [m]; cj = C J[:, :3] (3 x 3 lists;
+    J[:, 3] = 0 since the wrist does not depend on q4) and b (3) of the module docstring; y: wrist [m]."""
 
     eta1: float
     eta2: float
     xi: tuple[float, float, float, float]
     zeta: tuple[float, float]
     distance: float
-    a: np.ndarray
-    b: np.ndarray
+    cj: list[list[float]]
+    b: list[float]
     lam: float
-    y: np.ndarray
+    y: list[float]
+
+    def decoupling(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A (4, 4), b (4)) with A qddot + b = d^2/dt^2 (eta1, s1, s2, phi)."""
+        a = np.zeros((4, 4))
+        a[:3, :3] = self.cj
+        a[3, 1:] = 1.0
+        return a, np.array([*self.b, 0.0])
+
+
+def _solve3(m: list[list[float]], w: list[float]) -> list[float]:
+    """x with m x = w for a 3 x 3 matrix (Cramer's rule; m is well conditioned away from singularities)."""
+    (a, b, c), (d, e, f), (g, h, i) = m
+    ei_fh, fg_di, dh_eg = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * ei_fh + b * fg_di + c * dh_eg
+    if abs(det) < 1e-12:
+        raise ControlError(f"(7) undefined: decoupling matrix is singular (det = {det:.3g})")
+    w0, w1, w2 = w
+    return [
+        (w0 * ei_fh + w1 * (c * h - b * i) + w2 * (b * f - c * e)) / det,
+        (w0 * fg_di + w1 * (a * i - c * g) + w2 * (c * d - a * f)) / det,
+        (w0 * dh_eg + w1 * (b * g - a * h) + w2 * (a * e - b * d)) / det,
+    ]
 
 
 class ArmController:
@@ -56,30 +79,39 @@ class ArmController:
         self.gains = gains
         self.kin = ArmKinematics(arm)
         self.dyn = ArmDynamics(arm)
-        self.warm_lam: float | None = None
+        self.warm = WarmStart()
+        rng = np.random.default_rng(0)
+        for _ in range(3):
+            jac = self.kin.output(rng.uniform(-2, 2, 4), np.zeros(4))[1]
+            if np.max(np.abs(jac[:, 3])) > 1e-12:
+                raise ConfigError("manipulator.urdf", "the wrist point must not depend on the last joint q4")
 
     def observe(self, q: np.ndarray, v: np.ndarray) -> ArmPath:
         """Path coordinates of (q, qdot) (updates the projection warm start)."""
         y, jac, acc = self.kin.output(q, v)
-        ydot = jac @ v
-        po = path_output(self.curve, y.tolist(), ydot.tolist(), self.warm_lam)
-        self.warm_lam = po.proj.lam
-        c = np.array([po.grad_pi, po.ds[0], po.ds[1]])
-        a = np.empty((4, 4))
-        a[:3] = c @ jac
-        a[3] = (0.0, 1.0, 1.0, 1.0)
-        b = np.zeros(4)
-        b[:3] = c @ acc + (po.pi_quad, po.s_quad[0], po.s_quad[1])
-        phi = float(q[1] + q[2] + q[3]) - self.gains.pitch
-        dphi = float(v[1] + v[2] + v[3])
+        j = jac[:, :3].tolist()
+        v0, v1, v2, v3 = v.tolist()
+        ydot = [r[0] * v0 + r[1] * v1 + r[2] * v2 for r in j]
+        yl = y.tolist()
+        po = path_output(self.curve, yl, ydot, self.warm.guess())
+        self.warm.update(po.proj.lam)
+        ax, ay, az = acc.tolist()
+        (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = j
+        cj, b = [], []
+        for (c0, c1, c2), quad in zip((po.grad_pi, po.ds[0], po.ds[1]), (po.pi_quad, *po.s_quad)):
+            cj.append([c0 * j00 + c1 * j10 + c2 * j20, c0 * j01 + c1 * j11 + c2 * j21, c0 * j02 + c1 * j12 + c2 * j22])
+            b.append(c0 * ax + c1 * ay + c2 * az + quad)
+        q1, q2, q3 = q[1], q[2], q[3]
+        zeta = (float(q1 + q2 + q3) - self.gains.pitch, v1 + v2 + v3)
         xi = (po.s[0], po.s[1], po.s_dot[0], po.s_dot[1])
-        return ArmPath(po.proj.s, po.pi_dot, xi, (phi, dphi), po.proj.distance, a, b, po.proj.lam, y)
+        return ArmPath(po.proj.s, po.pi_dot, xi, zeta, po.proj.distance, cj, b, po.proj.lam, yl)
 
     def command(self, p: ArmPath, q: np.ndarray, v: np.ndarray, v_par: float) -> np.ndarray:
         """Joint torques [N m] giving d^2(eta1)/dt^2 = v_par and the linear transversal loops of (7)."""
         k1, k2 = self.gains.transversal
         z1, z2 = self.gains.zeta
         s1, s2, ds1, ds2 = p.xi
-        w = np.array([v_par, k1 * s1 + k2 * ds1, k1 * s2 + k2 * ds2, z1 * p.zeta[0] + z2 * p.zeta[1]])
-        qdd = np.linalg.solve(p.a, w - p.b)
-        return self.dyn.inverse(q, v, qdd)
+        b0, b1, b2 = p.b
+        x = _solve3(p.cj, [v_par - b0, k1 * s1 + k2 * ds1 - b1, k1 * s2 + k2 * ds2 - b2])
+        qdd4 = z1 * p.zeta[0] + z2 * p.zeta[1] - x[1] - x[2]
+        return self.dyn.inverse(q, v, np.array([x[0], x[1], x[2], qdd4]))

@@ -10,20 +10,19 @@ Vectors on the per-step paths are lists of floats (see vec.py); `sample` returns
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 from .arclength import ArcLengthMap
 from .errors import ConfigError, ProjectionError
 from .parametric import Jet, ParametricCurve
-from .vec import axpy, cross, dot, lincomb, scale, sub
+from .vec import axpy, comb2, comb3, cross, dot, scale, sub
 
 _TWO_PI = 2.0 * math.pi
 
 
-@dataclass(frozen=True)
-class Projection:
+class Projection(NamedTuple):
     """Result of the projection (4) of a point y onto a curve.
 
     s: arc length of the closest point, in [0, L) [m]; lam: its raw parameter; jet: sigma, sigma',
@@ -35,6 +34,22 @@ class Projection:
     jet: Jet
     r: list[float]
     distance: float
+
+
+class WarmStart:
+    """Warm start of a projection that is repeated every control period: the last two answers,
+    extrapolated linearly in the raw parameter (Newton then converges in one or two steps)."""
+
+    def __init__(self) -> None:
+        self.last: float | None = None
+        self.rate = 0.0
+
+    def guess(self) -> float | None:
+        return None if self.last is None else self.last + self.rate
+
+    def update(self, lam: float) -> None:
+        self.rate = 0.0 if self.last is None else math.remainder(lam - self.last, _TWO_PI)
+        self.last = lam
 
 
 def unit_speed_jet(d: Jet) -> Jet:
@@ -50,12 +65,7 @@ def unit_speed_jet(d: Jet) -> Jet:
     l1 = 1.0 / g
     l2 = -gl * l1**3
     l3 = (3.0 * gl * gl * l1**4 - gll * l1**3) * l1
-    return (
-        list(c0),
-        scale(l1, c1),
-        [x * l1 * l1 + y * l2 for x, y in zip(c2, c1)],
-        [x * l1**3 + 3.0 * y * l1 * l2 + z * l3 for x, y, z in zip(c3, c2, c1)],
-    )
+    return (c0, scale(l1, c1), comb2(l1 * l1, c2, l2, c1), comb3(l1**3, c3, 3.0 * l1 * l2, c2, l3, c1))
 
 
 class ClosedCurve:
@@ -129,8 +139,9 @@ class ClosedCurve:
         return found
 
     def _newton(self, y: list[float], lam: float, max_iter: int = 30) -> Projection | None:
+        derivatives = self.param.derivatives
         for _ in range(max_iter):
-            d = self.param.derivatives(lam)
+            d = derivatives(lam)
             r = sub(y, d[0])
             fpp = dot(d[1], d[1]) - dot(r, d[2])
             if fpp <= 0.0:
@@ -139,6 +150,10 @@ class ClosedCurve:
             if abs(step) < 1e-12:
                 break
             lam -= step
+            if abs(step) < 1e-7:  # quadratic convergence: the next step would be below 1e-13
+                d = derivatives(lam)
+                r = sub(y, d[0])
+                break
         else:
             return None
         dist = math.sqrt(dot(r, r))
@@ -184,14 +199,14 @@ class ClosedCurve:
         a = self._axis
         at, at1, at2 = dot(a, t), dot(a, t1), dot(a, t2)
         u = axpy(-at, t, a)
-        u1 = lincomb(((-at1, t), (-at, t1)))
-        u2 = lincomb(((-at2, t), (-2.0 * at1, t1), (-at, t2)))
+        u1 = comb2(-at1, t, -at, t1)
+        u2 = comb3(-at2, t, -2.0 * at1, t1, -at, t2)
         rho = math.sqrt(dot(u, u))
         n = scale(1.0 / rho, u)
         rho1 = dot(n, u1)
         n1 = scale(1.0 / rho, axpy(-rho1, n, u1))
         rho2 = dot(n1, u1) + dot(n, u2)
-        n2 = scale(1.0 / rho, lincomb(((1.0, u2), (-rho2, n), (-2.0 * rho1, n1))))
+        n2 = scale(1.0 / rho, comb3(1.0, u2, -rho2, n, -2.0 * rho1, n1))
         m = cross(t, n)
         m1 = [x + y for x, y in zip(cross(t1, n), cross(t, n1))]
         m2 = [x + 2.0 * y + z for x, y, z in zip(cross(t2, n), cross(t1, n1), cross(t, n2))]

@@ -24,33 +24,27 @@ from .sync_control import tangential_commands
 from .unicycle import UnicycleInput, unicycle_step
 from .unicycle_control import MODE_STARTUP, UnicycleController
 
+# Columns of RunLog.data: name -> (first column, width).
+_LAYOUT = {}
+for _name, _width in (
+    ("t", 1), ("x", 4), ("u", 2), ("eta_a", 2), ("xi_a", 2), ("dist_a", 1), ("mode_a", 1),
+    ("q", 4), ("qdot", 4), ("tau", 4), ("eta_b", 2), ("xi_b", 4), ("zeta_b", 2), ("dist_b", 1), ("y_b", 3),
+    ("sync", 6), ("constraint", 1),
+):  # fmt: skip
+    _LAYOUT[_name] = (sum(w for _, w in _LAYOUT.values()), _width)
+_COLUMNS = sum(w for _, w in _LAYOUT.values())
+
 
 @dataclass
 class RunLog:
-    """Per-step records of a run (index k <-> time k dt); SI units.
+    """Per-step records of a run (row k <-> time k dt) in one float matrix; SI units. Views by name:
 
-    unicycle: x (n, 4), u (n, 2), eta (n, 2), xi (n, 2), distance (n,), mode (n,);
-    manipulator: q, qdot, tau (n, 4), eta (n, 2), xi (n, 4), zeta (n, 2), distance (n,), y (n, 3);
-    sync: g, e1, e2, e_v, v_ref, grad_norm (n,), constraint (n,) index into `constraint_names`.
+    t; unicycle: x (n, 4), u (n, 2), eta_a (n, 2), xi_a (n, 2) = (l, x4 sin theta), dist_a, mode_a;
+    manipulator: q, qdot, tau (n, 4), eta_b (n, 2), xi_b (n, 4), zeta_b (n, 2), dist_b, y_b (n, 3);
+    sync (n, 6) = SYNC_FIELDS; constraint: index into `constraint_names`.
     """
 
-    t: np.ndarray
-    x: np.ndarray
-    u: np.ndarray
-    eta_a: np.ndarray
-    xi_a: np.ndarray
-    dist_a: np.ndarray
-    mode_a: np.ndarray
-    q: np.ndarray
-    qdot: np.ndarray
-    tau: np.ndarray
-    eta_b: np.ndarray
-    xi_b: np.ndarray
-    zeta_b: np.ndarray
-    dist_b: np.ndarray
-    y_b: np.ndarray
-    sync: np.ndarray
-    constraint: np.ndarray
+    data: np.ndarray
     constraint_names: list[str]
     constraint_kinds: list[str]
     joint_names: list[str]
@@ -59,33 +53,14 @@ class RunLog:
 
     SYNC_FIELDS = ("g", "e1", "e2", "e_v", "v_ref", "grad_norm")
 
-    @classmethod
-    def allocate(cls, n: int, names: list[str], kinds: list[str], joints: list[str], la: float, lb: float) -> RunLog:
-        z = np.zeros
-        return cls(
-            z(n),
-            z((n, 4)),
-            z((n, 2)),
-            z((n, 2)),
-            z((n, 2)),
-            z(n),
-            z(n, dtype=np.uint8),
-            z((n, 4)),
-            z((n, 4)),
-            z((n, 4)),
-            z((n, 2)),
-            z((n, 4)),
-            z((n, 2)),
-            z(n),
-            z((n, 3)),
-            z((n, 6)),
-            z(n, dtype=np.uint8),
-            names,
-            kinds,
-            joints,
-            la,
-            lb,
-        )
+    def __getattr__(self, name: str) -> np.ndarray:
+        if name not in _LAYOUT:
+            raise AttributeError(name)
+        col, width = _LAYOUT[name]
+        view = self.__dict__["data"][:, col : col + width]
+        if name in ("mode_a", "constraint"):
+            return view[:, 0].astype(np.uint8)
+        return view[:, 0] if width == 1 else view
 
 
 class EmbeddedRun:
@@ -117,16 +92,18 @@ class EmbeddedRun:
         sc = self.sc
         dt, sub = sc.dt, sc.plant_substeps
         n = int(round(sc.duration * sc.control_rate)) + 1
-        log = RunLog.allocate(
-            n,
+        log = RunLog(
+            np.zeros((n, _COLUMNS)),
             self.names,
             [self.built[k].kind for k in self.names],
             self.joint_names,
             self.curve_a.length,
             self.curve_b.length,
         )
+        rows = log.data
         x, plant, uc, ac = self.x, self.arm_plant, self.uc, self.ac
         tick = max(1, n // 200)
+        index = {name: i for i, name in enumerate(self.names)}
         for k in range(n):
             t = k * dt
             name = active_constraint(sc.schedule, t)
@@ -134,35 +111,19 @@ class EmbeddedRun:
             q, v = plant.q, plant.v
             pb = ac.observe(q, v)
             so = tangential_commands(
-                self.built[name],
-                (pa.eta1, pa.eta2),
-                (pb.eta1, pb.eta2),
-                t,
-                sc.profile,
-                sc.sync_gains,
+                self.built[name], (pa.eta1, pa.eta2), (pb.eta1, pb.eta2), t, sc.profile, sc.sync_gains,
                 uc.mode == MODE_STARTUP,
-            )
+            )  # fmt: skip
             ua = uc.command(pa, so.va)
             tau = ac.command(pb, q, v, so.vb)
-            if not (math.isfinite(ua.u1) and math.isfinite(ua.u2) and np.all(np.isfinite(tau))):
-                raise FloatingPointError(f"non-finite command at t = {t:.4f} s: u_a = {ua}, tau = {tau}")
-            log.t[k] = t
-            log.x[k] = x
-            log.u[k] = ua
-            log.eta_a[k] = (pa.eta1, pa.eta2)
-            log.xi_a[k] = (pa.l, pa.xi2)
-            log.dist_a[k] = pa.distance
-            log.mode_a[k] = uc.mode
-            log.q[k] = q
-            log.qdot[k] = v
-            log.tau[k] = tau
-            log.eta_b[k] = (pb.eta1, pb.eta2)
-            log.xi_b[k] = pb.xi
-            log.zeta_b[k] = pb.zeta
-            log.dist_b[k] = pb.distance
-            log.y_b[k] = pb.y
-            log.sync[k] = (so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm)
-            log.constraint[k] = self.names.index(name)
+            taus = tau.tolist()
+            if not all(map(math.isfinite, (*ua, *taus))):
+                raise FloatingPointError(f"non-finite command at t = {t:.4f} s: u_a = {ua}, tau = {taus}")
+            rows[k] = (
+                t, *x, *ua, pa.eta1, pa.eta2, pa.l, pa.xi2, pa.distance, uc.mode,
+                *q.tolist(), *v.tolist(), *taus, pb.eta1, pb.eta2, *pb.xi, *pb.zeta, pb.distance, *pb.y,
+                so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm, index[name],
+            )  # fmt: skip
             if k + 1 < n:
                 x = unicycle_step(x, UnicycleInput(ua.u1, ua.u2), dt, sub)
                 plant.step(tau, dt, sub)

@@ -17,7 +17,7 @@ gives the full matrices (tests check both against finite differences).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -26,8 +26,7 @@ from .errors import ProjectionError
 from .vec import axpy, dot, scale
 
 
-@dataclass(frozen=True)
-class PathOutput:
+class PathOutput(NamedTuple):
     """varpi(y), s(y), their gradients, and their second derivatives along a velocity ydot.
 
     proj: the projection (proj.s = varpi(y) [m]); s: p-1 values [m]; grad_pi: p; ds: p-1 rows of p;

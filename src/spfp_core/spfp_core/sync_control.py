@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from .constraints import Constraint
 from .errors import ControlError
@@ -37,8 +38,7 @@ class SyncGains:
     kvel: tuple[float, float] = (-5.0, -5.0)
 
 
-@dataclass(frozen=True)
-class SyncOutput:
+class SyncOutput(NamedTuple):
     """Tangential commands (v_a, v_b) [m/s^2] and the status: G, e = (e1, e2), e_v (24) [m/s],
     v(t) [m/s], |dG|."""
 

@@ -21,9 +21,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from .bump import bump, sinc
-from .curve import ClosedCurve
+from .curve import ClosedCurve, WarmStart
 from .unicycle import UnicycleInput, UnicycleState
 
 MODE_STARTUP = 0
@@ -56,8 +57,7 @@ class UnicycleGains:
     handover_heading: float = 0.01
 
 
-@dataclass(frozen=True)
-class UnicyclePath:
+class UnicyclePath(NamedTuple):
     """The unicycle in path coordinates (8) and normal form (6).
 
     eta1 [m], eta2 [m/s], l [m], theta [rad], xi = (l, x4 sin theta); kappa [1/m], dkappa [1/m^2] at eta1;
@@ -137,12 +137,12 @@ class UnicycleController:
         self.curve = curve
         self.gains = gains
         self.mode = MODE_STARTUP
-        self.warm_lam: float | None = None
+        self.warm = WarmStart()
 
     def observe(self, x: UnicycleState) -> UnicyclePath:
         """Path coordinates of the current state (updates the projection warm start)."""
-        p = unicycle_path_state(self.curve, x, self.warm_lam)
-        self.warm_lam = p.lam
+        p = unicycle_path_state(self.curve, x, self.warm.guess())
+        self.warm.update(p.lam)
         return p
 
     def command(self, p: UnicyclePath, v_par: float) -> UnicycleInput:

@@ -1,44 +1,58 @@
-"""Arithmetic on short vectors held as lists of floats.
+"""Arithmetic on short vectors (2-D and 3-D) held as lists of floats.
 
 The controllers run every millisecond on 2- and 3-vectors, where numpy's per-call overhead (about 1 us,
-15 us for np.cross) is many times the arithmetic itself. These helpers keep that glue cheap.
+15 us for np.cross) is many times the arithmetic itself. These helpers keep that glue cheap; each is
+written out for 3 and for 2 components.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from operator import mul
 
 Vec = list[float]
 
 
 def dot(a: Sequence[float], b: Sequence[float]) -> float:
-    """<a, b> (correctly rounded sum)."""
-    return math.fsum(map(mul, a, b))
+    """<a, b>."""
+    if len(a) == 3:
+        return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    return a[0] * b[0] + a[1] * b[1]
 
 
 def axpy(s: float, x: Sequence[float], y: Sequence[float]) -> Vec:
     """s * x + y."""
-    return [s * u + v for u, v in zip(x, y)]
+    if len(x) == 3:
+        return [s * x[0] + y[0], s * x[1] + y[1], s * x[2] + y[2]]
+    return [s * x[0] + y[0], s * x[1] + y[1]]
 
 
 def scale(s: float, x: Sequence[float]) -> Vec:
     """s * x."""
-    return [s * u for u in x]
+    if len(x) == 3:
+        return [s * x[0], s * x[1], s * x[2]]
+    return [s * x[0], s * x[1]]
 
 
 def sub(x: Sequence[float], y: Sequence[float]) -> Vec:
     """x - y."""
-    return [u - v for u, v in zip(x, y)]
+    if len(x) == 3:
+        return [x[0] - y[0], x[1] - y[1], x[2] - y[2]]
+    return [x[0] - y[0], x[1] - y[1]]
 
 
-def lincomb(terms: Sequence[tuple[float, Sequence[float]]]) -> Vec:
-    """sum of s_k * x_k over (s_k, x_k) pairs."""
-    out = [0.0] * len(terms[0][1])
-    for s, x in terms:
-        out = [o + s * u for o, u in zip(out, x)]
-    return out
+def comb2(s: float, x: Sequence[float], r: float, y: Sequence[float]) -> Vec:
+    """s * x + r * y."""
+    if len(x) == 3:
+        return [s * x[0] + r * y[0], s * x[1] + r * y[1], s * x[2] + r * y[2]]
+    return [s * x[0] + r * y[0], s * x[1] + r * y[1]]
+
+
+def comb3(s: float, x: Sequence[float], r: float, y: Sequence[float], p: float, z: Sequence[float]) -> Vec:
+    """s * x + r * y + p * z."""
+    if len(x) == 3:
+        return [s * x[0] + r * y[0] + p * z[0], s * x[1] + r * y[1] + p * z[1], s * x[2] + r * y[2] + p * z[2]]
+    return [s * x[0] + r * y[0] + p * z[0], s * x[1] + r * y[1] + p * z[1]]
 
 
 def cross(a: Sequence[float], b: Sequence[float]) -> Vec:
