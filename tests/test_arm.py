@@ -15,7 +15,7 @@ Q0 = np.array([1.3, -0.9, 1.4, -0.5])
 
 def test_armature_is_the_reflected_rotor_inertia_and_damping_comes_from_the_urdf(arm):
     assert arm.joint_names == ["base_yaw", "shoulder_pitch", "elbow_pitch", "wrist_pitch"]
-    assert np.allclose(arm.model.armature, [160**2 * 2e-5, 160**2 * 2e-5, 120**2 * 1.5e-5, 100**2 * 1e-5])
+    assert np.allclose(arm.model.armature, [160**2 * 2e-5, 160**2 * 4.5e-5, 160**2 * 2e-5, 100**2 * 1e-5])
     assert np.allclose(arm.damping, [0.8, 0.8, 0.5, 0.2])
     data = arm.model.createData()
     m = pin.crba(arm.model, data, Q0)

@@ -12,6 +12,7 @@ import pytest
 
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.metrics import LIMITS, Trace, compute_metrics
+from spfp_core.plants import ArmPlant
 from spfp_core.scenario import Uncertainty, load_scenario
 from spfp_core.unicycle_control import MODE_STARTUP
 
@@ -36,14 +37,24 @@ def _trace(log) -> Trace:
 
 
 def _run(args):
-    """One full paper run in a worker process; returns its metrics (distances from the controllers)."""
-    path, nominal, seed, rate = args
+    """One full paper run in a worker process; returns its metrics (distances from the controllers).
+
+    corner = (mass sign, armature-and-damping sign) puts every parameter at the edge of the paper's
+    box (+-0.5 % masses, +-1 % armature and damping) instead of drawing it."""
+    path, nominal, seed, rate, corner = args
     sc = load_scenario(path)
     sc = sc.with_options(uncertainty=Uncertainty() if nominal else Uncertainty(0.01, 0.01, 0.005, seed))
     if rate:
         sc = sc.with_options(control_rate=rate, record_rate=rate)
-    log = EmbeddedRun(sc).run()
-    return compute_metrics(_trace(log), sc, log.dist_a, log.dist_b)
+    run = EmbeddedRun(sc)
+    if corner is not None:
+        ms, ads = corner
+        arm = run.ac.arm.perturbed(np.full(4, 1 + 0.01 * ads), np.full(4, 1 + 0.01 * ads), np.full(4, 1 + 0.005 * ms))
+        run.arm_plant = ArmPlant(arm, run.arm_plant.q, run.arm_plant.v)
+    log = run.run()
+    m = compute_metrics(_trace(log), sc, log.dist_a, log.dist_b)
+    m["corner"] = corner
+    return m
 
 
 def test_short_run_starts_at_rest_off_both_paths_and_gets_onto_them(paper):
@@ -61,10 +72,12 @@ def paper_runs():
     from conftest import paper_scenario_path
 
     p = str(paper_scenario_path())
-    jobs = [(p, True, 0, None), (p, True, 0, 500.0)] + [(p, False, s, None) for s in (1, 2, 3, 4, 5)]
+    jobs = [(p, True, 0, None, None), (p, True, 0, 500.0, None)]
+    jobs += [(p, False, s, None, None) for s in (1, 2, 3, 4, 5)]
+    jobs += [(p, False, 0, None, c) for c in ((1, -1), (-1, 1))]
     with ProcessPoolExecutor(max_workers=2) as ex:
         res = list(ex.map(_run, jobs))
-    return {"nominal": res[0], "nominal_500hz": res[1], "seeds": res[2:]}
+    return {"nominal": res[0], "nominal_500hz": res[1], "seeds": res[2:7], "corners": res[7:]}
 
 
 def test_nominal_plant_meets_the_issue_figures(paper_runs):
@@ -95,3 +108,11 @@ def test_uncertain_plant_meets_the_issue_figures_for_five_seeds(paper_runs):
         assert not failed, (m["seed"], failed)
         assert m["plant"] == "uncertain"
     assert len({m["g_max"]["[15, 25)"] for m in paper_runs["seeds"]}) == 5  # five different draws
+
+
+def test_uncertain_plant_meets_the_figures_at_the_worst_corners_of_the_uncertainty_box(paper_runs):
+    """All masses +0.5 % (resp. -0.5 %), armature and damping -1 % (resp. +1 %): the gravity error is
+    largest there (a scan of sign patterns found these the worst), so every draw in the box passes."""
+    for m in paper_runs["corners"]:
+        failed = [c for c in m["checks"] if not c["pass"]]
+        assert not failed, (m["corner"], failed)

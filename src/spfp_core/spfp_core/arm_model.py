@@ -85,14 +85,24 @@ class ArmModel:
     def with_uncertainty(self, rng: np.random.Generator, armature: float, damping: float, mass: float) -> ArmModel:
         """A copy with each armature and damping scaled by 1 + U(-armature, armature) (resp. damping) and
         each link's mass (with its rotational inertia, a uniform density change) by 1 + U(-mass, mass)."""
+        return self.perturbed(
+            1.0 + rng.uniform(-armature, armature, 4),
+            1.0 + rng.uniform(-damping, damping, 4),
+            1.0 + rng.uniform(-mass, mass, 4),
+        )
+
+    def perturbed(self, armature: np.ndarray, damping: np.ndarray, mass: np.ndarray) -> ArmModel:
+        """A copy with per-joint armature and damping factors and per-link mass factors (4 each)."""
         model = self.model.copy()
-        model.armature = self.model.armature * (1.0 + rng.uniform(-armature, armature, 4))
-        dmp = self.damping * (1.0 + rng.uniform(-damping, damping, 4))
+        model.armature = self.model.armature * np.asarray(armature)
         for i in range(1, model.njoints):
             inertia = model.inertias[i]
-            k = 1.0 + rng.uniform(-mass, mass)
+            k = float(mass[i - 1])
             model.inertias[i] = pin.Inertia(inertia.mass * k, inertia.lever.copy(), inertia.inertia * k)
-        return ArmModel(model, dmp, list(self.joint_names), self.effort_limit.copy(), self.frame_id, self.urdf_text)
+        return ArmModel(
+            model, self.damping * np.asarray(damping), list(self.joint_names), self.effort_limit.copy(),
+            self.frame_id, self.urdf_text,
+        )  # fmt: skip
 
 
 class ArmKinematics:

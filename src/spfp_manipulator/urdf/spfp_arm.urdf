@@ -43,8 +43,8 @@
   <link name="upper_arm">
     <inertial>
       <origin xyz="0.2 0 0" rpy="0 0 0"/>
-      <mass value="1.5"/>
-      <inertia ixx="0.0010" ixy="0" ixz="0" iyy="0.0205" iyz="0" izz="0.0205"/>
+      <mass value="1.0"/>
+      <inertia ixx="0.0007" ixy="0" ixz="0" iyy="0.0137" iyz="0" izz="0.0137"/>
     </inertial>
     <visual>
       <origin xyz="0.2 0 0" rpy="0 1.5708 0"/>
@@ -63,8 +63,8 @@
   <link name="forearm">
     <inertial>
       <origin xyz="0.175 0 0" rpy="0 0 0"/>
-      <mass value="1.0"/>
-      <inertia ixx="0.0005" ixy="0" ixz="0" iyy="0.0105" iyz="0" izz="0.0105"/>
+      <mass value="0.6"/>
+      <inertia ixx="0.0003" ixy="0" ixz="0" iyy="0.0063" iyz="0" izz="0.0063"/>
     </inertial>
     <visual>
       <origin xyz="0.175 0 0" rpy="0 1.5708 0"/>
@@ -91,8 +91,8 @@
   <link name="hand">
     <inertial>
       <origin xyz="0.05 0 0" rpy="0 0 0"/>
-      <mass value="0.3"/>
-      <inertia ixx="0.0001" ixy="0" ixz="0" iyy="0.0003" iyz="0" izz="0.0003"/>
+      <mass value="0.25"/>
+      <inertia ixx="0.0001" ixy="0" ixz="0" iyy="0.00025" iyz="0" izz="0.00025"/>
     </inertial>
     <visual>
       <origin xyz="0.05 0 0" rpy="0 0 0"/>
@@ -114,15 +114,15 @@
     <joint name="shoulder_pitch"><hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface></joint>
     <actuator name="shoulder_pitch_motor">
       <mechanicalReduction>160</mechanicalReduction>
-      <rotorInertia>2.0e-5</rotorInertia>
+      <rotorInertia>4.5e-5</rotorInertia>
     </actuator>
   </transmission>
   <transmission name="elbow_pitch_transmission">
     <type>transmission_interface/SimpleTransmission</type>
     <joint name="elbow_pitch"><hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface></joint>
     <actuator name="elbow_pitch_motor">
-      <mechanicalReduction>120</mechanicalReduction>
-      <rotorInertia>1.5e-5</rotorInertia>
+      <mechanicalReduction>160</mechanicalReduction>
+      <rotorInertia>2.0e-5</rotorInertia>
     </actuator>
   </transmission>
   <transmission name="wrist_pitch_transmission">

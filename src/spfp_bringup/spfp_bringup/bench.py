@@ -1,0 +1,90 @@
+"""`./spfp bench`: how fast the embedded paper scenario runs, and each controller's time per step.
+
+Timings are wall-clock on this machine, whose speed varies from run to run (a shared host): the scenario
+is run several times and the median is reported with the spread."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from spfp_core.embedded import EmbeddedRun
+from spfp_core.scenario import Scenario, active_constraint, load_scenario
+from spfp_core.sync_control import tangential_commands
+from spfp_core.unicycle import unicycle_step
+from spfp_core.unicycle_control import MODE_STARTUP
+
+
+def controller_step_times(sc: Scenario, seconds: float = 10.0) -> dict[str, np.ndarray]:
+    """Per-step wall time [s] of each controller (observe + tangential law + command) over a run."""
+    run = EmbeddedRun(sc.with_options(duration=seconds))
+    x, plant, uc, ac = run.x, run.arm_plant, run.uc, run.ac
+    n = int(round(seconds * sc.control_rate))
+    ta, tb = np.empty(n), np.empty(n)
+    pc = time.perf_counter
+    for k in range(n):
+        t = k * sc.dt
+        c = run.built[active_constraint(sc.schedule, t)]
+        t0 = pc()
+        pa = uc.observe(x)
+        t1 = pc()
+        pb = ac.observe(plant.q, plant.v)
+        t2 = pc()
+        so = tangential_commands(
+            c, (pa.eta1, pa.eta2), (pb.eta1, pb.eta2), t, sc.profile, sc.sync_gains, uc.mode == MODE_STARTUP
+        )
+        t3 = pc()
+        ua = uc.command(pa, so.va)
+        t4 = pc()
+        tau = ac.command(pb, plant.q, plant.v, so.vb)
+        t5 = pc()
+        ta[k] = (t1 - t0) + (t4 - t3) + (t3 - t2)  # each controller evaluates the tangential law itself
+        tb[k] = (t2 - t1) + (t5 - t4) + (t3 - t2)
+        x = unicycle_step(x, ua, sc.dt, sc.plant_substeps)
+        plant.step(tau, sc.dt, sc.plant_substeps)
+    return {"unicycle": ta, "manipulator": tb}
+
+
+def run_bench(args: argparse.Namespace) -> int:
+    from .cli import default_scenario
+
+    sc = load_scenario(default_scenario()).with_options(duration=args.duration)
+    factors = []
+    for _ in range(args.runs):
+        run = EmbeddedRun(sc)
+        t0 = time.perf_counter()
+        run.run()
+        factors.append(sc.duration / (time.perf_counter() - t0))
+    steps = controller_step_times(sc)
+    res = {
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "processor": platform.processor()},
+        "scenario": sc.source,
+        "simulated_seconds": sc.duration,
+        "control_rate_hz": sc.control_rate,
+        "real_time_factor": {
+            "median": statistics.median(factors),
+            "min": min(factors),
+            "max": max(factors),
+            "runs": factors,
+        },
+        "step_time_us": {
+            name: {"median": float(np.median(v) * 1e6), "p99": float(np.percentile(v, 99) * 1e6)}
+            for name, v in steps.items()
+        },
+    }
+    print(f"embedded paper scenario, {sc.duration:g} s at {sc.control_rate:g} Hz, {args.runs} runs:")
+    rt = res["real_time_factor"]
+    print(f"  real-time factor: median {rt['median']:.1f}x (min {rt['min']:.1f}x, max {rt['max']:.1f}x)")
+    for name, st in res["step_time_us"].items():
+        print(f"  {name:12s} controller step: median {st['median']:.1f} us, p99 {st['p99']:.1f} us")
+    if args.json:
+        Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
+        print(f"wrote {args.json}")
+    return 0
