@@ -10,13 +10,11 @@ import pytest
 from spfp_core.arm_model import ArmModel
 from spfp_core.curve import ClosedCurve
 from spfp_core.parametric import Ellipse, Limacon
-from spfp_core.scenario import Scenario, default_urdf, load_scenario
+from spfp_core.scenario import Scenario, default_scenario_path, default_urdf, load_scenario
 
 
 def paper_scenario_path() -> Path:
-    from ament_index_python.packages import get_package_share_directory
-
-    return Path(get_package_share_directory("spfp_bringup")) / "scenarios" / "paper.yaml"
+    return default_scenario_path()
 
 
 @pytest.fixture(scope="session")

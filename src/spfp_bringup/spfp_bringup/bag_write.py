@@ -32,6 +32,7 @@ def write_bag(
     SyncStatus, UCmd = T["spfp_msgs/msg/SyncStatus"], T["spfp_msgs/msg/UnicycleCommand"]
     zero3 = np.zeros(0)
     names = list(log.joint_names)
+    profile = np.array(log.profile)
     n = len(log.t)
     count = 0
     with Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as w:
@@ -59,6 +60,16 @@ def write_bag(
             js = JointState(header=arm_header, name=names, position=log.q[k], velocity=log.qdot[k], effort=log.tau[k])
             cmd_b = JointState(header=arm_header, name=names, position=zero3, velocity=zero3, effort=log.tau[k])
             ea, eb = log.eta_a[k], log.eta_b[k]
+            ci = int(log.constraint[k])
+            cfg = {
+                "constraint": log.constraint_names[ci],
+                "constraint_kind": log.constraint_kinds[ci],
+                "constraint_params": np.array(log.constraint_params[ci]),
+                "profile": profile,
+                "config_version": ci,
+                "config_origin": 0,
+                "config_effective_ns": 0,
+            }
             ps_a = PathState(
                 header=Header(stamp=stamp, frame_id=ODOM_FRAME),
                 eta1=float(ea[0]),
@@ -67,6 +78,7 @@ def write_bag(
                 xi=log.xi_a[k],
                 distance=float(log.dist_a[k]),
                 mode=int(log.mode_a[k]),
+                **cfg,
             )
             ps_b = PathState(
                 header=arm_header,
@@ -76,9 +88,9 @@ def write_bag(
                 xi=log.xi_b[k],
                 distance=float(log.dist_b[k]),
                 mode=1,
+                **cfg,
             )
             g, e1, e2, e_v, v_ref, gn = (float(v) for v in log.sync[k])
-            ci = int(log.constraint[k])
             status = SyncStatus(
                 header=Header(stamp=stamp, frame_id=""),
                 constraint=log.constraint_names[ci],

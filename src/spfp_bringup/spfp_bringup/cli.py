@@ -9,13 +9,11 @@ import time
 from pathlib import Path
 
 from spfp_core.errors import SpfpError
-from spfp_core.scenario import Uncertainty, load_scenario
+from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
 
 
 def default_scenario() -> Path:
-    from ament_index_python.packages import get_package_share_directory
-
-    return Path(get_package_share_directory("spfp_bringup")) / "scenarios" / "paper.yaml"
+    return default_scenario_path()
 
 
 class UsageError(Exception):
@@ -111,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser("demo", help="run the paper scenario; writes a bag, metrics.json and figures")
     d.add_argument("--out", help="output folder (new; default runs/demo-<time>)")
-    d.add_argument("--scenario", help="scenario YAML (default: the paper's, share/spfp_bringup/scenarios/paper.yaml)")
+    d.add_argument("--scenario", help="scenario YAML (default: the paper's, share/spfp_core/scenarios/paper.yaml)")
     g = d.add_mutually_exclusive_group()
     g.add_argument("--nominal", action="store_true", help="plant = the controllers' model (no uncertainty)")
     g.add_argument("--seed", type=int, help="seed of the uncertainty draw")

@@ -47,6 +47,8 @@ class RunLog:
     data: np.ndarray
     constraint_names: list[str]
     constraint_kinds: list[str]
+    constraint_params: list[tuple[float, ...]]
+    profile: tuple[float, float, float]
     joint_names: list[str]
     length_a: float
     length_b: float
@@ -96,6 +98,8 @@ class EmbeddedRun:
             np.zeros((n, _COLUMNS)),
             self.names,
             [self.built[k].kind for k in self.names],
+            [sc.constraints[k].flat_params() for k in self.names],
+            (sc.profile.mean, sc.profile.amplitude, sc.profile.period),
             self.joint_names,
             self.curve_a.length,
             self.curve_b.length,

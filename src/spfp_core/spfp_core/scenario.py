@@ -144,6 +144,15 @@ class ConstraintSpec:
     kind: str
     params: dict[str, Any]
 
+    def flat_params(self) -> tuple[float, ...]:
+        """Coefficients in the order of sync_config.SyncConfig.params."""
+        p = self.params
+        if self.kind == "circle":
+            return (p["center"][0], p["center"][1], p["radius"])
+        if self.kind == "velocity":
+            return tuple(p["weights"])
+        return (p["c1"], p["c2"])
+
     def build(self, la: float, lb: float) -> Constraint:
         p = self.params
         where = f"constraints.{self.name}"
@@ -226,6 +235,13 @@ class Scenario:
 
     def with_options(self, **kw: Any) -> Scenario:
         return replace(self, **kw)
+
+
+def default_scenario_path() -> Path:
+    """The paper's scenario as installed: share/spfp_core/scenarios/paper.yaml."""
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("spfp_core")) / "scenarios" / "paper.yaml"
 
 
 def default_urdf() -> Path:

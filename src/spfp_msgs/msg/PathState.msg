@@ -18,3 +18,13 @@ uint8 MODE_STARTUP = 0      # start-up law (robot not yet on its normal form)
 uint8 MODE_NORMAL_FORM = 1  # feedback linearization to (6) / (7)
 uint8 MODE_SINGULAR = 2     # unicycle inside M_delta: feedback (9) with law (13)
 uint8 mode
+
+# The sender's latest synchronization configuration (spfp_core.sync_config): both controllers switch
+# to the newest config whose effective time has come, at the same step.
+string constraint           # name, e.g. "line", "circle"
+string constraint_kind      # "line" (17), "periodic" (16), "circle" (18), "velocity" (27)
+float64[] constraint_params # line/periodic: (c1, c2); circle: (c1 [m], c2 [m], r [m]); velocity: (g_a, g_b)
+float64[3] profile          # velocity profile v(t): (mean [m/s], amplitude [m/s], period [s])
+uint32 config_version
+uint8 config_origin         # 0 unicycle controller, 1 manipulator controller
+int64 config_effective_ns   # simulated time from which the config applies [ns]

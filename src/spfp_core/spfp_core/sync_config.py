@@ -1,0 +1,89 @@
+"""Agreeing on the active synchronization constraint between two controllers (our design; the paper
+assumes F is "known to all", Assumption 2).
+
+A `SyncConfig` is everything both controllers must share to evaluate the same tangential law: the active
+constraint (name, kind, coefficients) and the velocity profile, with a version number and the time from
+which it applies. Each controller sends its latest config with every path state. At a control step, each
+controller looks at the two configs of that step (its own and its peer's): the newest one whose effective
+time has come, if newer than the active one, becomes active. Both controllers see the same two messages
+in lockstep, so they switch at the same step. A change made on either node gets version
+max(own, peer) + 1; ties between simultaneous changes on both nodes go to the higher `origin`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from .constraints import Circle, Constraint, Line, Periodic, VelocityRatio
+from .errors import ConfigError
+from .sync_control import VelocityProfile
+
+KINDS = ("line", "periodic", "circle", "velocity")
+PARAM_COUNT = {"line": 2, "periodic": 2, "circle": 3, "velocity": 2}
+
+
+class SyncConfig(NamedTuple):
+    """The shared configuration. params: line/periodic (c1, c2); circle (c1, c2, r) [m];
+    velocity (g_a, g_b). profile: (mean [m/s], amplitude [m/s], period [s]). effective_ns: simulated time
+    [ns] from which it applies. origin: 0 unicycle controller, 1 manipulator controller."""
+
+    name: str
+    kind: str
+    params: tuple[float, ...]
+    profile: tuple[float, float, float]
+    version: int = 0
+    effective_ns: int = 0
+    origin: int = 0
+
+    def key(self) -> tuple[int, int]:
+        return self.version, self.origin
+
+
+def build_constraint(cfg: SyncConfig, la: float, lb: float) -> Constraint:
+    """The constraint object of a config; ConfigError (field "constraints.<name>...") if invalid."""
+    if cfg.kind not in KINDS:
+        raise ConfigError("constraint", f"unknown constraint type {cfg.kind!r} (known: {list(KINDS)})")
+    p = cfg.params
+    if len(p) != PARAM_COUNT[cfg.kind] or not all(math.isfinite(x) for x in p):
+        raise ConfigError(
+            f"constraints.{cfg.name}", f"{cfg.kind} needs {PARAM_COUNT[cfg.kind]} finite numbers, got {p}"
+        )
+    if cfg.kind == "line":
+        if p[0] == 0.0 and p[1] == 0.0:
+            raise ConfigError(f"constraints.{cfg.name}.c1", "c1 = c2 = 0 makes dG = 0 on G^-1(0)")
+        return Line(la, lb, p[0], p[1])
+    if cfg.kind == "periodic":
+        return Periodic(la, lb, p[0], p[1])
+    if cfg.kind == "circle":
+        try:
+            return Circle(la, lb, p[0], p[1], p[2])
+        except ConfigError as err:
+            raise ConfigError(f"constraints.{cfg.name}.{err.field}", err.message) from None
+    try:
+        return VelocityRatio(p[0], p[1])
+    except ConfigError as err:
+        raise ConfigError(f"constraints.{cfg.name}.{err.field}", err.message) from None
+
+
+def build_profile(cfg: SyncConfig) -> VelocityProfile:
+    mean, amp, period = cfg.profile
+    if not all(math.isfinite(x) for x in cfg.profile):
+        raise ConfigError("velocity_profile", f"must be finite, got {cfg.profile}")
+    if not period > 0.0:
+        raise ConfigError("velocity_profile.period", f"must be > 0, got {period}")
+    return VelocityProfile(mean, amp, period)
+
+
+def select_active(active: SyncConfig, own: SyncConfig, peer: SyncConfig | None, stamp_ns: int) -> SyncConfig:
+    """The config to use at the step stamped `stamp_ns`, from this step's two messages."""
+    best = active
+    for cand in (own, peer):
+        if cand is not None and cand.effective_ns <= stamp_ns and cand.key() > best.key():
+            best = cand
+    return best
+
+
+def newest(a: SyncConfig, b: SyncConfig | None) -> SyncConfig:
+    """The newer of two configs (by version, then origin)."""
+    return a if b is None or a.key() >= b.key() else b
