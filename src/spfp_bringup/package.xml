@@ -7,7 +7,11 @@
   <maintainer email="dev@spfp.invalid">spfp developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>spfp_core</exec_depend>
+  <exec_depend>spfp_ros</exec_depend>
+  <exec_depend>spfp_unicycle</exec_depend>
+  <exec_depend>spfp_sim</exec_depend>
   <exec_depend>spfp_manipulator</exec_depend>
   <exec_depend>spfp_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>

@@ -3,11 +3,16 @@
 <package format="3">
   <name>spfp_manipulator</name>
   <version>0.1.0</version>
-  <description>The 4-joint manipulator of spfp: its URDF (geared actuators) and, later, its controller node.</description>
+  <description>The 4-joint manipulator of spfp: its URDF (geared actuators) and its path following and synchronization controller node (/manipulator_controller).</description>
   <maintainer email="dev@spfp.invalid">spfp developers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>spfp_core</exec_depend>
+  <exec_depend>spfp_ros</exec_depend>
+  <exec_depend>spfp_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
 

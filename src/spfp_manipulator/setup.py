@@ -19,4 +19,5 @@ setup(
     maintainer_email="dev@spfp.invalid",
     description="The manipulator of spfp: URDF with geared actuators.",
     license="Apache-2.0",
+    entry_points={"console_scripts": ["controller = spfp_manipulator.controller_node:main"]},
 )

@@ -61,14 +61,44 @@ def _print_checks(metrics: dict) -> None:
     )
 
 
+def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None):  # noqa: ANN001, ANN202
+    from .launch import LaunchOptions
+    from .run_embedded import scenario_text
+
+    return LaunchOptions(
+        scenario_path=Path(args.scenario) if args.scenario else default_scenario(),
+        mode=getattr(args, "mode", "lockstep"),
+        duration=sc.duration,
+        control_rate=args.control_rate,
+        nominal=bool(getattr(args, "nominal", False)),
+        seed=getattr(args, "seed", None),
+        record=record,
+        scenario_text=scenario_text(sc, raw),
+        quiet=not getattr(args, "verbose", False),
+    )
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
-    from .run_embedded import run_embedded
+    from .run_embedded import analyse, run_embedded
 
     sc, raw = _load(args)
     out = _fresh_dir(Path(args.out) if args.out else Path("runs") / time.strftime("demo-%Y%m%d-%H%M%S"))
     kind = "nominal plant" if sc.uncertainty.nominal else f"uncertain plant, seed {sc.uncertainty.seed}"
-    print(f"spfp demo (embedded): {sc.source}, {sc.duration:g} s at {sc.control_rate:g} Hz, {kind}")
-    res = run_embedded(sc, raw, out, figures=not args.no_figures)
+    how = "embedded" if args.embedded else f"3 nodes over DDS, {args.mode}"
+    print(f"spfp demo ({how}): {sc.source}, {sc.duration:g} s at {sc.control_rate:g} Hz, {kind}")
+    if args.embedded:
+        res = run_embedded(sc, raw, out, figures=not args.no_figures)
+    else:
+        from .launch import run_launch
+
+        out.mkdir(parents=True)
+        t0 = time.perf_counter()
+        code = run_launch(_launch_options(args, sc, raw, out / "bag"), sc)
+        wall = time.perf_counter() - t0
+        if code != 0:
+            print("spfp demo: the distributed run failed", file=sys.stderr)
+            return 1
+        res = analyse(out / "bag", out, figures=not args.no_figures, sim_seconds=wall)
     m = res.metrics
     print(f"simulated {sc.duration:g} s in {res.sim_seconds:.2f} s ({m['sim_real_time_factor']:.1f}x real time)")
     _print_checks(m)
@@ -97,6 +127,36 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_launch(args: argparse.Namespace) -> int:
+    from .launch import run_launch
+
+    sc, raw = _load(args)
+    record = None
+    if args.record:
+        record = _fresh_dir(Path(args.record))
+    print(f"spfp launch: {args.mode}, {sc.duration:g} s at {sc.control_rate:g} Hz; Ctrl-C stops")
+    code = run_launch(_launch_options(args, sc, raw, record), sc)
+    if record is not None and code == 0:
+        print(f"recorded {record}")
+    return code
+
+
+def cmd_param(args: argparse.Namespace) -> int:
+    from .param_tool import set_parameter
+
+    code, message = set_parameter(args.node, args.name, args.value)
+    print(message)
+    return code
+
+
+def cmd_constraint(args: argparse.Namespace) -> int:
+    from .param_tool import set_parameter
+
+    code, message = set_parameter(args.node, "constraint", args.name)
+    print(message)
+    return code
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
@@ -115,7 +175,9 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--seed", type=int, help="seed of the uncertainty draw")
     d.add_argument("--duration", type=float, help="override the duration [s]")
     d.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
-    d.add_argument("--embedded", action="store_true", help="run in one process without DDS (the only mode for now)")
+    d.add_argument("--embedded", action="store_true", help="run in one process without DDS")
+    d.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="distributed mode")
+    d.add_argument("--verbose", action="store_true", help="nodes log at info level")
     d.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     d.add_argument("--strict", action="store_true", help="exit 1 if an acceptance check fails")
     d.set_defaults(func=cmd_demo)
@@ -125,6 +187,33 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--out", required=True, help="output folder (new)")
     pl.add_argument("--scenario", help="scenario YAML (default: the one stored in the bag)")
     pl.set_defaults(func=cmd_plot)
+
+    la = sub.add_parser("launch", help="start the three nodes (and a recorder); apply the schedule")
+    la.add_argument("--scenario", help="scenario YAML (default: the paper's)")
+    la.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    la.add_argument("--record", help="record the contract topics into this new bag folder")
+    la.add_argument("--duration", type=float, help="override the duration [s]")
+    la.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
+    g = la.add_mutually_exclusive_group()
+    g.add_argument("--nominal", action="store_true", help="plant = the controllers' model")
+    g.add_argument("--seed", type=int, help="seed of the uncertainty draw")
+    la.add_argument("--verbose", action="store_true", help="nodes log at info level")
+    la.set_defaults(func=cmd_launch)
+
+    pa = sub.add_parser("param", help="set a parameter like `ros2 param set` (exit 2 on a rejection)")
+    psub = pa.add_subparsers(dest="verb", required=True)
+    ps = psub.add_parser("set")
+    ps.add_argument("node")
+    ps.add_argument("name")
+    ps.add_argument("value")
+    ps.set_defaults(func=cmd_param)
+
+    co = sub.add_parser("constraint", help="switch the synchronization constraint of the running team")
+    csub = co.add_subparsers(dest="verb", required=True)
+    cs = csub.add_parser("set")
+    cs.add_argument("name")
+    cs.add_argument("--node", default="/manipulator_controller", help="either controller (both switch)")
+    cs.set_defaults(func=cmd_constraint)
 
     b = sub.add_parser("bench", help="benchmark: embedded speed and per-step controller times")
     b.add_argument("--duration", type=float, default=50.0, help="simulated seconds (default 50)")

@@ -21,7 +21,7 @@ from .curve import ClosedCurve
 from .plants import ArmPlant
 from .scenario import Scenario, active_constraint
 from .sync_control import tangential_commands
-from .unicycle import UnicycleInput, unicycle_step
+from .unicycle import UnicycleInput, UnicycleState, unicycle_step
 from .unicycle_control import MODE_STARTUP, UnicycleController
 
 # Columns of RunLog.data: name -> (first column, width).
@@ -65,6 +65,18 @@ class RunLog:
         return view[:, 0] if width == 1 else view
 
 
+def build_plants(sc: Scenario) -> tuple[UnicycleState, ArmPlant, ArmModel]:
+    """The plants of a scenario at their initial state: (unicycle state, arm plant, nominal arm model).
+    The arm plant's model carries the scenario's uncertainty; the nominal model is the controllers'."""
+    nominal = ArmModel.from_urdf(sc.urdf)
+    u = sc.uncertainty
+    plant_model = (
+        nominal if u.nominal else nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
+    )
+    q0 = inverse_kinematics(ArmKinematics(nominal), np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
+    return sc.unicycle_initial, ArmPlant(plant_model, q0, np.asarray(sc.arm_qdot_initial)), nominal
+
+
 class EmbeddedRun:
     """Builds plants and controllers from a scenario; `run` steps them to the end."""
 
@@ -72,16 +84,7 @@ class EmbeddedRun:
         self.sc = sc
         self.curve_a = ClosedCurve(sc.curve_a, "unicycle.curve")
         self.curve_b = ClosedCurve(sc.curve_b, "manipulator.curve")
-        nominal = ArmModel.from_urdf(sc.urdf)
-        u = sc.uncertainty
-        plant_model = (
-            nominal
-            if u.nominal
-            else nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
-        )
-        q0 = inverse_kinematics(ArmKinematics(nominal), np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
-        self.arm_plant = ArmPlant(plant_model, q0, np.asarray(sc.arm_qdot_initial))
-        self.x = sc.unicycle_initial
+        self.x, self.arm_plant, nominal = build_plants(sc)
         self.uc = UnicycleController(self.curve_a, sc.unicycle_gains)
         self.ac = ArmController(nominal, self.curve_b, sc.arm_gains)
         self.names = list(sc.constraints)

@@ -1,0 +1,142 @@
+"""`./spfp launch`: the three nodes as separate processes (plus the recorder), the scenario's schedule
+applied through the parameter service a user would call, a clean stop at the end or on Ctrl-C."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from spfp_core.scenario import Scenario
+
+NODES = {
+    "unicycle_controller": ("spfp_unicycle", "controller"),
+    "manipulator_controller": ("spfp_manipulator", "controller"),
+    "plant_sim": ("spfp_sim", "plant_sim"),
+}
+
+
+def executable(pkg: str, exe: str) -> str:
+    from ament_index_python.packages import get_package_prefix
+
+    return str(Path(get_package_prefix(pkg)) / "lib" / pkg / exe)
+
+
+@dataclass
+class LaunchOptions:
+    scenario_path: Path
+    mode: str = "lockstep"
+    duration: float | None = None
+    control_rate: float | None = None
+    nominal: bool = False
+    seed: int | None = None
+    record: Path | None = None
+    scenario_text: str | None = None
+    quiet: bool = True
+
+
+def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
+    p = {"scenario": str(opts.scenario_path), "mode": opts.mode, "use_sim_time": "true"}
+    if node != "plant_sim" and opts.mode == "realtime":
+        p["switch_delay"] = str(10.0 / sc.control_rate)
+    if node == "plant_sim":
+        p["duration"] = str(float(opts.duration or sc.duration))
+        if opts.control_rate:
+            p["control_rate"] = str(float(opts.control_rate))
+        p["nominal"] = "true" if opts.nominal else "false"
+        if opts.seed is not None:
+            p["seed"] = str(opts.seed)
+        p["wait_for_subscribers"] = "2" if opts.record else "1"
+    out = ["--ros-args"]
+    for k, v in p.items():
+        out += ["-p", f"{k}:={v}"]
+    return out + ["--log-level", "warn" if opts.quiet else "info"]
+
+
+class Launch:
+    """Start, supervise and stop the processes of one run."""
+
+    def __init__(self, opts: LaunchOptions, sc: Scenario) -> None:
+        self.opts, self.sc = opts, sc
+        self.procs: dict[str, subprocess.Popen] = {}
+
+    def start(self) -> None:
+        env = dict(os.environ)
+        if self.opts.record:
+            cmd = [sys.executable, "-m", "spfp_bringup.recorder", str(self.opts.record)]
+            if self.opts.scenario_text is not None:
+                tmp = self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml"
+                tmp.write_text(self.opts.scenario_text)
+                cmd.append(str(tmp))
+            self.procs["recorder"] = subprocess.Popen(cmd, env=env)
+        for node, (pkg, exe) in NODES.items():
+            if node == "plant_sim":
+                continue
+            self.procs[node] = subprocess.Popen([executable(pkg, exe), *_params(self.opts, self.sc, node)], env=env)
+        pkg, exe = NODES["plant_sim"]
+        self.procs["plant_sim"] = subprocess.Popen(
+            [executable(pkg, exe), *_params(self.opts, self.sc, "plant_sim")], env=env
+        )
+
+    def stop(self, timeout: float = 10.0) -> dict[str, int | None]:
+        for p in self.procs.values():
+            if p.poll() is None:
+                p.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + timeout
+        for p in self.procs.values():
+            try:
+                p.wait(timeout=max(0.1, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        if self.opts.record and self.opts.scenario_text is not None:
+            (self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml").unlink(missing_ok=True)
+        return {k: p.returncode for k, p in self.procs.items()}
+
+    def failed(self) -> str | None:
+        for name, p in self.procs.items():
+            if name != "plant_sim" and p.poll() is not None:
+                return f"{name} exited with code {p.returncode}"
+        return None
+
+
+def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) -> int:
+    """Run to the end (the plant exits after `duration`) or until Ctrl-C; returns the exit code."""
+    from .schedule import ScheduleApplier
+
+    launch = Launch(opts, sc)
+    applier = ScheduleApplier(sc.schedule)
+    code = 0
+    try:
+        launch.start()
+        start = time.monotonic()
+        while True:
+            applier.spin_once(0.05)
+            plant = launch.procs["plant_sim"]
+            if plant.poll() is not None:
+                if plant.returncode != 0:
+                    print(f"spfp launch: plant_sim exited with code {plant.returncode}", file=sys.stderr)
+                    code = 1
+                break
+            why = launch.failed()
+            if why:
+                print(f"spfp launch: {why}", file=sys.stderr)
+                code = 1
+                break
+            if timeout is not None and time.monotonic() - start > timeout:
+                print(f"spfp launch: no end after {timeout:.0f} s (wall)", file=sys.stderr)
+                code = 1
+                break
+    except KeyboardInterrupt:
+        print("spfp launch: interrupted, stopping the nodes", file=sys.stderr)
+    finally:
+        applier.close()
+        launch.stop()
+    if applier.errors:
+        print("spfp launch: schedule: " + "; ".join(applier.errors), file=sys.stderr)
+        code = 1
+    return code

@@ -1,0 +1,56 @@
+"""Apply a scenario's constraint schedule to running controllers through the standard parameter
+services (rcl_interfaces/srv/SetParametersAtomically), as `ros2 param set` would."""
+
+from __future__ import annotations
+
+import rclpy
+from rcl_interfaces.srv import SetParametersAtomically
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock
+from spfp_ros.topics import STREAM_QOS
+
+TARGET = "/manipulator_controller"
+LEAD_S = 1.0  # simulated seconds before the switch at which the request is sent
+
+
+class ScheduleApplier:
+    """Sends each scheduled switch (after t = 0) ahead of time with switch_time set, so that both
+    controllers switch exactly at the scheduled step."""
+
+    def __init__(self, schedule: tuple[tuple[float, str], ...]) -> None:
+        if not rclpy.ok():
+            rclpy.init()
+        self.node = Node("spfp_launch", parameter_overrides=[Parameter("use_sim_time", value=True)])
+        self.pending = [(t, name) for t, name in schedule if t > 0.0]
+        self.now = 0.0
+        self.errors: list[str] = []
+        self.client = self.node.create_client(SetParametersAtomically, f"{TARGET}/set_parameters_atomically")
+        self.node.create_subscription(Clock, "/clock", self._on_clock, STREAM_QOS)
+        self._future = None
+
+    def _on_clock(self, msg: Clock) -> None:
+        self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
+
+    def spin_once(self, timeout: float) -> None:
+        rclpy.spin_once(self.node, timeout_sec=timeout)
+        if self._future is not None and self._future.done():
+            res = self._future.result()
+            if res is None or not res.result.successful:
+                self.errors.append(f"switch refused: {res.result.reason if res else 'no answer'}")
+            self._future = None
+        if self.pending and self._future is None and self.now >= self.pending[0][0] - LEAD_S:
+            t, name = self.pending.pop(0)
+            if not self.client.service_is_ready():
+                self.pending.insert(0, (t, name))
+                return
+            req = SetParametersAtomically.Request()
+            req.parameters = [
+                Parameter("switch_time", value=float(t)).to_parameter_msg(),
+                Parameter("constraint", value=name).to_parameter_msg(),
+            ]
+            self._future = self.client.call_async(req)
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        rclpy.try_shutdown()

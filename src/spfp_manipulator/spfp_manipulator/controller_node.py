@@ -1,0 +1,91 @@
+"""/manipulator_controller: transverse feedback linearization (7) and synchronization (19)-(27) of the arm.
+
+Subscribes /manipulator/joint_states (its plant) and /unicycle/path_state (its peer); publishes
+/manipulator/path_state, /manipulator/cmd (sensor_msgs/JointState, efforts [N m]), /sync/status, and the
+URDF on /manipulator/robot_description (transient local). The control law is spfp_core.arm_control."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sensor_msgs.msg import JointState
+from spfp_ros.controller_node import SyncedControllerNode, run_node
+from spfp_ros.convert import MalformedMessageError, joints_to_arrays, stamp_ns
+from spfp_ros.topics import ARM_CMD, ARM_JOINTS, ARM_PATH, LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, UNICYCLE_PATH
+from std_msgs.msg import String
+
+from spfp_core.arm_control import ArmController, ArmPath
+from spfp_core.arm_model import ArmModel
+from spfp_core.curve import ClosedCurve
+from spfp_core.sync_control import SyncOutput
+from spfp_msgs.msg import PathState
+
+MODE_STARTUP = PathState.MODE_STARTUP
+
+
+class ManipulatorControllerNode(SyncedControllerNode):
+    ORIGIN = 1
+    OWN_PATH = ARM_PATH
+    PEER_PATH = UNICYCLE_PATH
+    PUBLISH_STATUS = True
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("manipulator_controller", **kwargs)
+        self.arm = ArmModel.from_urdf(self.sc.urdf)
+        self.ctrl = ArmController(self.arm, self.curve_b, self.sc.arm_gains)
+        self.names = self.arm.joint_names
+        self.cmd_pub = self.create_publisher(JointState, ARM_CMD, STREAM_QOS)
+        self.desc_pub = self.create_publisher(String, ROBOT_DESCRIPTION, LATCHED_QOS)
+        self.desc_pub.publish(String(data=self.arm.urdf_text))
+        self.create_subscription(JointState, ARM_JOINTS, self._on_joints, STREAM_QOS)
+
+    def path_lengths(self) -> tuple[float, float]:
+        self.curve_a = ClosedCurve(self.sc.curve_a, "unicycle.curve")
+        self.curve_b = ClosedCurve(self.sc.curve_b, "manipulator.curve")
+        return self.curve_a.length, self.curve_b.length
+
+    def _on_joints(self, msg: JointState) -> None:
+        try:
+            q, v = joints_to_arrays(msg, self.names)
+        except MalformedMessageError as err:
+            self.dropped += 1
+            self.get_logger().warning(f"dropped joint state ({self.dropped} so far): {err}", throttle_duration_sec=1.0)
+            return
+        self.handle_state(stamp_ns(msg.header.stamp), lambda: (self.ctrl.observe(q, v), q, v))
+
+    def own_eta(self, obs: tuple[ArmPath, Any, Any]) -> tuple[float, float]:
+        return obs[0].eta1, obs[0].eta2
+
+    def unicycle_starting(self, obs: Any, peer: PathState | None) -> bool:
+        return peer is not None and peer.mode == MODE_STARTUP
+
+    def pick(self, so: SyncOutput) -> float:
+        return so.vb
+
+    def path_message(self, obs: tuple[ArmPath, Any, Any], stamp: Any) -> PathState:
+        p = obs[0]
+        msg = PathState(eta1=p.eta1, eta2=p.eta2, path_length=self.curve_b.length, xi=list(p.xi))
+        msg.header.stamp = stamp
+        msg.header.frame_id = "manipulator/base_link"
+        msg.distance = p.distance
+        msg.mode = PathState.MODE_NORMAL_FORM
+        return msg
+
+    def make_command(self, obs: tuple[ArmPath, Any, Any], v_par: float, stamp: Any) -> JointState:
+        p, q, v = obs
+        tau = self.ctrl.command(p, q, v, v_par)
+        cmd = JointState(name=self.names, effort=tau.tolist())
+        cmd.header.stamp = stamp
+        cmd.header.frame_id = "manipulator/base_link"
+        return cmd
+
+    def publish_command(self, cmd: JointState) -> None:
+        self.cmd_pub.publish(cmd)
+
+
+def main() -> None:
+    run_node(ManipulatorControllerNode)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,289 @@
+"""The node shape both controllers share (Assumption 2 over DDS).
+
+Every control step: the plant's state for step k arrives -> the controller computes its path state and
+publishes it (with its latest synchronization config) -> with the peer's path state of the same step
+(lockstep) or the latest one it has (realtime), it evaluates the tangential law for the config both
+agree on (spfp_core.sync_config) -> it publishes its command stamped with step k. A repeated state for a
+step already handled (the plant republishes until it gets commands) is answered with the same messages,
+so a message lost at start-up does not stall the loop and nothing is computed twice.
+"""
+
+from __future__ import annotations
+
+import os
+from abc import abstractmethod
+from typing import Any
+
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+
+from spfp_core.errors import ConfigError, ControlError, SpfpError
+from spfp_core.scenario import Scenario, default_scenario_path, load_scenario
+from spfp_core.sync_config import SyncConfig, build_constraint, build_profile, newest, select_active
+from spfp_core.sync_control import SyncOutput, tangential_commands
+from spfp_msgs.msg import PathState, SyncStatus
+
+from . import sync_params
+from .convert import MalformedMessageError, check_path_state, config_of, fill_config, stamp_ns, to_stamp
+from .topics import STREAM_QOS, SYNC_STATUS
+
+
+class SyncedControllerNode(Node):
+    """Base of /unicycle_controller and /manipulator_controller."""
+
+    ORIGIN = 0
+    OWN_PATH = ""
+    PEER_PATH = ""
+    PUBLISH_STATUS = False
+
+    def __init__(self, name: str, **kwargs: Any) -> None:
+        super().__init__(name, **kwargs)
+        ro = ParameterDescriptor(read_only=True)
+        self.declare_parameter(
+            "scenario",
+            str(default_scenario_path()),
+            ParameterDescriptor(read_only=True, description="scenario YAML (curves, gains, initial constraint)"),
+        )
+        self.declare_parameter(
+            "mode",
+            "lockstep",
+            ParameterDescriptor(
+                read_only=True,
+                description="lockstep: wait for the peer's path state of the same step; realtime: use the latest",
+            ),
+        )
+        self.declare_parameter(
+            "switch_delay",
+            0.0,
+            ParameterDescriptor(
+                description="delay [s, simulated] before a parameter change of the constraint takes effect "
+                "(realtime: a few periods, so that both nodes switch together)"
+            ),
+        )
+        self.declare_parameter("publish_status", self.PUBLISH_STATUS, ro)
+        self.sc: Scenario = load_scenario(self.get_parameter("scenario").value)
+        self.mode = self.get_parameter("mode").value
+        if self.mode not in ("lockstep", "realtime"):
+            raise ConfigError("mode", f"must be lockstep or realtime, got {self.mode!r}")
+        self.kinds = sync_params.declare(self, self.sc)
+        self.shared = sync_params.shared_names(self.kinds)
+        self.la, self.lb = self.path_lengths()
+        cfg = sync_params.config_from(sync_params.current_values(self, self.shared), self.kinds)
+        sync_params.validate(cfg, self.la, self.lb)
+        self.active = cfg  # version 0, origin 0 on both nodes: the same initial config
+        self.latest = self.active
+        self.peer_latest: SyncConfig | None = None
+        self._use(self.active)
+        self._mirroring = False
+        self._last_stamp_ns = 0
+        self.dropped = 0
+        self.add_on_set_parameters_callback(self._check_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+
+        self.path_pub = self.create_publisher(PathState, self.OWN_PATH, STREAM_QOS)
+        self.status_pub = (
+            self.create_publisher(SyncStatus, SYNC_STATUS, STREAM_QOS)
+            if self.get_parameter("publish_status").value
+            else None
+        )
+        self.create_subscription(PathState, self.PEER_PATH, self._on_peer, STREAM_QOS)
+        self._peer: dict[int, PathState] = {}
+        self._peer_last: PathState | None = None
+        self._pending: tuple[int, Any, PathState] | None = None  # (stamp, observation, our path state)
+        self._answered: tuple[int, PathState, Any] | None = None  # (stamp, path state, command)
+
+    # --- hooks of the two controllers ---------------------------------------------------------------
+    @abstractmethod
+    def path_lengths(self) -> tuple[float, float]:
+        """(L_a, L_b)."""
+
+    @abstractmethod
+    def own_eta(self, obs: Any) -> tuple[float, float]:
+        """(eta1, eta2) of this robot from an observation."""
+
+    @abstractmethod
+    def unicycle_starting(self, obs: Any, peer: PathState | None) -> bool:
+        """Whether the unicycle is still in its start-up law."""
+
+    @abstractmethod
+    def pick(self, so: SyncOutput) -> float:
+        """This robot's tangential command out of the law's output."""
+
+    @abstractmethod
+    def make_command(self, obs: Any, v_par: float, stamp: Any) -> Any:
+        """Command message for this robot."""
+
+    @abstractmethod
+    def publish_command(self, cmd: Any) -> None: ...
+
+    # --- the control step ---------------------------------------------------------------------------
+    def handle_state(self, ns: int, observe) -> None:  # noqa: ANN001
+        """Called by the subclass with the state's stamp and a thunk computing the observation."""
+        if self._answered is not None and self._answered[0] == ns:
+            self.path_pub.publish(self._answered[1])
+            if self._answered[2] is not None:
+                self.publish_command(self._answered[2])
+            return
+        if self._pending is not None and self._pending[0] == ns:
+            self.path_pub.publish(self._pending[2])
+            return
+        if ns < self._last_stamp_ns:
+            return  # an old state (replayed or reordered): ignore
+        self._last_stamp_ns = ns
+        obs = observe()
+        msg = self.path_message(obs, to_stamp(ns))
+        fill_config(msg, self.latest)
+        self.path_pub.publish(msg)
+        self._pending = (ns, obs, msg)
+        self._answered = None
+        self._try_command()
+
+    def _on_peer(self, msg: PathState) -> None:
+        try:
+            check_path_state(msg)
+            cfg = config_of(msg)
+        except MalformedMessageError as err:
+            self.dropped += 1
+            self.get_logger().warning(
+                f"dropped peer path state ({self.dropped} so far): {err}", throttle_duration_sec=1.0
+            )
+            return
+        ns = stamp_ns(msg.header.stamp)
+        self._peer[ns] = msg
+        self._peer_last = msg
+        self.peer_latest = newest(cfg, self.peer_latest)
+        if len(self._peer) > 64:
+            for k in sorted(self._peer)[:-32]:
+                del self._peer[k]
+        self._try_command()
+
+    def _try_command(self) -> None:
+        if self._pending is None:
+            return
+        ns, obs, own_msg = self._pending
+        peer = self._peer.get(ns) if self.mode == "lockstep" else self._peer_last
+        if peer is None:
+            return
+        self._pending = None
+        own_cfg = config_of(own_msg)
+        peer_cfg = config_of(peer)
+        chosen = select_active(self.active, own_cfg, peer_cfg, ns)
+        if chosen != self.active:
+            self._switch_to(chosen)
+        peer_eta = (peer.eta1, peer.eta2)
+        own = self.own_eta(obs)
+        eta_a, eta_b = (own, peer_eta) if self.ORIGIN == 0 else (peer_eta, own)
+        t = ns * 1e-9
+        try:
+            so = tangential_commands(
+                self.constraint, eta_a, eta_b, t, self.profile, self.sc.sync_gains, self.unicycle_starting(obs, peer)
+            )
+        except ControlError as err:
+            self.get_logger().error(f"no command at t = {t:.3f} s: {err}", throttle_duration_sec=1.0)
+            return
+        cmd = self.make_command(obs, self.pick(so), own_msg.header.stamp)
+        self.publish_command(cmd)
+        self._answered = (ns, own_msg, cmd)
+        if self.status_pub is not None:
+            self.status_pub.publish(
+                SyncStatus(
+                    header=own_msg.header, constraint=self.active.name, kind=self.active.kind, g=so.g, e1=so.e1,
+                    e2=so.e2, e_v=so.e_v, v_ref=so.v_ref, grad_norm=so.grad_norm,
+                )
+            )  # fmt: skip
+
+    @abstractmethod
+    def path_message(self, obs: Any, stamp: Any) -> PathState: ...
+
+    # --- the synchronization config -----------------------------------------------------------------
+    def _use(self, cfg: SyncConfig) -> None:
+        self.constraint = build_constraint(cfg, self.la, self.lb)
+        self.profile = build_profile(cfg)
+
+    def _switch_to(self, cfg: SyncConfig) -> None:
+        self._use(cfg)
+        self.active = cfg
+        if cfg.key() > self.latest.key():
+            self.latest = cfg
+        if cfg.origin != self.ORIGIN:
+            self._mirroring = True
+            try:
+                self.set_parameters(sync_params.mirror_parameters(cfg))
+            finally:
+                self._mirroring = False
+        self.get_logger().info(
+            f"constraint {cfg.name!r} ({cfg.kind}) active from t = {self._last_stamp_ns * 1e-9:.3f} s "
+            f"(version {cfg.version})"
+        )
+
+    def _check_parameters(self, params: list) -> SetParametersResult:
+        if self._mirroring:
+            return SetParametersResult(successful=True)
+        values = sync_params.current_values(self, self.shared)
+        touched = False
+        for p in params:
+            if p.name in values:
+                values[p.name] = p.value
+                touched = True
+        if not touched:
+            return SetParametersResult(successful=True)
+        try:
+            cfg = sync_params.config_from(values, self.kinds)
+            sync_params.validate(cfg, self.la, self.lb)
+        except SpfpError as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params: list) -> None:
+        if self._mirroring or not any(p.name in self.shared for p in params):
+            return
+        cfg = sync_params.config_from(sync_params.current_values(self, self.shared), self.kinds)
+        switch_time = self.get_parameter("switch_time").value
+        now = self._last_stamp_ns
+        if switch_time * 1e9 > now:
+            effective = int(round(switch_time * 1e9))
+        else:
+            effective = now + int(round(self.get_parameter("switch_delay").value * 1e9))
+        base = newest(self.latest, self.peer_latest)
+        self.latest = cfg._replace(version=base.version + 1, effective_ns=effective, origin=self.ORIGIN)
+
+
+def make_executor():  # noqa: ANN201
+    """rclpy's EventsExecutor (experimental in Jazzy): a ping-pong round trip between two processes here
+    takes a median 130 us with it against 540 us with the SingleThreadedExecutor. Our nodes use no ROS
+    timers (with this wheel, timers under the EventsExecutor never fired in a test). SPFP_EXECUTOR=single
+    selects the classic executor."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    if os.environ.get("SPFP_EXECUTOR", "events") == "single":
+        return SingleThreadedExecutor()
+    from rclpy.experimental import EventsExecutor
+
+    return EventsExecutor()
+
+
+def run_node(factory) -> None:  # noqa: ANN001
+    """main() of a node in the distro's form (Jazzy)."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    rclpy.init()
+    node = None
+    try:
+        node = factory()
+        executor = make_executor()
+        executor.add_node(node)
+        if hasattr(node, "run"):
+            node.run(executor)
+        else:
+            while rclpy.ok():
+                executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SpfpError as err:
+        print(f"{os.path.basename(__file__)}: error: {err}", flush=True)
+        raise SystemExit(2) from None
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

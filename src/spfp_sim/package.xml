@@ -1,0 +1,24 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>spfp_sim</name>
+  <version>0.1.0</version>
+  <description>The plant simulator node (/plant_sim): the unicycle (1) and the manipulator (2), lockstep or realtime.</description>
+  <maintainer email="dev@spfp.invalid">spfp developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>spfp_core</exec_depend>
+  <exec_depend>spfp_ros</exec_depend>
+  <exec_depend>spfp_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>pinocchio</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

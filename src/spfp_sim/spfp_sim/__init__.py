@@ -1,0 +1,1 @@
+"""The plant simulator node of spfp."""

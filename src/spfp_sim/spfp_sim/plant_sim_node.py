@@ -1,0 +1,217 @@
+"""/plant_sim: the unicycle (1) and the manipulator (2) (with the scenario's uncertainty), owning the clock.
+
+Publishes /clock, /unicycle/odom, /manipulator/joint_states stamped in simulated time; subscribes
+/unicycle/cmd and /manipulator/cmd (held over the period: zero-order hold).
+- lockstep (default): step k's states are published; the plant advances one control period only when
+  both commands stamped with step k have arrived, so the run is deterministic and equals the embedded
+  simulator. Until they arrive, the states are republished every `republish_period` seconds (wall).
+- realtime: a wall-clock timer at the control rate advances the plants with the latest commands.
+It waits for the contract topics to have subscribers before step 0, and exits after `duration`.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import rclpy
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from spfp_ros.controller_node import run_node
+from spfp_ros.convert import MalformedMessageError, efforts, stamp_ns, to_stamp, yaw_to_quaternion
+from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM
+
+from spfp_core.embedded import build_plants
+from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
+from spfp_core.unicycle import UnicycleInput, unicycle_step
+from spfp_msgs.msg import UnicycleCommand
+
+
+class PlantSimNode(Node):
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("plant_sim", **kwargs)
+        ro = ParameterDescriptor(read_only=True)
+        self.declare_parameter("scenario", str(default_scenario_path()), ro)
+        self.declare_parameter("mode", "lockstep", ro)
+        self.declare_parameter(
+            "duration", 0.0, ParameterDescriptor(read_only=True, description="simulated seconds (0: the scenario's)")
+        )
+        self.declare_parameter(
+            "control_rate", 0.0, ParameterDescriptor(read_only=True, description="[Hz] (0: the scenario's)")
+        )
+        self.declare_parameter(
+            "nominal", False, ParameterDescriptor(read_only=True, description="plant = the controllers' model")
+        )
+        self.declare_parameter(
+            "seed",
+            -1,
+            ParameterDescriptor(read_only=True, description="seed of the uncertainty draw (-1: the scenario's)"),
+        )
+        self.declare_parameter(
+            "wait_for_subscribers",
+            1,
+            ParameterDescriptor(read_only=True, description="subscribers each contract topic needs before step 0"),
+        )
+        self.declare_parameter(
+            "republish_period",
+            0.2,
+            ParameterDescriptor(
+                read_only=True, description="[s, wall] lockstep: republish the state while waiting for commands"
+            ),
+        )
+        g = self.get_parameter
+        sc = load_scenario(g("scenario").value)
+        if g("duration").value > 0:
+            sc = sc.with_options(duration=g("duration").value)
+        if g("control_rate").value > 0:
+            sc = sc.with_options(control_rate=g("control_rate").value)
+        u = sc.uncertainty
+        if g("nominal").value:
+            sc = sc.with_options(uncertainty=Uncertainty())
+        elif g("seed").value >= 0:
+            sc = sc.with_options(uncertainty=Uncertainty(u.armature, u.damping, u.mass, g("seed").value))
+        self.sc = sc
+        self.mode = g("mode").value
+        self.x, self.arm, nominal = build_plants(sc)
+        self.names = nominal.joint_names
+        self.dt_ns = int(round(1e9 / sc.control_rate))
+        self.steps = int(round(sc.duration * sc.control_rate))
+        self.k = 0
+        self.started = False
+        self.finished = False
+        self.dropped = 0
+        self.cmd_a: UnicycleInput | None = None
+        self.cmd_b = None
+        self.cmd_stamp = [-1, -1]
+        self.clock_pub = self.create_publisher(Clock, CLOCK, STREAM_QOS)
+        self.odom_pub = self.create_publisher(Odometry, UNICYCLE_ODOM, STREAM_QOS)
+        self.js_pub = self.create_publisher(JointState, ARM_JOINTS, STREAM_QOS)
+        self.create_subscription(UnicycleCommand, UNICYCLE_CMD, self._on_cmd_a, STREAM_QOS)
+        self.create_subscription(JointState, ARM_CMD, self._on_cmd_b, STREAM_QOS)
+        self.need = g("wait_for_subscribers").value
+        self.republish_period = self.get_parameter("republish_period").value
+        self._last_publish = 0.0
+
+    def run(self, executor) -> None:  # noqa: ANN001
+        """The node's own loop (the plant owns simulated time, so its pacing is on the wall clock, steady):
+        wait for subscribers, then republish (lockstep) or tick (realtime) between callbacks."""
+        period = 1.0 / self.sc.control_rate
+        next_check = next_tick = time.monotonic()
+        while rclpy.ok() and not self.finished:
+            now = time.monotonic()
+            if not self.started:
+                if now >= next_check:
+                    next_check = now + 0.05
+                    self._wait_and_start()
+                    next_tick = time.monotonic() + period
+                executor.spin_once(timeout_sec=0.02)
+            elif self.mode == "lockstep":
+                if now - self._last_publish > self.republish_period:
+                    self._publish_state()
+                executor.spin_once(timeout_sec=0.05)
+            else:
+                if now >= next_tick:
+                    next_tick += period
+                    if next_tick < now:  # fell behind: do not try to catch up
+                        next_tick = now + period
+                    self._tick()
+                executor.spin_once(timeout_sec=max(0.0, min(next_tick - time.monotonic(), 0.01)))
+        self.get_logger().info(f"done: {self.k} steps, t = {self.k * self.dt_ns * 1e-9:.3f} s")
+
+    # --- start-up -----------------------------------------------------------------------------------
+    def _wait_and_start(self) -> None:
+        if self.started:
+            return
+        from spfp_ros.topics import ARM_PATH, UNICYCLE_PATH
+
+        counts = [self.count_subscribers(t) for t in (UNICYCLE_ODOM, ARM_JOINTS)]
+        peers = [self.count_subscribers(t) for t in (UNICYCLE_PATH, ARM_PATH)]
+        cmd_pubs = [self.count_publishers(t) for t in (UNICYCLE_CMD, ARM_CMD)]
+        if min(counts) < self.need or min(peers) < self.need or min(cmd_pubs) < 1:
+            return
+        self.started = True
+        self.get_logger().info(f"starting: {self.mode}, {self.sc.duration:g} s at {self.sc.control_rate:g} Hz")
+        self._publish_state()
+
+    # --- commands -----------------------------------------------------------------------------------
+    def _on_cmd_a(self, msg: UnicycleCommand) -> None:
+        if not all(map(_finite, (msg.u1, msg.u2))):
+            self.dropped += 1
+            return
+        self.cmd_a = UnicycleInput(msg.u1, msg.u2)
+        self.cmd_stamp[0] = stamp_ns(msg.header.stamp)
+        self._maybe_step()
+
+    def _on_cmd_b(self, msg: JointState) -> None:
+        try:
+            self.cmd_b = efforts(msg, self.names)
+        except MalformedMessageError:
+            self.dropped += 1
+            return
+        self.cmd_stamp[1] = stamp_ns(msg.header.stamp)
+        self._maybe_step()
+
+    def _maybe_step(self) -> None:
+        if self.mode != "lockstep" or not self.started or self.finished:
+            return
+        now = self.k * self.dt_ns
+        if self.cmd_stamp[0] != now or self.cmd_stamp[1] != now:
+            return
+        self._advance()
+        self._publish_state()
+
+    def _tick(self) -> None:
+        if self.finished:
+            return
+        if self.cmd_a is not None and self.cmd_b is not None:
+            self._advance()
+        self._publish_state()
+
+    def _advance(self) -> None:
+        dt, sub = self.sc.dt, self.sc.plant_substeps
+        self.x = unicycle_step(self.x, self.cmd_a, dt, sub)
+        self.arm.step(self.cmd_b, dt, sub)
+        self.k += 1
+        if self.k >= self.steps:
+            self.finished = True
+
+    # --- states -------------------------------------------------------------------------------------
+    def _publish_state(self) -> None:
+        stamp = to_stamp(self.k * self.dt_ns)
+        self.clock_pub.publish(Clock(clock=stamp))
+        x1, x2, x3, x4 = self.x
+        odom = Odometry()
+        odom.header.stamp = stamp
+        odom.header.frame_id = "odom"
+        odom.child_frame_id = "unicycle/base_link"
+        odom.pose.pose.position.x = float(x1)
+        odom.pose.pose.position.y = float(x2)
+        qx, qy, qz, qw = yaw_to_quaternion(x3)
+        odom.pose.pose.orientation.z = qz
+        odom.pose.pose.orientation.w = qw
+        odom.twist.twist.linear.x = float(x4)
+        if self.cmd_a is not None:
+            odom.twist.twist.angular.z = float(self.cmd_a.u2)
+        js = JointState(name=self.names, position=self.arm.q.tolist(), velocity=self.arm.v.tolist())
+        js.header.stamp = stamp
+        js.header.frame_id = "manipulator/base_link"
+        if self.cmd_b is not None:
+            js.effort = self.cmd_b.tolist()
+        self.odom_pub.publish(odom)
+        self.js_pub.publish(js)
+        self._last_publish = time.monotonic()
+
+
+def _finite(x: float) -> bool:
+    return x == x and abs(x) != float("inf")
+
+
+def main() -> None:
+    run_node(PlantSimNode)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""The unicycle's controller node of spfp."""

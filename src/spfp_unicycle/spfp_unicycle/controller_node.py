@@ -1,0 +1,79 @@
+"""/unicycle_controller: path following (6)-(14) and synchronization (19)-(27) of the unicycle.
+
+Subscribes /unicycle/odom (its plant) and /manipulator/path_state (its peer); publishes
+/unicycle/path_state and /unicycle/cmd. The control law is spfp_core.unicycle_control."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from nav_msgs.msg import Odometry
+from spfp_ros.controller_node import SyncedControllerNode, run_node
+from spfp_ros.convert import MalformedMessageError, odom_to_state, stamp_ns
+from spfp_ros.topics import ARM_PATH, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, UNICYCLE_PATH
+
+from spfp_core.curve import ClosedCurve
+from spfp_core.sync_control import SyncOutput
+from spfp_core.unicycle_control import MODE_STARTUP, UnicycleController, UnicyclePath
+from spfp_msgs.msg import PathState, UnicycleCommand
+
+
+class UnicycleControllerNode(SyncedControllerNode):
+    ORIGIN = 0
+    OWN_PATH = UNICYCLE_PATH
+    PEER_PATH = ARM_PATH
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__("unicycle_controller", **kwargs)
+        self.ctrl = UnicycleController(self.curve_a, self.sc.unicycle_gains)
+        self.cmd_pub = self.create_publisher(UnicycleCommand, UNICYCLE_CMD, STREAM_QOS)
+        self.create_subscription(Odometry, UNICYCLE_ODOM, self._on_odom, STREAM_QOS)
+
+    def path_lengths(self) -> tuple[float, float]:
+        self.curve_a = ClosedCurve(self.sc.curve_a, "unicycle.curve")
+        self.curve_b = ClosedCurve(self.sc.curve_b, "manipulator.curve")
+        return self.curve_a.length, self.curve_b.length
+
+    def _on_odom(self, msg: Odometry) -> None:
+        try:
+            x = odom_to_state(msg)
+        except MalformedMessageError as err:
+            self.dropped += 1
+            self.get_logger().warning(f"dropped odometry ({self.dropped} so far): {err}", throttle_duration_sec=1.0)
+            return
+        self.handle_state(stamp_ns(msg.header.stamp), lambda: self.ctrl.observe(x))
+
+    def own_eta(self, obs: UnicyclePath) -> tuple[float, float]:
+        return obs.eta1, obs.eta2
+
+    def unicycle_starting(self, obs: UnicyclePath, peer: PathState | None) -> bool:
+        return self.ctrl.mode == MODE_STARTUP
+
+    def pick(self, so: SyncOutput) -> float:
+        return so.va
+
+    def path_message(self, obs: UnicyclePath, stamp: Any) -> PathState:
+        msg = PathState(eta1=obs.eta1, eta2=obs.eta2, path_length=self.curve_a.length, xi=[obs.l, obs.xi2])
+        msg.header.stamp = stamp
+        msg.header.frame_id = "odom"
+        msg.distance = obs.distance
+        msg.mode = self.ctrl.mode
+        return msg
+
+    def make_command(self, obs: UnicyclePath, v_par: float, stamp: Any) -> UnicycleCommand:
+        u = self.ctrl.command(obs, v_par)
+        cmd = UnicycleCommand(u1=float(u.u1), u2=float(u.u2))
+        cmd.header.stamp = stamp
+        cmd.header.frame_id = "unicycle/base_link"
+        return cmd
+
+    def publish_command(self, cmd: UnicycleCommand) -> None:
+        self.cmd_pub.publish(cmd)
+
+
+def main() -> None:
+    run_node(UnicycleControllerNode)
+
+
+if __name__ == "__main__":
+    main()
