@@ -19,7 +19,7 @@ def spfp(*args, cwd=None):
 @pytest.fixture(scope="module")
 def demo_out(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo") / "run"
-    res = spfp("demo", "--out", str(out), "--duration", "3", "--nominal")
+    res = spfp("demo", "--embedded", "--out", str(out), "--duration", "3", "--nominal")
     assert res.returncode == 0, res.stderr
     return out, res
 
@@ -63,7 +63,7 @@ def test_plot_redraws_from_the_bag(demo_out, tmp_path):
 def test_an_existing_output_folder_is_never_overwritten(demo_out):
     out, _ = demo_out
     before = sorted(p.name for p in out.iterdir())
-    res = spfp("demo", "--out", str(out), "--duration", "1")
+    res = spfp("demo", "--embedded", "--out", str(out), "--duration", "1")
     assert res.returncode == 2 and "never overwritten" in res.stderr
     assert sorted(p.name for p in out.iterdir()) == before
 

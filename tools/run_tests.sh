@@ -8,4 +8,4 @@ ruff check src tests tools
 echo "[spfp test] ruff format --check"
 ruff format --check src tests tools
 echo "[spfp test] pytest"
-exec python -m pytest -p no:cacheprovider "$@" tests
+exec python -m pytest -p no:cacheprovider "$@"

@@ -78,14 +78,21 @@ def read_trace(bag: Path) -> Trace:
     except Exception as err:  # rosbags raises several types for unreadable bags
         raise BagError(f"{bag}: cannot read the bag: {err}") from None
 
+    def unique(topic: str) -> list:
+        """Rows sorted by stamp, one per stamp (the plant republishes a state while it waits for commands)."""
+        seen: dict[float, tuple] = {}
+        for r in rows[topic]:
+            seen.setdefault(r[0], r)
+        return [seen[t] for t in sorted(seen)]
+
     def arr(topic: str) -> np.ndarray:
-        a = np.array(sorted(rows[topic], key=lambda r: r[0]), dtype=float)
+        a = np.array(unique(topic), dtype=float)
         if a.size == 0:
             raise BagError(f"{bag}: no messages on {topic}")
         return a
 
     odom, js = arr("/unicycle/odom"), arr("/manipulator/joint_states")
-    status = sorted(rows["/sync/status"], key=lambda r: r[0])
+    status = unique("/sync/status")
     mode, ca, cb = arr("/unicycle/path_state"), arr("/unicycle/cmd"), arr("/manipulator/cmd")
     psb = arr("/manipulator/path_state")
     common, ia, ib = np.intersect1d(mode[:, 0], psb[:, 0], return_indices=True)

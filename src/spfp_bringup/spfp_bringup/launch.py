@@ -20,6 +20,15 @@ NODES = {
 }
 
 
+def _die_with_parent() -> None:
+    """In the child before exec: get SIGTERM when the launcher dies, even by SIGKILL (Linux prctl), so
+    that no node is ever left running."""
+    import ctypes
+
+    libc = ctypes.CDLL("libc.so.6", use_errno=True)
+    libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+
+
 def executable(pkg: str, exe: str) -> str:
     from ament_index_python.packages import get_package_prefix
 
@@ -72,14 +81,16 @@ class Launch:
                 tmp = self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml"
                 tmp.write_text(self.opts.scenario_text)
                 cmd.append(str(tmp))
-            self.procs["recorder"] = subprocess.Popen(cmd, env=env)
+            self.procs["recorder"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
         for node, (pkg, exe) in NODES.items():
             if node == "plant_sim":
                 continue
-            self.procs[node] = subprocess.Popen([executable(pkg, exe), *_params(self.opts, self.sc, node)], env=env)
+            self.procs[node] = subprocess.Popen(
+                [executable(pkg, exe), *_params(self.opts, self.sc, node)], env=env, preexec_fn=_die_with_parent
+            )
         pkg, exe = NODES["plant_sim"]
         self.procs["plant_sim"] = subprocess.Popen(
-            [executable(pkg, exe), *_params(self.opts, self.sc, "plant_sim")], env=env
+            [executable(pkg, exe), *_params(self.opts, self.sc, "plant_sim")], env=env, preexec_fn=_die_with_parent
         )
 
     def stop(self, timeout: float = 10.0) -> dict[str, int | None]:

@@ -15,7 +15,7 @@ from spfp_ros.topics import TYPES
 from .msgdefs import typestore
 
 RECORD_QOS = QoSProfile(
-    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
+    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL, depth=1000,
     durability=DurabilityPolicy.VOLATILE,
 )  # fmt: skip
 

@@ -227,9 +227,12 @@ class SyncedControllerNode(Node):
                 touched = True
         if not touched:
             return SetParametersResult(successful=True)
+        # validate the active constraint as it would become, and every constraint whose coefficients change
+        names = {values["constraint"]} | {p.name.split(".")[1] for p in params if p.name.startswith("constraints.")}
         try:
-            cfg = sync_params.config_from(values, self.kinds)
-            sync_params.validate(cfg, self.la, self.lb)
+            for name in sorted(names, key=str):
+                cfg = sync_params.config_from({**values, "constraint": name}, self.kinds)
+                sync_params.validate(cfg, self.la, self.lb)
         except SpfpError as err:
             return SetParametersResult(successful=False, reason=str(err))
         return SetParametersResult(successful=True)

@@ -70,7 +70,7 @@ def config_from(values: dict[str, object], kinds: dict[str, str]) -> SyncConfig:
     for field in FIELDS[kind]:
         key = f"constraints.{name}.{field}"
         v = values[key]
-        vals = list(v) if isinstance(v, (list, tuple)) else [v]
+        vals = [v] if isinstance(v, (float, int, str, bool)) or v is None else list(v)
         if not all(isinstance(x, float) and math.isfinite(x) for x in vals):
             raise ConfigError(key, f"must be finite numbers, got {v!r}")
         if field == "center" and len(vals) != 2 or field == "weights" and len(vals) != 2:

@@ -1,11 +1,12 @@
 """Contract topics: names, message types and QoS.
 
 QoS choices:
-- plant states, commands and path states: reliable, keep last 10, volatile. Lockstep needs every message
-  (a lost one would be waited for; the plant republishes its state until commands arrive, so a message
-  lost at start-up is recovered); depth 10 absorbs bursts without holding stale data.
-- /clock: reliable, keep last 10 (compatible with rclpy's and rosbag2's best-effort or reliable readers).
-- /sync/status: reliable, keep last 10.
+- plant states, commands, path states, /clock and /sync/status: reliable, keep last 1000, volatile.
+  Lockstep needs every message (a lost one would be waited for; the plant republishes its state until
+  commands arrive, so a message lost at start-up is recovered), and a recorder that falls behind for a
+  moment must not lose any: a reliable writer drops unacknowledged samples once its history is full, so
+  the history holds one second at 1 kHz. Readers of the control loop itself keep the same depth; they
+  only ever look at the newest stamps.
 - /manipulator/robot_description: reliable, transient local, depth 1 (a late RViz still gets the URDF).
 """
 
@@ -41,7 +42,7 @@ TYPES = {
 }
 
 STREAM_QOS = QoSProfile(
-    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=10,
+    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
     durability=DurabilityPolicy.VOLATILE,
 )  # fmt: skip
 LATCHED_QOS = QoSProfile(

@@ -1,0 +1,180 @@
+"""System tests of the distributed nodes (issue 3): real processes over DDS on this machine.
+
+Short scenarios keep them quick: lockstep equals the embedded run, a scheduled switch through the
+parameter service happens at the same step as in the embedded run, an arbitrary switch by parameter
+brings the team onto the new constraint, rejected parameters change nothing on either node, and the
+realtime mode runs."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+from conftest import paper_scenario_path
+
+from spfp_bringup.bag_read import read_trace
+from spfp_core.embedded import EmbeddedRun
+from spfp_core.scenario import Uncertainty, load_scenario
+
+
+def spfp(*args, timeout=240):
+    return subprocess.run(
+        [sys.executable, "-m", "spfp_bringup.cli", *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+def _scenario(tmp_path, **changes) -> Path:
+    data = yaml.safe_load(paper_scenario_path().read_text())
+    data.update(changes)
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path):
+    sc_path = _scenario(
+        tmp_path, duration=2.0, schedule=[{"time": 0.0, "constraint": "line"}, {"time": 1.5, "constraint": "periodic"}]
+    )
+    res = spfp("launch", "--scenario", str(sc_path), "--nominal", "--record", str(tmp_path / "bag"))
+    assert res.returncode == 0, res.stderr
+    tr = read_trace(tmp_path / "bag")
+    sc = load_scenario(sc_path).with_options(uncertainty=Uncertainty())
+    log = EmbeddedRun(sc).run()
+    assert len(tr.odom_t) == len(log.t) == 2001 and len(tr.joint_t) == 2001
+    assert np.allclose(tr.odom_t, log.t, atol=1e-12)
+    assert np.max(np.abs(tr.odom[:, :2] - log.x[:, :2])) <= 1e-9
+    assert np.max(np.abs(tr.odom[:, 3] - log.x[:, 3])) <= 1e-9
+    assert np.max(np.abs(tr.joint_q - log.q)) <= 1e-9
+    switched = [c == "periodic" for c in tr.status_constraint]
+    assert switched.index(True) == 1500  # the scheduled step, on the distributed side too
+    assert np.max(np.abs(tr.status_g - log.sync[:, 0])) <= 1e-9
+
+
+class Nodes:
+    """The three nodes running in the background for a test."""
+
+    def __init__(self, tmp_path: Path, duration: float, mode: str = "lockstep", record: bool = True):
+        self.bag = tmp_path / "bag"
+        args = ["launch", "--nominal", "--duration", str(duration), "--mode", mode]
+        if record:
+            args += ["--record", str(self.bag)]
+        self.proc = subprocess.Popen(
+            [sys.executable, "-m", "spfp_bringup.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        )
+
+    def wait(self, timeout: float = 240) -> int:
+        try:
+            self.proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            self.proc.kill()
+            raise
+        return self.proc.returncode
+
+
+def _get(node: str, names: list[str]) -> list:
+    code = (
+        "import rclpy, sys\n"
+        "from rclpy.node import Node\n"
+        "from rcl_interfaces.srv import GetParameters\n"
+        "from rclpy.parameter import parameter_value_to_python\n"
+        "rclpy.init(); n = Node('getter')\n"
+        f"c = n.create_client(GetParameters, '{node}/get_parameters'); c.wait_for_service(timeout_sec=10)\n"
+        f"f = c.call_async(GetParameters.Request(names={names!r}))\n"
+        "rclpy.spin_until_future_complete(n, f, timeout_sec=10)\n"
+        "print([parameter_value_to_python(v) for v in f.result().values])\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60).stdout
+    return eval(out.strip().splitlines()[-1])  # noqa: S307 - our own subprocess's repr of numbers and strings
+
+
+def _wait_for_service(node: str, timeout: float = 30.0) -> None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        res = spfp("param", "set", node, "switch_delay", "0.0", timeout=30)
+        if res.returncode == 0:
+            return
+        time.sleep(0.5)
+    raise AssertionError(f"{node} never answered")
+
+
+def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_switch_takes_both(tmp_path):
+    nodes = Nodes(tmp_path, duration=15.0)
+    try:
+        _wait_for_service("/manipulator_controller")
+        _wait_for_service("/unicycle_controller")
+        names = ["constraint", "constraints.circle.center", "constraints.circle.radius", "velocity_profile.mean"]
+        before = [_get(n, names) for n in ("/manipulator_controller", "/unicycle_controller")]
+        bad = [
+            ("/manipulator_controller", "constraint", "square", "unknown constraint"),
+            ("/unicycle_controller", "constraints.circle.center", "[0.35, 0.4]", "L_a"),
+            ("/manipulator_controller", "constraints.circle.radius", "0.0", "radius"),
+            ("/unicycle_controller", "velocity_profile.mean", "fast", ""),
+            ("/manipulator_controller", "velocity_profile.period", ".nan", "period"),
+            ("/unicycle_controller", "no_such_parameter", "1.0", ""),
+        ]
+        for node, name, value, why in bad:
+            res = spfp("param", "set", node, name, value, timeout=30)
+            assert res.returncode == 2, (name, value, res.stdout, res.stderr)
+            assert res.stdout.startswith("Setting parameter failed"), res.stdout
+            assert why in res.stdout, res.stdout
+        after = [_get(n, names) for n in ("/manipulator_controller", "/unicycle_controller")]
+        assert after == before
+        # an arbitrary moment (not a scheduled one): switch the team to the periodic constraint (16)
+        time.sleep(2.0)
+        res = spfp("constraint", "set", "periodic", "--node", "/unicycle_controller", timeout=30)
+        assert res.returncode == 0 and res.stdout.strip() == "Set parameter successful", res.stdout
+        assert nodes.wait() == 0
+    finally:
+        if nodes.proc.poll() is None:
+            nodes.proc.kill()
+    tr = read_trace(nodes.bag)
+    names = np.array(tr.status_constraint)
+    assert "periodic" in names and names[0] == "line"
+    k = int(np.argmax(names == "periodic"))
+    t_switch = tr.status_t[k]
+    assert np.all(names[k:] == "periodic")
+    assert 1.0 < t_switch < 12.0
+    # the other node switched too (it mirrors the parameter) and the team converged onto G1 = 0
+    assert _mirrored_in_bag(nodes.bag)
+    g_after = np.abs(tr.status_g[k : k + 200]).max()
+    g_end = np.abs(tr.status_g[-100:]).max()
+    assert tr.status_t[-1] - t_switch > 3.0, t_switch
+    assert g_end < 0.1 * g_after and g_end < 3e-3, (t_switch, g_after, g_end)
+    sc = load_scenario(paper_scenario_path()).with_options(uncertainty=Uncertainty())
+    from spfp_core.metrics import distances
+
+    da, db = distances(tr, sc)
+    after = tr.odom_t > t_switch
+    assert np.max(da[after]) < 1e-3 and np.max(db[tr.joint_t > t_switch]) < 1e-3
+
+
+def _mirrored_in_bag(bag: Path) -> bool:
+    """Both controllers' path states end up carrying the new config."""
+    from rosbags.highlevel import AnyReader
+
+    last = {}
+    with AnyReader([bag]) as r:
+        conns = [c for c in r.connections if c.topic.endswith("path_state")]
+        for conn, _, raw in r.messages(connections=conns):
+            last[conn.topic] = r.deserialize(raw, conn.msgtype).constraint
+    return last == {"/unicycle/path_state": "periodic", "/manipulator/path_state": "periodic"}
+
+
+def test_realtime_mode_runs_at_200_hz_and_keeps_both_robots_near_their_paths(tmp_path):
+    sc_path = _scenario(tmp_path, duration=6.0, control_rate=200.0, record_rate=200.0)
+    res = spfp(
+        "launch", "--scenario", str(sc_path), "--nominal", "--mode", "realtime", "--record", str(tmp_path / "bag")
+    )
+    assert res.returncode == 0, res.stderr
+    tr = read_trace(tmp_path / "bag")
+    assert 0.9 * 1200 < len(tr.odom_t) <= 1201
+    assert np.allclose(np.diff(tr.odom_t), 0.005)
+    sc = load_scenario(sc_path).with_options(uncertainty=Uncertainty())
+    from spfp_core.metrics import distances
+
+    da, db = distances(tr, sc)
+    assert da[0] > 0.015 and np.max(db[tr.joint_t > 3.0]) < 1e-3
