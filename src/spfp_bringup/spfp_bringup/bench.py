@@ -52,6 +52,46 @@ def controller_step_times(sc: Scenario, seconds: float = 10.0) -> dict[str, np.n
     return {"unicycle": ta, "manipulator": tb}
 
 
+def lockstep_bench(seconds: float, clock_every: int = 1) -> dict:
+    """Lockstep over DDS (three processes, no recorder) and the raw rclpy round trip, in the same run."""
+    import subprocess
+    import sys
+    import tempfile
+
+    from .cli import default_scenario
+    from .launch import LaunchOptions, run_launch
+
+    sc = load_scenario(default_scenario()).with_options(duration=seconds)
+    with tempfile.TemporaryDirectory() as tmp:
+        summary = Path(tmp) / "summary.json"
+        opts = LaunchOptions(
+            default_scenario(), duration=seconds, nominal=True, summary_file=summary, clock_every=clock_every
+        )
+        code = run_launch(opts, sc)
+        if code != 0 or not summary.is_file():
+            raise RuntimeError("the lockstep run failed")
+        run = json.loads(summary.read_text())
+    pong = subprocess.Popen([sys.executable, "-m", "spfp_bringup.pingpong", "pong", "60"])
+    try:
+        out = subprocess.run(
+            [sys.executable, "-m", "spfp_bringup.pingpong", "ping", "3000"], capture_output=True, text=True, timeout=120
+        ).stdout
+    finally:
+        pong.terminate()
+        pong.wait()
+    rtt = json.loads(out.strip().splitlines()[-1])
+    per_step = run["wall_s"] / run["steps"]
+    return {
+        "simulated_seconds": run["sim_s"],
+        "wall_seconds": run["wall_s"],
+        "real_time_factor": run["sim_s"] / run["wall_s"],
+        "per_step_us": per_step * 1e6,
+        "raw_round_trip_us": rtt,
+        "per_step_over_round_trip": per_step * 1e6 / rtt["median_us"],
+        "clock_every": clock_every,
+    }
+
+
 def run_bench(args: argparse.Namespace) -> int:
     from .cli import default_scenario
 
@@ -84,6 +124,17 @@ def run_bench(args: argparse.Namespace) -> int:
     print(f"  real-time factor: median {rt['median']:.1f}x (min {rt['min']:.1f}x, max {rt['max']:.1f}x)")
     for name, st in res["step_time_us"].items():
         print(f"  {name:12s} controller step: median {st['median']:.1f} us, p99 {st['p99']:.1f} us")
+    for every in (1, 10) if args.lockstep else ():
+        ls = lockstep_bench(args.lockstep, every)
+        res[f"lockstep_clock_every_{every}"] = ls
+        print(
+            f"lockstep over DDS, {ls['simulated_seconds']:g} s at 1000 Hz (3 processes, no recorder, "
+            f"/clock every {every} step{'s' if every > 1 else ''}):"
+        )
+        print(f"  real-time factor {ls['real_time_factor']:.2f}x, {ls['per_step_us']:.0f} us per step")
+        rt = ls["raw_round_trip_us"]
+        print(f"  raw rclpy round trip (2 processes): median {rt['median_us']:.0f} us, p99 {rt['p99_us']:.0f} us")
+        print(f"  per step / raw round trip: {ls['per_step_over_round_trip']:.1f}")
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
         print(f"wrote {args.json}")

@@ -218,6 +218,9 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="benchmark: embedded speed and per-step controller times")
     b.add_argument("--duration", type=float, default=50.0, help="simulated seconds (default 50)")
     b.add_argument("--runs", type=int, default=3, help="how many times to run the scenario (default 3)")
+    b.add_argument(
+        "--lockstep", type=float, default=0.0, metavar="S", help="also time S simulated seconds of lockstep over DDS"
+    )
     b.add_argument("--json", help="also write the results to this JSON file")
     b.set_defaults(func=cmd_bench, scenario=None)
     return p

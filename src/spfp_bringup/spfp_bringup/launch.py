@@ -46,10 +46,19 @@ class LaunchOptions:
     record: Path | None = None
     scenario_text: str | None = None
     quiet: bool = True
+    summary_file: Path | None = None
+    clock_every: int = 1
 
 
 def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
-    p = {"scenario": str(opts.scenario_path), "mode": opts.mode, "use_sim_time": "true"}
+    # The plant owns simulated time: it publishes /clock and does not subscribe to it.
+    p = {
+        "scenario": str(opts.scenario_path),
+        "mode": opts.mode,
+        "use_sim_time": "false" if node == "plant_sim" else "true",
+    }
+    if node == "plant_sim" and opts.clock_every > 1:
+        p["clock_every"] = str(opts.clock_every)
     if node != "plant_sim" and opts.mode == "realtime":
         p["switch_delay"] = str(10.0 / sc.control_rate)
     if node == "plant_sim":
@@ -60,6 +69,8 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
         if opts.seed is not None:
             p["seed"] = str(opts.seed)
         p["wait_for_subscribers"] = "2" if opts.record else "1"
+        if opts.summary_file:
+            p["summary_file"] = str(opts.summary_file)
     out = ["--ros-args"]
     for k, v in p.items():
         out += ["-p", f"{k}:={v}"]

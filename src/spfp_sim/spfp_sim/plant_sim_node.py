@@ -92,7 +92,17 @@ class PlantSimNode(Node):
         self.create_subscription(UnicycleCommand, UNICYCLE_CMD, self._on_cmd_a, STREAM_QOS)
         self.create_subscription(JointState, ARM_CMD, self._on_cmd_b, STREAM_QOS)
         self.need = g("wait_for_subscribers").value
+        self.declare_parameter(
+            "summary_file",
+            "",
+            ParameterDescriptor(read_only=True, description="write {steps, wall_s, sim_s} as JSON here at the end"),
+        )
+        self.declare_parameter(
+            "clock_every", 1, ParameterDescriptor(read_only=True, description="publish /clock every N steps")
+        )
+        self.clock_every = max(1, self.get_parameter("clock_every").value)
         self.republish_period = self.get_parameter("republish_period").value
+        self._t_start = 0.0
         self._last_publish = 0.0
 
     def run(self, executor) -> None:  # noqa: ANN001
@@ -119,7 +129,17 @@ class PlantSimNode(Node):
                         next_tick = now + period
                     self._tick()
                 executor.spin_once(timeout_sec=max(0.0, min(next_tick - time.monotonic(), 0.01)))
-        self.get_logger().info(f"done: {self.k} steps, t = {self.k * self.dt_ns * 1e-9:.3f} s")
+        wall = time.monotonic() - self._t_start
+        sim = self.k * self.dt_ns * 1e-9
+        self.get_logger().info(
+            f"done: {self.k} steps, t = {sim:.3f} s in {wall:.2f} s wall ({sim / wall:.2f}x real time)"
+        )
+        summary = self.get_parameter("summary_file").value
+        if summary:
+            import json
+
+            with open(summary, "w") as f:
+                json.dump({"steps": self.k, "wall_s": wall, "sim_s": sim, "mode": self.mode}, f)
 
     # --- start-up -----------------------------------------------------------------------------------
     def _wait_and_start(self) -> None:
@@ -133,6 +153,7 @@ class PlantSimNode(Node):
         if min(counts) < self.need or min(peers) < self.need or min(cmd_pubs) < 1:
             return
         self.started = True
+        self._t_start = time.monotonic()
         self.get_logger().info(f"starting: {self.mode}, {self.sc.duration:g} s at {self.sc.control_rate:g} Hz")
         self._publish_state()
 
@@ -181,7 +202,8 @@ class PlantSimNode(Node):
     # --- states -------------------------------------------------------------------------------------
     def _publish_state(self) -> None:
         stamp = to_stamp(self.k * self.dt_ns)
-        self.clock_pub.publish(Clock(clock=stamp))
+        if self.k % self.clock_every == 0 or self.finished:
+            self.clock_pub.publish(Clock(clock=stamp))
         x1, x2, x3, x4 = self.x
         odom = Odometry()
         odom.header.stamp = stamp
