@@ -178,3 +178,28 @@ def test_realtime_mode_runs_at_200_hz_and_keeps_both_robots_near_their_paths(tmp
 
     da, db = distances(tr, sc)
     assert da[0] > 0.015 and np.max(db[tr.joint_t > 3.0]) < 1e-3
+
+
+def test_nodes_take_a_standard_params_file(tmp_path):
+    """The installed params YAML works with --params-file, as with `ros2 run`."""
+    from ament_index_python.packages import get_package_prefix, get_package_share_directory
+
+    params = Path(get_package_share_directory("spfp_bringup")) / "config" / "spfp.params.yaml"
+    exe = Path(get_package_prefix("spfp_manipulator")) / "lib" / "spfp_manipulator" / "controller"
+    data = yaml.safe_load(params.read_text())
+    data["/manipulator_controller"]["ros__parameters"]["constraints.circle.radius"] = 0.08
+    mine = tmp_path / "p.yaml"
+    mine.write_text(yaml.safe_dump(data))
+    proc = subprocess.Popen(
+        [str(exe), "--ros-args", "--params-file", str(mine)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    try:
+        _wait_for_service("/manipulator_controller")
+        assert _get("/manipulator_controller", ["constraints.circle.radius", "use_sim_time", "mode"]) == [
+            0.08,
+            True,
+            "lockstep",
+        ]
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)

@@ -16,7 +16,6 @@ from std_msgs.msg import String
 
 from spfp_core.arm_control import ArmController, ArmPath
 from spfp_core.arm_model import ArmModel
-from spfp_core.curve import ClosedCurve
 from spfp_core.sync_control import SyncOutput
 from spfp_msgs.msg import PathState
 
@@ -38,11 +37,6 @@ class ManipulatorControllerNode(SyncedControllerNode):
         self.desc_pub = self.create_publisher(String, ROBOT_DESCRIPTION, LATCHED_QOS)
         self.desc_pub.publish(String(data=self.arm.urdf_text))
         self.create_subscription(JointState, ARM_JOINTS, self._on_joints, STREAM_QOS)
-
-    def path_lengths(self) -> tuple[float, float]:
-        self.curve_a = ClosedCurve(self.sc.curve_a, "unicycle.curve")
-        self.curve_b = ClosedCurve(self.sc.curve_b, "manipulator.curve")
-        return self.curve_a.length, self.curve_b.length
 
     def _on_joints(self, msg: JointState) -> None:
         try:

@@ -17,6 +17,7 @@ from typing import Any
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
+from spfp_core.curve import ClosedCurve
 from spfp_core.errors import ConfigError, ControlError, SpfpError
 from spfp_core.scenario import Scenario, default_scenario_path, load_scenario
 from spfp_core.sync_config import SyncConfig, build_constraint, build_profile, newest, select_active
@@ -67,7 +68,9 @@ class SyncedControllerNode(Node):
             raise ConfigError("mode", f"must be lockstep or realtime, got {self.mode!r}")
         self.kinds = sync_params.declare(self, self.sc)
         self.shared = sync_params.shared_names(self.kinds)
-        self.la, self.lb = self.path_lengths()
+        self.curve_a = ClosedCurve(self.sc.curve_a, "unicycle.curve")
+        self.curve_b = ClosedCurve(self.sc.curve_b, "manipulator.curve")
+        self.la, self.lb = self.curve_a.length, self.curve_b.length
         cfg = sync_params.config_from(sync_params.current_values(self, self.shared), self.kinds)
         sync_params.validate(cfg, self.la, self.lb)
         self.active = cfg  # version 0, origin 0 on both nodes: the same initial config
@@ -93,10 +96,6 @@ class SyncedControllerNode(Node):
         self._answered: tuple[int, PathState, Any] | None = None  # (stamp, path state, command)
 
     # --- hooks of the two controllers ---------------------------------------------------------------
-    @abstractmethod
-    def path_lengths(self) -> tuple[float, float]:
-        """(L_a, L_b)."""
-
     @abstractmethod
     def own_eta(self, obs: Any) -> tuple[float, float]:
         """(eta1, eta2) of this robot from an observation."""
@@ -171,6 +170,9 @@ class SyncedControllerNode(Node):
         if chosen != self.active:
             self._switch_to(chosen)
         peer_eta = (peer.eta1, peer.eta2)
+        lag = ns - stamp_ns(peer.header.stamp)
+        if lag > 0:  # realtime: the newest peer state is older than ours; carry it forward at its speed
+            peer_eta = ((peer.eta1 + peer.eta2 * lag * 1e-9) % peer.path_length, peer.eta2)
         own = self.own_eta(obs)
         eta_a, eta_b = (own, peer_eta) if self.ORIGIN == 0 else (peer_eta, own)
         t = ns * 1e-9

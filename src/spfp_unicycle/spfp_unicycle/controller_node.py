@@ -12,7 +12,6 @@ from spfp_ros.controller_node import SyncedControllerNode, run_node
 from spfp_ros.convert import MalformedMessageError, odom_to_state, stamp_ns
 from spfp_ros.topics import ARM_PATH, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, UNICYCLE_PATH
 
-from spfp_core.curve import ClosedCurve
 from spfp_core.sync_control import SyncOutput
 from spfp_core.unicycle_control import MODE_STARTUP, UnicycleController, UnicyclePath
 from spfp_msgs.msg import PathState, UnicycleCommand
@@ -28,11 +27,6 @@ class UnicycleControllerNode(SyncedControllerNode):
         self.ctrl = UnicycleController(self.curve_a, self.sc.unicycle_gains)
         self.cmd_pub = self.create_publisher(UnicycleCommand, UNICYCLE_CMD, STREAM_QOS)
         self.create_subscription(Odometry, UNICYCLE_ODOM, self._on_odom, STREAM_QOS)
-
-    def path_lengths(self) -> tuple[float, float]:
-        self.curve_a = ClosedCurve(self.sc.curve_a, "unicycle.curve")
-        self.curve_b = ClosedCurve(self.sc.curve_b, "manipulator.curve")
-        return self.curve_a.length, self.curve_b.length
 
     def _on_odom(self, msg: Odometry) -> None:
         try:
