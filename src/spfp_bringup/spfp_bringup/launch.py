@@ -47,7 +47,7 @@ class LaunchOptions:
     scenario_text: str | None = None
     quiet: bool = True
     summary_file: Path | None = None
-    clock_every: int = 1
+    clock_every: int = 10
 
 
 def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
@@ -57,7 +57,7 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
         "mode": opts.mode,
         "use_sim_time": "false" if node == "plant_sim" else "true",
     }
-    if node == "plant_sim" and opts.clock_every > 1:
+    if node == "plant_sim":
         p["clock_every"] = str(opts.clock_every)
     if node != "plant_sim" and opts.mode == "realtime":
         p["switch_delay"] = str(10.0 / sc.control_rate)

@@ -132,8 +132,9 @@ class SyncedControllerNode(Node):
         obs = observe()
         msg = self.path_message(obs, to_stamp(ns))
         fill_config(msg, self.latest)
+        msg_cfg = self.latest
         self.path_pub.publish(msg)
-        self._pending = (ns, obs, msg)
+        self._pending = (ns, obs, msg, msg_cfg)
         self._answered = None
         self._try_command()
 
@@ -148,8 +149,8 @@ class SyncedControllerNode(Node):
             )
             return
         ns = stamp_ns(msg.header.stamp)
-        self._peer[ns] = msg
-        self._peer_last = msg
+        self._peer[ns] = (msg, cfg)
+        self._peer_last = (msg, cfg)
         self.peer_latest = newest(cfg, self.peer_latest)
         if len(self._peer) > 64:
             for k in sorted(self._peer)[:-32]:
@@ -159,13 +160,12 @@ class SyncedControllerNode(Node):
     def _try_command(self) -> None:
         if self._pending is None:
             return
-        ns, obs, own_msg = self._pending
-        peer = self._peer.get(ns) if self.mode == "lockstep" else self._peer_last
-        if peer is None:
+        ns, obs, own_msg, own_cfg = self._pending
+        got = self._peer.get(ns) if self.mode == "lockstep" else self._peer_last
+        if got is None:
             return
         self._pending = None
-        own_cfg = config_of(own_msg)
-        peer_cfg = config_of(peer)
+        peer, peer_cfg = got
         chosen = select_active(self.active, own_cfg, peer_cfg, ns)
         if chosen != self.active:
             self._switch_to(chosen)

@@ -98,7 +98,9 @@ class PlantSimNode(Node):
             ParameterDescriptor(read_only=True, description="write {steps, wall_s, sim_s} as JSON here at the end"),
         )
         self.declare_parameter(
-            "clock_every", 1, ParameterDescriptor(read_only=True, description="publish /clock every N steps")
+            "clock_every",
+            10,
+            ParameterDescriptor(read_only=True, description="publish /clock every N steps (10: 100 Hz at 1 kHz)"),
         )
         self.clock_every = max(1, self.get_parameter("clock_every").value)
         self.republish_period = self.get_parameter("republish_period").value
@@ -202,8 +204,6 @@ class PlantSimNode(Node):
     # --- states -------------------------------------------------------------------------------------
     def _publish_state(self) -> None:
         stamp = to_stamp(self.k * self.dt_ns)
-        if self.k % self.clock_every == 0 or self.finished:
-            self.clock_pub.publish(Clock(clock=stamp))
         x1, x2, x3, x4 = self.x
         odom = Odometry()
         odom.header.stamp = stamp
@@ -222,8 +222,11 @@ class PlantSimNode(Node):
         js.header.frame_id = "manipulator/base_link"
         if self.cmd_b is not None:
             js.effort = self.cmd_b.tolist()
-        self.odom_pub.publish(odom)
+        # the states first: they are on the control loop's critical path, /clock is not
         self.js_pub.publish(js)
+        self.odom_pub.publish(odom)
+        if self.k % self.clock_every == 0 or self.finished:
+            self.clock_pub.publish(Clock(clock=stamp))
         self._last_publish = time.monotonic()
 
 
