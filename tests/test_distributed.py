@@ -7,6 +7,7 @@ realtime mode runs."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import time
@@ -85,10 +86,11 @@ def _get(node: str, names: list[str]) -> list:
         f"c = n.create_client(GetParameters, '{node}/get_parameters'); c.wait_for_service(timeout_sec=10)\n"
         f"f = c.call_async(GetParameters.Request(names={names!r}))\n"
         "rclpy.spin_until_future_complete(n, f, timeout_sec=10)\n"
-        "print([parameter_value_to_python(v) for v in f.result().values])\n"
+        "import json; print(json.dumps([list(x) if not isinstance(x, (str, int, float, bool)) else x\n"
+        "    for x in (parameter_value_to_python(v) for v in f.result().values)]))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60).stdout
-    return eval(out.strip().splitlines()[-1])  # noqa: S307 - our own subprocess's repr of numbers and strings
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def _wait_for_service(node: str, timeout: float = 30.0) -> None:
