@@ -104,6 +104,11 @@ class PlantSimNode(Node):
         )
         self.clock_every = max(1, self.get_parameter("clock_every").value)
         self.republish_period = self.get_parameter("republish_period").value
+        self._odom = Odometry()
+        self._odom.header.frame_id = "odom"
+        self._odom.child_frame_id = "unicycle/base_link"
+        self._js = JointState(name=self.names)
+        self._js.header.frame_id = "manipulator/base_link"
         self._t_start = 0.0
         self._last_publish = 0.0
 
@@ -203,23 +208,21 @@ class PlantSimNode(Node):
 
     # --- states -------------------------------------------------------------------------------------
     def _publish_state(self) -> None:
+        """Step k's states (the message objects are built once and updated: publishing copies them)."""
         stamp = to_stamp(self.k * self.dt_ns)
         x1, x2, x3, x4 = self.x
-        odom = Odometry()
+        odom, js = self._odom, self._js
         odom.header.stamp = stamp
-        odom.header.frame_id = "odom"
-        odom.child_frame_id = "unicycle/base_link"
-        odom.pose.pose.position.x = float(x1)
-        odom.pose.pose.position.y = float(x2)
-        qx, qy, qz, qw = yaw_to_quaternion(x3)
-        odom.pose.pose.orientation.z = qz
-        odom.pose.pose.orientation.w = qw
+        pose = odom.pose.pose
+        pose.position.x = float(x1)
+        pose.position.y = float(x2)
+        _, _, pose.orientation.z, pose.orientation.w = yaw_to_quaternion(x3)
         odom.twist.twist.linear.x = float(x4)
         if self.cmd_a is not None:
             odom.twist.twist.angular.z = float(self.cmd_a.u2)
-        js = JointState(name=self.names, position=self.arm.q.tolist(), velocity=self.arm.v.tolist())
         js.header.stamp = stamp
-        js.header.frame_id = "manipulator/base_link"
+        js.position = self.arm.q.tolist()
+        js.velocity = self.arm.v.tolist()
         if self.cmd_b is not None:
             js.effort = self.cmd_b.tolist()
         # the states first: they are on the control loop's critical path, /clock is not
