@@ -27,6 +27,7 @@ class ManipulatorControllerNode(SyncedControllerNode):
     OWN_PATH = ARM_PATH
     PEER_PATH = UNICYCLE_PATH
     PUBLISH_STATUS = True
+    FRAME = "manipulator/base_link"
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("manipulator_controller", **kwargs)
@@ -56,14 +57,9 @@ class ManipulatorControllerNode(SyncedControllerNode):
     def pick(self, so: SyncOutput) -> float:
         return so.vb
 
-    def path_message(self, obs: tuple[ArmPath, Any, Any], stamp: Any) -> PathState:
+    def path_values(self, obs: tuple[ArmPath, Any, Any]) -> tuple[float, float, list[float], float, int]:
         p = obs[0]
-        msg = PathState(eta1=p.eta1, eta2=p.eta2, path_length=self.curve_b.length, xi=list(p.xi))
-        msg.header.stamp = stamp
-        msg.header.frame_id = "manipulator/base_link"
-        msg.distance = p.distance
-        msg.mode = PathState.MODE_NORMAL_FORM
-        return msg
+        return p.eta1, p.eta2, list(p.xi), p.distance, PathState.MODE_NORMAL_FORM
 
     def make_command(self, obs: tuple[ArmPath, Any, Any], v_par: float, stamp: Any) -> JointState:
         p, q, v = obs

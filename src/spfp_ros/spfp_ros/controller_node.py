@@ -36,6 +36,7 @@ class SyncedControllerNode(Node):
     OWN_PATH = ""
     PEER_PATH = ""
     PUBLISH_STATUS = False
+    FRAME = ""
 
     def __init__(self, name: str, **kwargs: Any) -> None:
         super().__init__(name, **kwargs)
@@ -84,6 +85,9 @@ class SyncedControllerNode(Node):
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         self.path_pub = self.create_publisher(PathState, self.OWN_PATH, STREAM_QOS)
+        self._path_msg = PathState(path_length=self.la if self.ORIGIN == 0 else self.lb)
+        self._path_msg.header.frame_id = self.FRAME
+        self._msg_cfg: SyncConfig | None = None
         self.status_pub = (
             self.create_publisher(SyncStatus, SYNC_STATUS, STREAM_QOS)
             if self.get_parameter("publish_status").value
@@ -130,8 +134,13 @@ class SyncedControllerNode(Node):
             return  # an old state (replayed or reordered): ignore
         self._last_stamp_ns = ns
         obs = observe()
-        msg = self.path_message(obs, to_stamp(ns))
-        fill_config(msg, self.latest)
+        # one message object, updated each step (publishing copies it); the config only when it changes
+        msg = self._path_msg
+        msg.header.stamp = to_stamp(ns)
+        msg.eta1, msg.eta2, msg.xi, msg.distance, msg.mode = self.path_values(obs)
+        if self._msg_cfg is not self.latest:
+            fill_config(msg, self.latest)
+            self._msg_cfg = self.latest
         msg_cfg = self.latest
         self.path_pub.publish(msg)
         self._pending = (ns, obs, msg, msg_cfg)
@@ -195,7 +204,8 @@ class SyncedControllerNode(Node):
             )  # fmt: skip
 
     @abstractmethod
-    def path_message(self, obs: Any, stamp: Any) -> PathState: ...
+    def path_values(self, obs: Any) -> tuple[float, float, list[float], float, int]:
+        """(eta1 [m], eta2 [m/s], xi, distance to the path [m], mode) of an observation."""
 
     # --- the synchronization config -----------------------------------------------------------------
     def _use(self, cfg: SyncConfig) -> None:

@@ -21,6 +21,7 @@ class UnicycleControllerNode(SyncedControllerNode):
     ORIGIN = 0
     OWN_PATH = UNICYCLE_PATH
     PEER_PATH = ARM_PATH
+    FRAME = "odom"
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("unicycle_controller", **kwargs)
@@ -46,13 +47,8 @@ class UnicycleControllerNode(SyncedControllerNode):
     def pick(self, so: SyncOutput) -> float:
         return so.va
 
-    def path_message(self, obs: UnicyclePath, stamp: Any) -> PathState:
-        msg = PathState(eta1=obs.eta1, eta2=obs.eta2, path_length=self.curve_a.length, xi=[obs.l, obs.xi2])
-        msg.header.stamp = stamp
-        msg.header.frame_id = "odom"
-        msg.distance = obs.distance
-        msg.mode = self.ctrl.mode
-        return msg
+    def path_values(self, obs: UnicyclePath) -> tuple[float, float, list[float], float, int]:
+        return obs.eta1, obs.eta2, [obs.l, obs.xi2], obs.distance, self.ctrl.mode
 
     def make_command(self, obs: UnicyclePath, v_par: float, stamp: Any) -> UnicycleCommand:
         u = self.ctrl.command(obs, v_par)
