@@ -30,7 +30,7 @@ def write_bag(
     Point, Quat, Vec3 = T["geometry_msgs/msg/Point"], T["geometry_msgs/msg/Quaternion"], T["geometry_msgs/msg/Vector3"]
     JointState, PathState = T["sensor_msgs/msg/JointState"], T["spfp_msgs/msg/PathState"]
     SyncStatus, UCmd = T["spfp_msgs/msg/SyncStatus"], T["spfp_msgs/msg/UnicycleCommand"]
-    zero3 = np.zeros(0)
+    empty = np.zeros(0)
     names = list(log.joint_names)
     profile = np.array(log.profile)
     n = len(log.t)
@@ -58,7 +58,7 @@ def write_bag(
             )
             arm_header = Header(stamp=stamp, frame_id=ARM_BASE_FRAME)
             js = JointState(header=arm_header, name=names, position=log.q[k], velocity=log.qdot[k], effort=log.tau[k])
-            cmd_b = JointState(header=arm_header, name=names, position=zero3, velocity=zero3, effort=log.tau[k])
+            cmd_b = JointState(header=arm_header, name=names, position=empty, velocity=empty, effort=log.tau[k])
             ea, eb = log.eta_a[k], log.eta_b[k]
             ci = int(log.constraint[k])
             cfg = {

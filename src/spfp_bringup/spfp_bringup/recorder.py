@@ -13,6 +13,7 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from spfp_ros.topics import TYPES
 
 from .msgdefs import typestore
+from .topics import type_name
 
 RECORD_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_ALL, depth=1000,
@@ -34,8 +35,7 @@ class Recorder(Node):
         self.count = 0
         for topic in topics:
             cls = TYPES[topic]
-            msgtype = f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
-            conn = self.writer.add_connection(topic, msgtype, typestore=ts)
+            conn = self.writer.add_connection(topic, type_name(cls), typestore=ts)
             self.create_subscription(cls, topic, self._writer_for(conn), RECORD_QOS, raw=True)
 
     def _writer_for(self, conn):  # noqa: ANN001, ANN202

@@ -5,17 +5,16 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from spfp_ros.topics import TYPES
 
-TOPICS: dict[str, str] = {
-    "/clock": "rosgraph_msgs/msg/Clock",
-    "/unicycle/odom": "nav_msgs/msg/Odometry",
-    "/unicycle/cmd": "spfp_msgs/msg/UnicycleCommand",
-    "/unicycle/path_state": "spfp_msgs/msg/PathState",
-    "/manipulator/joint_states": "sensor_msgs/msg/JointState",
-    "/manipulator/cmd": "sensor_msgs/msg/JointState",
-    "/manipulator/path_state": "spfp_msgs/msg/PathState",
-    "/sync/status": "spfp_msgs/msg/SyncStatus",
-}
+
+def type_name(cls: type) -> str:
+    """ROS 2 type name of a generated message class, e.g. "nav_msgs/msg/Odometry"."""
+    return f"{cls.__module__.split('.')[0]}/msg/{cls.__name__}"
+
+
+# The contract topics and their types, from the nodes' own table (spfp_ros.topics).
+TOPICS: dict[str, str] = {topic: type_name(cls) for topic, cls in TYPES.items()}
 
 ODOM_FRAME = "odom"
 UNICYCLE_FRAME = "unicycle/base_link"

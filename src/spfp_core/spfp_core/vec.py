@@ -7,7 +7,6 @@ written out for 3 and for 2 components.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 Vec = list[float]
@@ -60,8 +59,3 @@ def cross(a: Sequence[float], b: Sequence[float]) -> Vec:
     a0, a1, a2 = a
     b0, b1, b2 = b
     return [a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0]
-
-
-def norm(a: Sequence[float]) -> float:
-    """Euclidean norm |a|."""
-    return math.sqrt(dot(a, a))
