@@ -76,3 +76,16 @@ def test_bad_scenario_and_bad_bag_give_exit_code_2(tmp_path):
     assert not (tmp_path / "o").exists()
     res = spfp("plot", str(tmp_path / "nothing"), "--out", str(tmp_path / "f"))
     assert res.returncode == 2 and "metadata.yaml" in res.stderr
+
+
+def test_bag_info_reports_like_ros2_bag_info(demo_out, tmp_path):
+    out, _ = demo_out
+    res = spfp("bag", "info", str(out / "bag"))
+    assert res.returncode == 0, res.stderr
+    text = res.stdout
+    assert "Storage id:        mcap" in text and "Duration:          3.000000000s" in text
+    assert f"Messages:          {3001 * len(TOPICS)}" in text
+    for topic, typ in TOPICS.items():
+        assert f"Topic: {topic} | Type: {typ} | Count: 3001 | Serialization Format: cdr" in text
+    missing = spfp("bag", "info", str(tmp_path / "nope"))
+    assert missing.returncode == 2 and "no such bag folder" in missing.stderr

@@ -157,6 +157,17 @@ def cmd_constraint(args: argparse.Namespace) -> int:
     return code
 
 
+def cmd_bag_info(args: argparse.Namespace) -> int:
+    from .bag_info import bag_info
+    from .bag_read import BagError
+
+    try:
+        print(bag_info(Path(args.bag)))
+    except BagError as err:
+        raise UsageError(str(err)) from None
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
@@ -214,6 +225,12 @@ def build_parser() -> argparse.ArgumentParser:
     cs.add_argument("name")
     cs.add_argument("--node", default="/manipulator_controller", help="either controller (both switch)")
     cs.set_defaults(func=cmd_constraint)
+
+    bg = sub.add_parser("bag", help="rosbag2 tools (info)")
+    bsub = bg.add_subparsers(dest="verb", required=True)
+    bi = bsub.add_parser("info", help="what `ros2 bag info` prints")
+    bi.add_argument("bag", help="rosbag2 folder")
+    bi.set_defaults(func=cmd_bag_info)
 
     b = sub.add_parser("bench", help="benchmark: embedded speed and per-step controller times")
     b.add_argument("--duration", type=float, default=50.0, help="simulated seconds (default 50)")
