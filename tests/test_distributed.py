@@ -67,6 +67,13 @@ class Nodes:
             [sys.executable, "-m", "spfp_bringup.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
         )
 
+    def stop(self) -> int:
+        """Ctrl-C, as a user would: the launcher stops the nodes and the recorder closes the bag."""
+        import signal
+
+        self.proc.send_signal(signal.SIGINT)
+        return self.wait(60)
+
     def wait(self, timeout: float = 240) -> int:
         try:
             self.proc.wait(timeout=timeout)
@@ -104,7 +111,8 @@ def _wait_for_service(node: str, timeout: float = 30.0) -> None:
 
 
 def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_switch_takes_both(tmp_path):
-    nodes = Nodes(tmp_path, duration=15.0)
+    # a long run, stopped by Ctrl-C some seconds after the switch: nothing depends on how fast it runs
+    nodes = Nodes(tmp_path, duration=120.0)
     try:
         _wait_for_service("/manipulator_controller")
         _wait_for_service("/unicycle_controller")
@@ -129,7 +137,14 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
         time.sleep(2.0)
         res = spfp("constraint", "set", "periodic", "--node", "/unicycle_controller", timeout=30)
         assert res.returncode == 0 and res.stdout.strip() == "Set parameter successful", res.stdout
-        assert nodes.wait() == 0
+        time.sleep(9.0)  # at least 3 s of simulated time after the switch, down to 0.35x real time
+        assert nodes.stop() == 0
+        left = subprocess.run(
+            ["pgrep", "-f", "lib/spfp_(sim|unicycle|manipulator)/|spfp_bringup.recorder"],
+            capture_output=True,
+            text=True,
+        )
+        assert left.stdout == "", f"processes left after Ctrl-C: {left.stdout}"
     finally:
         if nodes.proc.poll() is None:
             nodes.proc.kill()
@@ -139,7 +154,7 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
     k = int(np.argmax(names == "periodic"))
     t_switch = tr.status_t[k]
     assert np.all(names[k:] == "periodic")
-    assert 1.0 < t_switch < 12.0
+    assert t_switch > 1.0
     # the other node switched too (it mirrors the parameter) and the team converged onto G1 = 0
     assert _mirrored_in_bag(nodes.bag)
     g_after = np.abs(tr.status_g[k : k + 200]).max()
