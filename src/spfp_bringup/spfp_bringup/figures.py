@@ -12,7 +12,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from spfp_core.arm_model import ArmKinematics, ArmModel  # noqa: E402
-from spfp_core.curve import ClosedCurve  # noqa: E402
 from spfp_core.metrics import Trace  # noqa: E402
 from spfp_core.scenario import Scenario  # noqa: E402
 
@@ -24,8 +23,7 @@ def _switch_time(sc: Scenario) -> float | None:
 def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out: Path) -> list[Path]:
     """Write fig3 ... fig7 PNGs into `out`; returns their paths."""
     out.mkdir(parents=True, exist_ok=True)
-    ca = ClosedCurve(sc.curve_a, "unicycle.curve")
-    cb = ClosedCurve(sc.curve_b, "manipulator.curve")
+    ca, cb = sc.curves()
     kin = ArmKinematics(ArmModel.from_urdf(sc.urdf))
     wrist = np.array([kin.position(q) for q in trace.joint_q[:: max(1, len(trace.joint_q) // 5000)]])
     ts = _switch_time(sc)

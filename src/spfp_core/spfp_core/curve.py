@@ -10,6 +10,7 @@ Vectors on the per-step paths are lists of floats (see vec.py); `sample` returns
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
@@ -223,3 +224,10 @@ class ClosedCurve:
         """Signed curvature kappa = sigma' x sigma'' [1/m] and d(kappa)/ds = sigma' x sigma''' [1/m^2]."""
         t, t1, t2 = jet[1], jet[2], jet[3]
         return t[0] * t1[1] - t[1] * t1[0], t[0] * t2[1] - t[1] * t2[0]
+
+
+@lru_cache(maxsize=16)
+def closed_curve(param: ParametricCurve, name: str = "curve") -> ClosedCurve:
+    """The ClosedCurve of a (hashable, immutable) parameterization, built once: its construction (arc-length
+    table, grid, reach) takes a few tenths of a second, and a ClosedCurve holds no per-use state."""
+    return ClosedCurve(param, name)

@@ -17,7 +17,6 @@ import numpy as np
 from .arm_control import ArmController
 from .arm_model import ArmKinematics, ArmModel, inverse_kinematics
 from .constraints import Constraint
-from .curve import ClosedCurve
 from .plants import ArmPlant
 from .scenario import Scenario, active_constraint
 from .sync_control import tangential_commands
@@ -82,8 +81,7 @@ class EmbeddedRun:
 
     def __init__(self, sc: Scenario) -> None:
         self.sc = sc
-        self.curve_a = ClosedCurve(sc.curve_a, "unicycle.curve")
-        self.curve_b = ClosedCurve(sc.curve_b, "manipulator.curve")
+        self.curve_a, self.curve_b = sc.curves()
         self.x, self.arm_plant, nominal = build_plants(sc)
         self.uc = UnicycleController(self.curve_a, sc.unicycle_gains)
         self.ac = ArmController(nominal, self.curve_b, sc.arm_gains)

@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 
 from .arm_model import ArmKinematics, ArmModel
-from .curve import ClosedCurve
 from .scenario import Scenario
 from .unicycle_control import MODE_SINGULAR, MODE_STARTUP
 
@@ -53,8 +52,7 @@ class Trace:
 
 def distances(trace: Trace, sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """Distance of each recorded unicycle position and wrist position to its path [m]."""
-    ca = ClosedCurve(sc.curve_a, "unicycle.curve")
-    cb = ClosedCurve(sc.curve_b, "manipulator.curve")
+    ca, cb = sc.curves()
     kin = ArmKinematics(ArmModel.from_urdf(sc.urdf))
     da = np.empty(len(trace.odom_t))
     lam = None

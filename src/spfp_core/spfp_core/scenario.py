@@ -17,7 +17,7 @@ import yaml
 
 from .arm_control import ArmGains
 from .constraints import Circle, Constraint, Line, Periodic, VelocityRatio
-from .curve import ClosedCurve
+from .curve import ClosedCurve, closed_curve
 from .errors import ConfigError, ProjectionError
 from .parametric import Ellipse, Limacon, ParametricCurve
 from .sync_control import SyncGains, VelocityProfile
@@ -233,6 +233,10 @@ class Scenario:
     def dt(self) -> float:
         return 1.0 / self.control_rate
 
+    def curves(self) -> tuple[ClosedCurve, ClosedCurve]:
+        """(C_a, C_b) as arc-length curves (built once per parameterization)."""
+        return closed_curve(self.curve_a, "unicycle.curve"), closed_curve(self.curve_b, "manipulator.curve")
+
     def with_options(self, **kw: Any) -> Scenario:
         return replace(self, **kw)
 
@@ -366,8 +370,7 @@ def validate_geometry(sc: Scenario) -> None:
     away from singularities, both robots start inside their projection tubes."""
     from .arm_model import ArmKinematics, ArmModel, inverse_kinematics
 
-    ca = ClosedCurve(sc.curve_a, "unicycle.curve")
-    cb = ClosedCurve(sc.curve_b, "manipulator.curve")
+    ca, cb = sc.curves()
     for spec in sc.constraints.values():
         spec.build(ca.length, cb.length)
     try:

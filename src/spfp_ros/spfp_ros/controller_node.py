@@ -17,7 +17,6 @@ from typing import Any
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 
-from spfp_core.curve import ClosedCurve
 from spfp_core.errors import ConfigError, ControlError, SpfpError
 from spfp_core.scenario import Scenario, default_scenario_path, load_scenario
 from spfp_core.sync_config import SyncConfig, build_constraint, build_profile, newest, select_active
@@ -69,8 +68,7 @@ class SyncedControllerNode(Node):
             raise ConfigError("mode", f"must be lockstep or realtime, got {self.mode!r}")
         self.kinds = sync_params.declare(self, self.sc)
         self.shared = sync_params.shared_names(self.kinds)
-        self.curve_a = ClosedCurve(self.sc.curve_a, "unicycle.curve")
-        self.curve_b = ClosedCurve(self.sc.curve_b, "manipulator.curve")
+        self.curve_a, self.curve_b = self.sc.curves()
         self.la, self.lb = self.curve_a.length, self.curve_b.length
         cfg = sync_params.config_from(sync_params.current_values(self, self.shared), self.kinds)
         sync_params.validate(cfg, self.la, self.lb)
