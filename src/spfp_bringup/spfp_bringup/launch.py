@@ -85,6 +85,7 @@ class Launch:
         self.procs: dict[str, subprocess.Popen] = {}
 
     def start(self) -> None:
+        """The recorder and the controllers; the plant (which starts the run) comes with start_plant()."""
         env = dict(os.environ)
         if self.opts.record:
             cmd = [sys.executable, "-m", "spfp_bringup.recorder", str(self.opts.record)]
@@ -99,9 +100,13 @@ class Launch:
             self.procs[node] = subprocess.Popen(
                 [executable(pkg, exe), *_params(self.opts, self.sc, node)], env=env, preexec_fn=_die_with_parent
             )
+
+    def start_plant(self) -> None:
         pkg, exe = NODES["plant_sim"]
         self.procs["plant_sim"] = subprocess.Popen(
-            [executable(pkg, exe), *_params(self.opts, self.sc, "plant_sim")], env=env, preexec_fn=_die_with_parent
+            [executable(pkg, exe), *_params(self.opts, self.sc, "plant_sim")],
+            env=dict(os.environ),
+            preexec_fn=_die_with_parent,
         )
 
     def stop(self, timeout: float = 10.0) -> dict[str, int | None]:
@@ -135,6 +140,12 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
     code = 0
     try:
         launch.start()
+        # a scheduled switch is sent ahead of its time: the parameter service must be discovered before the
+        # plant starts the run (bounded wait; the controllers' own start-up takes ~2 s)
+        deadline = time.monotonic() + 30.0
+        while applier.pending and not applier.ready() and time.monotonic() < deadline and not launch.failed():
+            applier.spin_once(0.05)
+        launch.start_plant()
         start = time.monotonic()
         while True:
             applier.spin_once(0.05)

@@ -7,8 +7,10 @@ import rclpy
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from spfp_ros.topics import STREAM_QOS
+
+CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 TARGET = "/manipulator_controller"
 LEAD_S = 1.0  # simulated seconds before the switch at which the request is sent
@@ -21,19 +23,26 @@ class ScheduleApplier:
     def __init__(self, schedule: tuple[tuple[float, str], ...]) -> None:
         if not rclpy.ok():
             rclpy.init()
-        self.node = Node("spfp_launch", parameter_overrides=[Parameter("use_sim_time", value=True)])
+        self.node = Node("spfp_launch")  # simulated time from its own /clock subscription below
         self.pending = [(t, name) for t, name in schedule if t > 0.0]
         self.now = 0.0
         self.errors: list[str] = []
         self.client = self.node.create_client(SetParametersAtomically, f"{TARGET}/set_parameters_atomically")
-        self.node.create_subscription(Clock, "/clock", self._on_clock, STREAM_QOS)
+        # only the newest time matters: depth 1, so that a backlog of /clock never delays a switch
+        self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         self._future = None
 
     def _on_clock(self, msg: Clock) -> None:
         self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
 
+    def ready(self) -> bool:
+        """Whether the controller's parameter service has been discovered."""
+        return self.client.service_is_ready()
+
     def spin_once(self, timeout: float) -> None:
         rclpy.spin_once(self.node, timeout_sec=timeout)
+        for _ in range(20):  # and whatever else is ready (bounded)
+            rclpy.spin_once(self.node, timeout_sec=0.0)
         if self._future is not None and self._future.done():
             res = self._future.result()
             if res is None or not res.result.successful:

@@ -10,7 +10,7 @@ from typing import Any
 
 from sensor_msgs.msg import JointState
 from spfp_ros.controller_node import SyncedControllerNode, run_node
-from spfp_ros.convert import MalformedMessageError, joints_to_arrays, stamp_ns
+from spfp_ros.convert import MalformedMessageError
 from spfp_ros.topics import ARM_CMD, ARM_JOINTS, ARM_PATH, LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, UNICYCLE_PATH
 from std_msgs.msg import String
 
@@ -18,6 +18,7 @@ from spfp_core.arm_control import ArmController, ArmPath
 from spfp_core.arm_model import ArmModel
 from spfp_core.sync_control import SyncOutput
 from spfp_msgs.msg import PathState
+from spfp_ros import cdr
 
 MODE_STARTUP = PathState.MODE_STARTUP
 
@@ -37,21 +38,21 @@ class ManipulatorControllerNode(SyncedControllerNode):
         self.cmd_pub = self.create_publisher(JointState, ARM_CMD, STREAM_QOS)
         self.desc_pub = self.create_publisher(String, ROBOT_DESCRIPTION, LATCHED_QOS)
         self.desc_pub.publish(String(data=self.arm.urdf_text))
-        self.create_subscription(JointState, ARM_JOINTS, self._on_joints, STREAM_QOS)
+        self.create_subscription(JointState, ARM_JOINTS, self._on_joints, STREAM_QOS, raw=True)  # see cdr.py
 
-    def _on_joints(self, msg: JointState) -> None:
+    def _on_joints(self, buf: bytes) -> None:
         try:
-            q, v = joints_to_arrays(msg, self.names)
+            ns, q, v = cdr.joint_positions(buf, self.names)
         except MalformedMessageError as err:
             self.dropped += 1
             self.get_logger().warning(f"dropped joint state ({self.dropped} so far): {err}", throttle_duration_sec=1.0)
             return
-        self.handle_state(stamp_ns(msg.header.stamp), lambda: (self.ctrl.observe(q, v), q, v))
+        self.handle_state(ns, lambda: (self.ctrl.observe(q, v), q, v))
 
     def own_eta(self, obs: tuple[ArmPath, Any, Any]) -> tuple[float, float]:
         return obs[0].eta1, obs[0].eta2
 
-    def unicycle_starting(self, obs: Any, peer: PathState | None) -> bool:
+    def unicycle_starting(self, obs: Any, peer: cdr.PeerState | None) -> bool:
         return peer is not None and peer.mode == MODE_STARTUP
 
     def pick(self, so: SyncOutput) -> float:

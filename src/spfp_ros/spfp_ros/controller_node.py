@@ -23,8 +23,8 @@ from spfp_core.sync_config import SyncConfig, build_constraint, build_profile, n
 from spfp_core.sync_control import SyncOutput, tangential_commands
 from spfp_msgs.msg import PathState, SyncStatus
 
-from . import sync_params
-from .convert import MalformedMessageError, check_path_state, config_of, fill_config, stamp_ns, to_stamp
+from . import cdr, sync_params
+from .convert import MalformedMessageError, fill_config, to_stamp
 from .topics import STREAM_QOS, SYNC_STATUS
 
 
@@ -91,9 +91,9 @@ class SyncedControllerNode(Node):
             if self.get_parameter("publish_status").value
             else None
         )
-        self.create_subscription(PathState, self.PEER_PATH, self._on_peer, STREAM_QOS)
-        self._peer: dict[int, PathState] = {}
-        self._peer_last: PathState | None = None
+        self.create_subscription(PathState, self.PEER_PATH, self._on_peer, STREAM_QOS, raw=True)  # see cdr.py
+        self._peer: dict[int, tuple[cdr.PeerState, SyncConfig]] = {}
+        self._peer_last: tuple[cdr.PeerState, SyncConfig] | None = None
         self._pending: tuple[int, Any, PathState] | None = None  # (stamp, observation, our path state)
         self._answered: tuple[int, PathState, Any] | None = None  # (stamp, path state, command)
 
@@ -103,7 +103,7 @@ class SyncedControllerNode(Node):
         """(eta1, eta2) of this robot from an observation."""
 
     @abstractmethod
-    def unicycle_starting(self, obs: Any, peer: PathState | None) -> bool:
+    def unicycle_starting(self, obs: Any, peer: cdr.PeerState | None) -> bool:
         """Whether the unicycle is still in its start-up law."""
 
     @abstractmethod
@@ -145,19 +145,18 @@ class SyncedControllerNode(Node):
         self._answered = None
         self._try_command()
 
-    def _on_peer(self, msg: PathState) -> None:
+    def _on_peer(self, buf: bytes) -> None:
         try:
-            check_path_state(msg)
-            cfg = config_of(msg)
+            peer, cfg = cdr.path_state(buf)
         except MalformedMessageError as err:
             self.dropped += 1
             self.get_logger().warning(
                 f"dropped peer path state ({self.dropped} so far): {err}", throttle_duration_sec=1.0
             )
             return
-        ns = stamp_ns(msg.header.stamp)
-        self._peer[ns] = (msg, cfg)
-        self._peer_last = (msg, cfg)
+        ns = peer.stamp_ns
+        self._peer[ns] = (peer, cfg)
+        self._peer_last = (peer, cfg)
         self.peer_latest = newest(cfg, self.peer_latest)
         if len(self._peer) > 64:
             for k in sorted(self._peer)[:-32]:
@@ -177,7 +176,7 @@ class SyncedControllerNode(Node):
         if chosen != self.active:
             self._switch_to(chosen)
         peer_eta = (peer.eta1, peer.eta2)
-        lag = ns - stamp_ns(peer.header.stamp)
+        lag = ns - peer.stamp_ns
         if lag > 0:  # realtime: the newest peer state is older than ours; carry it forward at its speed
             peer_eta = ((peer.eta1 + peer.eta2 * lag * 1e-9) % peer.path_length, peer.eta2)
         own = self.own_eta(obs)

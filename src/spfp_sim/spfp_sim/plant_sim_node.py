@@ -21,13 +21,14 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from spfp_ros.controller_node import run_node
-from spfp_ros.convert import MalformedMessageError, efforts, stamp_ns, to_stamp, yaw_to_quaternion
+from spfp_ros.convert import MalformedMessageError, to_stamp, yaw_to_quaternion
 from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM
 
 from spfp_core.embedded import build_plants
 from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
 from spfp_core.unicycle import UnicycleInput, unicycle_step
 from spfp_msgs.msg import UnicycleCommand
+from spfp_ros import cdr
 
 
 class PlantSimNode(Node):
@@ -89,8 +90,9 @@ class PlantSimNode(Node):
         self.clock_pub = self.create_publisher(Clock, CLOCK, STREAM_QOS)
         self.odom_pub = self.create_publisher(Odometry, UNICYCLE_ODOM, STREAM_QOS)
         self.js_pub = self.create_publisher(JointState, ARM_JOINTS, STREAM_QOS)
-        self.create_subscription(UnicycleCommand, UNICYCLE_CMD, self._on_cmd_a, STREAM_QOS)
-        self.create_subscription(JointState, ARM_CMD, self._on_cmd_b, STREAM_QOS)
+        # raw: decoded by spfp_ros.cdr, which checks every field (and is much faster than rclpy's objects)
+        self.create_subscription(UnicycleCommand, UNICYCLE_CMD, self._on_cmd_a, STREAM_QOS, raw=True)
+        self.create_subscription(JointState, ARM_CMD, self._on_cmd_b, STREAM_QOS, raw=True)
         self.need = g("wait_for_subscribers").value
         self.declare_parameter(
             "summary_file",
@@ -165,21 +167,23 @@ class PlantSimNode(Node):
         self._publish_state()
 
     # --- commands -----------------------------------------------------------------------------------
-    def _on_cmd_a(self, msg: UnicycleCommand) -> None:
-        if not all(map(_finite, (msg.u1, msg.u2))):
-            self.dropped += 1
-            return
-        self.cmd_a = UnicycleInput(msg.u1, msg.u2)
-        self.cmd_stamp[0] = stamp_ns(msg.header.stamp)
-        self._maybe_step()
-
-    def _on_cmd_b(self, msg: JointState) -> None:
+    def _on_cmd_a(self, buf: bytes) -> None:
         try:
-            self.cmd_b = efforts(msg, self.names)
+            ns, u1, u2 = cdr.unicycle_command(buf)
         except MalformedMessageError:
             self.dropped += 1
             return
-        self.cmd_stamp[1] = stamp_ns(msg.header.stamp)
+        self.cmd_a = UnicycleInput(u1, u2)
+        self.cmd_stamp[0] = ns
+        self._maybe_step()
+
+    def _on_cmd_b(self, buf: bytes) -> None:
+        try:
+            ns, self.cmd_b = cdr.joint_efforts(buf, self.names)
+        except MalformedMessageError:
+            self.dropped += 1
+            return
+        self.cmd_stamp[1] = ns
         self._maybe_step()
 
     def _maybe_step(self) -> None:
@@ -231,10 +235,6 @@ class PlantSimNode(Node):
         if self.k % self.clock_every == 0 or self.finished:
             self.clock_pub.publish(Clock(clock=stamp))
         self._last_publish = time.monotonic()
-
-
-def _finite(x: float) -> bool:
-    return x == x and abs(x) != float("inf")
 
 
 def main() -> None:

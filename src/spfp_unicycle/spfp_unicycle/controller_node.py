@@ -9,12 +9,13 @@ from typing import Any
 
 from nav_msgs.msg import Odometry
 from spfp_ros.controller_node import SyncedControllerNode, run_node
-from spfp_ros.convert import MalformedMessageError, odom_to_state, stamp_ns
+from spfp_ros.convert import MalformedMessageError
 from spfp_ros.topics import ARM_PATH, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, UNICYCLE_PATH
 
 from spfp_core.sync_control import SyncOutput
 from spfp_core.unicycle_control import MODE_STARTUP, UnicycleController, UnicyclePath
-from spfp_msgs.msg import PathState, UnicycleCommand
+from spfp_msgs.msg import UnicycleCommand
+from spfp_ros import cdr
 
 
 class UnicycleControllerNode(SyncedControllerNode):
@@ -27,21 +28,21 @@ class UnicycleControllerNode(SyncedControllerNode):
         super().__init__("unicycle_controller", **kwargs)
         self.ctrl = UnicycleController(self.curve_a, self.sc.unicycle_gains)
         self.cmd_pub = self.create_publisher(UnicycleCommand, UNICYCLE_CMD, STREAM_QOS)
-        self.create_subscription(Odometry, UNICYCLE_ODOM, self._on_odom, STREAM_QOS)
+        self.create_subscription(Odometry, UNICYCLE_ODOM, self._on_odom, STREAM_QOS, raw=True)  # see cdr.py
 
-    def _on_odom(self, msg: Odometry) -> None:
+    def _on_odom(self, buf: bytes) -> None:
         try:
-            x = odom_to_state(msg)
+            ns, x = cdr.odometry(buf)
         except MalformedMessageError as err:
             self.dropped += 1
             self.get_logger().warning(f"dropped odometry ({self.dropped} so far): {err}", throttle_duration_sec=1.0)
             return
-        self.handle_state(stamp_ns(msg.header.stamp), lambda: self.ctrl.observe(x))
+        self.handle_state(ns, lambda: self.ctrl.observe(x))
 
     def own_eta(self, obs: UnicyclePath) -> tuple[float, float]:
         return obs.eta1, obs.eta2
 
-    def unicycle_starting(self, obs: UnicyclePath, peer: PathState | None) -> bool:
+    def unicycle_starting(self, obs: UnicyclePath, peer: cdr.PeerState | None) -> bool:
         return self.ctrl.mode == MODE_STARTUP
 
     def pick(self, so: SyncOutput) -> float:
