@@ -140,7 +140,7 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
         time.sleep(9.0)  # at least 3 s of simulated time after the switch, down to 0.35x real time
         assert nodes.stop() == 0
         left = subprocess.run(
-            ["pgrep", "-f", "lib/spfp_(sim|unicycle|manipulator)/|spfp_bringup.recorder"],
+            ["pgrep", "-f", "lib/spfp_(sim|unicycle|manipulator)/|spfp_bringup.bag_record"],
             capture_output=True,
             text=True,
         )

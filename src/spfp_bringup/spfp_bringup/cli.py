@@ -168,6 +168,54 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_bag_record(args: argparse.Namespace) -> int:
+    from rclpy.validate_full_topic_name import validate_full_topic_name
+
+    from .bag_record import DEFAULT_TOPICS, default_output, record
+
+    if args.all and args.topics:
+        raise UsageError("give either --topics or -a, not both")
+    if args.exclude and not args.all:
+        raise UsageError("--exclude goes with -a")
+    topics = None if args.all else [t if t.startswith("/") else "/" + t for t in (args.topics or DEFAULT_TOPICS)]
+    for t in topics or []:
+        try:
+            validate_full_topic_name(t)
+        except Exception as err:  # rclpy's InvalidTopicNameException
+            raise UsageError(f"invalid topic name {t!r}: {err}") from None
+    if args.exclude:
+        import re
+
+        try:
+            re.compile(args.exclude)
+        except re.error as err:
+            raise UsageError(f"--exclude {args.exclude!r}: {err}") from None
+    out = _fresh_dir(Path(args.output) if args.output else default_output())
+    return record(out, topics, args.storage, args.use_sim_time, exclude=args.exclude)
+
+
+def cmd_bag_play(args: argparse.Namespace) -> int:
+    from .bag_play import PlayOptions, parse_remaps, play
+
+    opts = PlayOptions(
+        rate=args.rate,
+        loop=args.loop,
+        clock_hz=args.clock,
+        topics=args.topics,
+        start_offset=args.start_offset,
+        remaps=parse_remaps(args.remap),
+        start_paused=args.start_paused,
+    )
+    return play(Path(args.bag), opts)
+
+
+def cmd_bag_reindex(args: argparse.Namespace) -> int:
+    from .bag_reindex import reindex
+
+    print(reindex(Path(args.bag)))
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
@@ -226,11 +274,34 @@ def build_parser() -> argparse.ArgumentParser:
     cs.add_argument("--node", default="/manipulator_controller", help="either controller (both switch)")
     cs.set_defaults(func=cmd_constraint)
 
-    bg = sub.add_parser("bag", help="rosbag2 tools (info)")
+    bg = sub.add_parser("bag", help="rosbag2 tools: record, play, info, reindex (like ros2 bag)")
     bsub = bg.add_subparsers(dest="verb", required=True)
     bi = bsub.add_parser("info", help="what `ros2 bag info` prints")
     bi.add_argument("bag", help="rosbag2 folder")
     bi.set_defaults(func=cmd_bag_info)
+    br = bsub.add_parser("record", help="record live topics into a new bag folder (Ctrl-C or SIGTERM stops)")
+    br.add_argument("-o", "--output", help="new bag folder (default rosbag2_<date>-<time>); never overwritten")
+    br.add_argument("--topics", nargs="+", metavar="T", help="topics to record (default: the spfp contract topics)")
+    br.add_argument("-a", "--all", action="store_true", help="every topic on the graph, also those appearing later")
+    br.add_argument("--exclude", metavar="REGEX", help="with -a: topics not to record")
+    br.add_argument("--storage", choices=("mcap", "sqlite3"), default="mcap", help="storage plugin (default mcap)")
+    br.add_argument("--use-sim-time", action="store_true", help="stamp received messages with /clock, not wall time")
+    br.set_defaults(func=cmd_bag_record)
+    bp = bsub.add_parser("play", help="publish a bag with its recorded timing and QoS")
+    bp.add_argument("bag", help="rosbag2 folder")
+    bp.add_argument("-r", "--rate", type=float, default=1.0, help="timing scale (default 1; > 0)")
+    bp.add_argument("-l", "--loop", action="store_true", help="play again from the start at the end, until Ctrl-C")
+    bp.add_argument(
+        "--clock", type=float, nargs="?", const=40.0, metavar="HZ", help="publish /clock at HZ (default 40)"
+    )
+    bp.add_argument("--topics", nargs="+", metavar="T", help="play only these topics")
+    bp.add_argument("--start-offset", type=float, default=0.0, metavar="S", help="start S seconds into the bag")
+    bp.add_argument("--remap", nargs="+", default=[], metavar="FROM:=TO", help="publish FROM's messages on TO")
+    bp.add_argument("--start-paused", action="store_true", help="wait for /spfp_player/resume (std_srvs/Trigger)")
+    bp.set_defaults(func=cmd_bag_play)
+    bx = bsub.add_parser("reindex", help="make a bag readable after its recorder was killed (SIGKILL)")
+    bx.add_argument("bag", help="rosbag2 folder without metadata.yaml")
+    bx.set_defaults(func=cmd_bag_reindex)
 
     b = sub.add_parser("bench", help="benchmark: embedded speed and per-step controller times")
     b.add_argument("--duration", type=float, default=50.0, help="simulated seconds (default 50)")

@@ -47,6 +47,7 @@ class LaunchOptions:
     scenario_text: str | None = None
     quiet: bool = True
     summary_file: Path | None = None
+    record_summary: Path | None = None  # the recorder's counts and CPU use, as JSON
     clock_every: int = 10
 
 
@@ -88,11 +89,14 @@ class Launch:
         """The recorder and the controllers; the plant (which starts the run) comes with start_plant()."""
         env = dict(os.environ)
         if self.opts.record:
-            cmd = [sys.executable, "-m", "spfp_bringup.recorder", str(self.opts.record)]
+            # the recorder of `./spfp bag record`, on simulated time (the bag's timeline is the run's)
+            cmd = [sys.executable, "-m", "spfp_bringup.bag_record", str(self.opts.record), "--sim-time"]
             if self.opts.scenario_text is not None:
                 tmp = self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml"
                 tmp.write_text(self.opts.scenario_text)
-                cmd.append(str(tmp))
+                cmd += ["--scenario", str(tmp)]
+            if self.opts.record_summary is not None:
+                cmd += ["--summary", str(self.opts.record_summary)]
             self.procs["recorder"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
         for node, (pkg, exe) in NODES.items():
             if node == "plant_sim":

@@ -1,0 +1,172 @@
+"""`./spfp bag play DIR`: publish a rosbag2 folder's messages with their recorded timing (scaled by the
+rate) and their recorded QoS, as `ros2 bag play` does.
+
+- Timing: message i goes out at wall time w0 + (t_i - t_0) / rate, t_i its recorded (log) time. The
+  messages are published raw (the bytes of the bag, nothing decoded).
+- --clock [HZ]: publishes rosgraph_msgs/Clock with the player's time at HZ (default 40, as rosbag2); the
+  bag's own /clock is then not played, so that there is one time source.
+- --start-paused: waits for `/spfp_player/resume` (std_srvs/srv/Trigger); `/spfp_player/pause` and
+  `/spfp_player/toggle_paused` too. A pause stops the timeline.
+- --remap FROM:=TO publishes FROM's messages on TO.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .bag_qos import for_playback
+from .bag_read import BagError
+
+
+@dataclass
+class PlayOptions:
+    rate: float = 1.0
+    loop: bool = False
+    clock_hz: float | None = None
+    topics: list[str] | None = None
+    start_offset: float = 0.0
+    remaps: dict[str, str] = field(default_factory=dict)
+    start_paused: bool = False
+    quiet: bool = False
+
+
+def parse_remaps(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        src, sep, dst = item.partition(":=")
+        if not sep or not src or not dst:
+            raise BagError(f"--remap {item!r}: expected FROM:=TO")
+        out[src] = dst
+    return out
+
+
+class Plan:
+    """What will be played, checked against the bag before anything is published."""
+
+    def __init__(self, bag: Path, opts: PlayOptions) -> None:
+        from rosbags.highlevel import AnyReader
+
+        from .bag_record import message_class
+
+        if not (opts.rate > 0 and math.isfinite(opts.rate)):
+            raise BagError(f"--rate must be a positive number, got {opts.rate}")
+        if opts.clock_hz is not None and not (opts.clock_hz > 0 and math.isfinite(opts.clock_hz)):
+            raise BagError(f"--clock must be a positive frequency [Hz], got {opts.clock_hz}")
+        if not (opts.start_offset >= 0 and math.isfinite(opts.start_offset)):
+            raise BagError(f"--start-offset must be >= 0 s, got {opts.start_offset}")
+        if not bag.is_dir():
+            raise BagError(f"{bag}: no such bag folder")
+        if not (bag / "metadata.yaml").is_file():
+            raise BagError(f"{bag}: not a rosbag2 folder (no metadata.yaml; a killed recording: ./spfp bag reindex)")
+        self.reader = AnyReader([bag])
+        try:
+            self.reader.open()
+        except Exception as err:  # rosbags raises several error types for damaged bags
+            raise BagError(f"{bag}: cannot be read ({type(err).__name__}: {err})") from None
+        conns = {c.topic: c for c in self.reader.connections}
+        for name in list(opts.topics or []) + list(opts.remaps):
+            if name not in conns:
+                raise BagError(f"topic {name} is not in {bag} (it has: {', '.join(sorted(conns))})")
+        names = opts.topics or sorted(conns)
+        if opts.clock_hz is not None:
+            names = [t for t in names if t != "/clock"]
+        self.connections = [conns[t] for t in names]
+        self.classes, self.qos = {}, {}
+        for c in self.connections:
+            try:
+                self.classes[c.topic] = message_class(c.msgtype)
+            except (ImportError, AttributeError, ValueError):
+                raise BagError(f"topic {c.topic}: type {c.msgtype} is not installed here") from None
+            self.qos[c.topic] = for_playback(list(getattr(c.ext, "offered_qos_profiles", []) or []))
+        self.start_ns = self.reader.start_time
+        self.duration_ns = self.reader.end_time - self.reader.start_time
+        if opts.start_offset * 1e9 > self.duration_ns:
+            raise BagError(
+                f"--start-offset {opts.start_offset} s is past the bag's end ({self.duration_ns * 1e-9:.3f} s)"
+            )
+
+    def messages(self, from_ns: int):  # noqa: ANN201
+        for conn, ns, raw in self.reader.messages(connections=self.connections, start=from_ns):
+            yield conn.topic, ns, bytes(raw)
+
+
+def play(bag: Path, opts: PlayOptions) -> int:
+    """Play until the end (or forever with loop) or Ctrl-C; returns the exit code."""
+    plan = Plan(bag, opts)  # every check before anything starts
+    import rclpy
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.node import Node
+    from rosgraph_msgs.msg import Clock
+    from std_srvs.srv import Trigger
+
+    rclpy.init()
+    node = Node("spfp_player")
+    pubs = {t: node.create_publisher(cls, opts.remaps.get(t, t), plan.qos[t]) for t, cls in plan.classes.items()}
+    clock_pub = node.create_publisher(Clock, "/clock", 10) if opts.clock_hz else None
+    state = {"paused": opts.start_paused}
+
+    def service(paused):  # noqa: ANN001, ANN202
+        def handle(_req, res):  # noqa: ANN001, ANN202
+            state["paused"] = (not state["paused"]) if paused is None else paused
+            res.success, res.message = True, "paused" if state["paused"] else "playing"
+            return res
+
+        return handle
+
+    node.create_service(Trigger, "~/pause", service(True))
+    node.create_service(Trigger, "~/resume", service(False))
+    node.create_service(Trigger, "~/toggle_paused", service(None))
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    count = 0
+    t_begin = time.monotonic()
+    from_ns = plan.start_ns + int(round(opts.start_offset * 1e9))
+    if not opts.quiet:
+        paused = " (paused: call /spfp_player/resume)" if opts.start_paused else ""
+        print(f"spfp bag play: {bag}, {len(pubs)} topics at rate {opts.rate:g}{paused}", file=sys.stderr)
+    try:
+        time.sleep(0.3)  # let subscribers discover the publishers (reliable, volatile: as ros2 bag play)
+        while True:
+            w0 = time.monotonic()
+            clock_period = 1.0 / opts.clock_hz if opts.clock_hz else math.inf
+            next_clock = w0
+            for topic, ns, raw in plan.messages(from_ns):
+                target = (ns - from_ns) * 1e-9 / opts.rate
+                while True:
+                    now = time.monotonic()
+                    if state["paused"]:
+                        ex.spin_once(timeout_sec=0.05)
+                        w0 += time.monotonic() - now  # the timeline stands still while paused
+                        next_clock = time.monotonic()
+                        continue
+                    if clock_pub is not None and now >= next_clock:
+                        bag_ns = from_ns + int((now - w0) * opts.rate * 1e9)
+                        clock_pub.publish(Clock(clock=_stamp(bag_ns)))
+                        next_clock = max(next_clock + clock_period, now)  # no burst after a stall
+                    wait = w0 + target - now
+                    if wait <= 0:
+                        break
+                    ex.spin_once(timeout_sec=max(0.0, min(wait, next_clock - now, 0.05)))
+                pubs[topic].publish(raw)
+                count += 1
+            if not opts.loop or not rclpy.ok():
+                break
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        plan.reader.close()
+    if not opts.quiet:
+        print(f"spfp bag play: {count} messages in {time.monotonic() - t_begin:.1f} s", file=sys.stderr)
+    return 0
+
+
+def _stamp(ns: int):  # noqa: ANN202
+    from builtin_interfaces.msg import Time
+
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)

@@ -1,0 +1,246 @@
+"""`./spfp bag record`: a rosbag2 recorder on rclpy and rosbags.
+
+Raw CDR messages from live topics into a new bag folder (metadata.yaml + MCAP or sqlite3), with the
+message definitions (so any reader decodes our own types) and the publishers' offered QoS (so a player
+republishes with it). Subscriptions are raw: nothing is deserialized on the way to the disk.
+
+- Topics: the ones named, or every topic on the graph (-a, re-scanned while recording), or by default
+  the spfp contract topics. A contract topic is subscribed at once (its type is known), so that nothing
+  published before discovery completes is missed; any other topic as soon as a publisher shows its type.
+- QoS: adapted to the publishers as rosbag2 does (reliable if all are, transient local if all are),
+  keep-all; the contract topics use their own reliable profile.
+- Durability on the disk: the open MCAP chunk is closed and the file flushed (sqlite3: committed) every
+  `flush_period` seconds of wall time, so a recorder killed with SIGKILL loses at most that much;
+  `./spfp bag reindex` then makes the folder readable (metadata.yaml is only written by a clean close).
+- Ctrl-C or SIGTERM closes the bag cleanly (rclpy turns both into a shutdown).
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import re
+import resource
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import HistoryPolicy, QoSProfile
+from rosbags.rosbag2 import StoragePlugin, Writer
+from spfp_ros.topics import LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, TYPES
+
+from . import bag_qos
+from .msgdefs import typestore
+from .topics import type_name
+
+CONTRACT = {topic: type_name(cls) for topic, cls in TYPES.items()}
+CONTRACT[ROBOT_DESCRIPTION] = "std_msgs/msg/String"
+DEFAULT_TOPICS = sorted(TYPES)  # what is recorded when no topic is named: the control loop's streams
+
+
+def message_class(msgtype: str) -> type:
+    """The Python class of a ROS 2 type name ("pkg/msg/Type"); ImportError if it is not installed."""
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+def contract_qos(topic: str) -> QoSProfile:
+    q = LATCHED_QOS if topic == ROBOT_DESCRIPTION else STREAM_QOS
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=q.depth, reliability=q.reliability, durability=q.durability)
+
+
+class BagRecorder(Node):
+    def __init__(
+        self,
+        out: Path,
+        topics: list[str] | None,
+        storage: str = "mcap",
+        use_sim_time: bool = False,
+        custom_data: dict[str, str] | None = None,
+        flush_period: float = 0.5,
+        exclude: str | None = None,
+    ) -> None:
+        super().__init__("spfp_recorder", parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
+        self.all = topics is None
+        self.wanted = set(topics or ())
+        self.exclude = re.compile(exclude) if exclude else None
+        plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
+        self.writer = Writer(out, version=9, storage_plugin=plugin)
+        self.writer.open()
+        for key, value in (custom_data or {}).items():
+            self.writer.set_custom_data(key, value)
+        self.store = typestore()
+        self.counts: dict[str, int] = {}
+        self.skipped: dict[str, str] = {}
+        self.flush_period = flush_period
+        self._last_flush = time.monotonic()
+        for topic in sorted(self.wanted & set(CONTRACT)):
+            self._subscribe(topic, CONTRACT[topic], contract_qos(topic), [bag_qos.to_bag(contract_qos(topic))])
+        self.discover()
+
+    # --- topics ---------------------------------------------------------------------------------------
+    def discover(self) -> None:
+        """Subscribe to every wanted topic that has appeared on the graph since the last call."""
+        for topic, types in self.get_topic_names_and_types():
+            if topic in self.counts or topic in self.skipped:
+                continue
+            if not (self.all or topic in self.wanted) or (self.exclude and self.exclude.search(topic)):
+                continue
+            if len(types) != 1:
+                self._skip(topic, f"published with several types {types}")
+                continue
+            infos = self.get_publishers_info_by_topic(topic)
+            if not infos:
+                continue
+            offered = [i.qos_profile for i in infos]
+            qos = contract_qos(topic) if topic in CONTRACT else bag_qos.adapted(offered)
+            self._subscribe(topic, types[0], qos, [bag_qos.to_bag(q) for q in offered])
+
+    def _skip(self, topic: str, why: str) -> None:
+        self.skipped[topic] = why
+        self.get_logger().warning(f"not recording {topic}: {why}")
+
+    def _subscribe(self, topic: str, msgtype: str, qos: QoSProfile, offered: list) -> None:
+        try:
+            cls = message_class(msgtype)
+            if msgtype not in self.store.types:
+                self.store.register(_definitions(msgtype))
+            conn = self.writer.add_connection(topic, msgtype, typestore=self.store, offered_qos_profiles=offered)
+        except Exception as err:  # an uninstalled or unparsable type: say so, record the rest
+            self._skip(topic, f"type {msgtype} unavailable ({err})")
+            return
+        self.counts[topic] = 0
+        write, counts, clock = self.writer.write, self.counts, self.get_clock()
+
+        def on_message(raw: bytes) -> None:
+            write(conn, clock.now().nanoseconds, raw)
+            counts[topic] += 1
+
+        self.create_subscription(cls, topic, on_message, qos, raw=True)
+
+    # --- the disk ---------------------------------------------------------------------------------------
+    def maybe_flush(self) -> None:
+        now = time.monotonic()
+        if now - self._last_flush >= self.flush_period:
+            self._last_flush = now
+            flush(self.writer)
+
+    def close(self) -> None:
+        self.writer.close()
+
+
+def flush(writer: Writer) -> None:
+    """Make what was written so far durable (rosbags keeps the open MCAP chunk in memory, up to 1 MiB,
+    and sqlite3 keeps one transaction open until close)."""
+    st = writer.storage
+    if hasattr(st, "close_chunk"):  # MCAP
+        if st.chunk.bio.tell():
+            st.close_chunk()
+        st.bio.flush()
+    elif hasattr(st, "conn"):  # sqlite3
+        st.conn.commit()
+
+
+def _definitions(msgtype: str) -> dict:
+    """Definitions of an installed type not in the typestore, from its .msg file (and its dependencies)."""
+    from ament_index_python.packages import get_package_share_directory
+    from rosbags.typesys import get_types_from_msg
+
+    pkg, kind, name = msgtype.split("/")
+    text = (Path(get_package_share_directory(pkg)) / kind / f"{name}.msg").read_text()
+    return get_types_from_msg(text, msgtype)
+
+
+def default_output() -> Path:
+    return Path(time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
+
+
+def record(
+    out: Path,
+    topics: list[str] | None,
+    storage: str = "mcap",
+    use_sim_time: bool = False,
+    custom_data: dict[str, str] | None = None,
+    summary: Path | None = None,
+    exclude: str | None = None,
+    quiet: bool = False,
+) -> int:
+    """Record until Ctrl-C or SIGTERM; print (and write to `summary` as JSON) the counts and CPU used."""
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    rclpy.init()
+    node = BagRecorder(out, topics, storage, use_sim_time, custom_data, exclude=exclude)
+    ex = SingleThreadedExecutor()
+    ex.add_node(node)
+    t0, next_scan = time.monotonic(), 0.0
+    if not quiet:
+        print(f"spfp bag record: recording to {out} ({storage}); Ctrl-C stops", file=sys.stderr)
+    try:
+        while rclpy.ok():
+            ex.spin_once(timeout_sec=0.05)
+            node.maybe_flush()
+            now = time.monotonic()
+            if now >= next_scan:
+                next_scan = now + 0.25
+                node.discover()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.close()
+        wall = time.monotonic() - t0
+        ru = resource.getrusage(resource.RUSAGE_SELF)
+        res = {
+            "bag": str(out),
+            "messages": dict(node.counts),
+            "not_recorded": dict(node.skipped),
+            "wall_s": wall,
+            "cpu_s": ru.ru_utime + ru.ru_stime,
+        }
+        node.destroy_node()
+        rclpy.try_shutdown()
+    if summary is not None:
+        summary.write_text(json.dumps(res, indent=1) + "\n")
+    if not quiet:
+        total = sum(res["messages"].values())
+        print(
+            f"spfp bag record: {total} messages on {len(res['messages'])} topics in {out}; "
+            f"CPU {res['cpu_s']:.1f} s over {wall:.1f} s ({100 * res['cpu_s'] / max(wall, 1e-9):.0f} %)",
+            file=sys.stderr,
+        )
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """python -m spfp_bringup.bag_record OUT [--storage S] [--sim-time] [--scenario F] [--summary F] [TOPIC ...]
+    (what ./spfp launch --record starts; users run ./spfp bag record)."""
+    import argparse
+
+    p = argparse.ArgumentParser(prog="spfp_bringup.bag_record")
+    p.add_argument("out")
+    p.add_argument("topics", nargs="*")
+    p.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"))
+    p.add_argument("--sim-time", action="store_true")
+    p.add_argument("--scenario", help="scenario YAML to store in the bag's custom_data")
+    p.add_argument("--summary")
+    a = p.parse_args(argv)
+    custom = None
+    if a.scenario:
+        from .bag_write import SCENARIO_KEY
+
+        custom = {SCENARIO_KEY: Path(a.scenario).read_text()}
+    return record(
+        Path(a.out),
+        a.topics or DEFAULT_TOPICS,
+        a.storage,
+        a.sim_time,
+        custom,
+        Path(a.summary) if a.summary else None,
+        quiet=True,
+    )
+
+
+if __name__ == "__main__":
+    sys.exit(main())
