@@ -4,6 +4,7 @@ checks with --strict, 2 bad input (the message names what was wrong; nothing was
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -28,8 +29,13 @@ def _fresh_dir(path: Path) -> Path:
     return path
 
 
+REALTIME_RATE = 200.0  # [Hz] the control rate of realtime mode unless --control-rate says otherwise
+
+
 def _load(args: argparse.Namespace):  # noqa: ANN202
     path = Path(args.scenario) if args.scenario else default_scenario()
+    if getattr(args, "mode", None) == "realtime" and getattr(args, "control_rate", None) is None:
+        args.control_rate = REALTIME_RATE
     sc = load_scenario(path)
     if getattr(args, "nominal", False):
         sc = sc.with_options(uncertainty=Uncertainty())
@@ -128,14 +134,39 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_launch(args: argparse.Namespace) -> int:
+    import tempfile
+
     from .launch import run_launch
 
-    sc, raw = _load(args)
-    record = None
-    if args.record:
-        record = _fresh_dir(Path(args.record))
-    print(f"spfp launch: {args.mode}, {sc.duration:g} s at {sc.control_rate:g} Hz; Ctrl-C stops")
-    code = run_launch(_launch_options(args, sc, raw, record), sc)
+    tmp = None
+    if args.replay:
+        from .bag_read import bag_scenario_text
+
+        if args.mode == "lockstep":
+            raise UsageError("--replay runs in realtime: the recorded robot does not wait for the live one")
+        args.mode = "realtime"
+        if not args.scenario:
+            text = bag_scenario_text(Path(args.replay))
+            if text is None:
+                raise UsageError(f"{args.replay} stores no scenario: give --scenario")
+            fd, tmp = tempfile.mkstemp(prefix="spfp-replay-", suffix=".yaml")
+            os.write(fd, text.encode())
+            os.close(fd)
+            args.scenario = tmp
+    args.mode = args.mode or "lockstep"
+    try:
+        sc, raw = _load(args)
+        record = None
+        if args.record:
+            record = _fresh_dir(Path(args.record))
+        what = f"replaying {args.replay} into the arm, " if args.replay else ""
+        print(f"spfp launch: {what}{args.mode}, {sc.duration:g} s at {sc.control_rate:g} Hz; Ctrl-C stops")
+        opts = _launch_options(args, sc, raw, record)
+        opts.replay = Path(args.replay) if args.replay else None
+        code = run_launch(opts, sc)
+    finally:
+        if tmp is not None:
+            os.unlink(tmp)
     if record is not None and code == 0:
         print(f"recorded {record}")
     return code
@@ -249,7 +280,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     la = sub.add_parser("launch", help="start the three nodes (and a recorder); apply the schedule")
     la.add_argument("--scenario", help="scenario YAML (default: the paper's)")
-    la.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    la.add_argument("--mode", choices=("lockstep", "realtime"), help="default lockstep (realtime with --replay)")
+    la.add_argument(
+        "--replay",
+        metavar="BAG",
+        help="no unicycle: play BAG's /unicycle/path_state (and its clock) into a live arm controller and plant",
+    )
     la.add_argument("--record", help="record the contract topics into this new bag folder")
     la.add_argument("--duration", type=float, help="override the duration [s]")
     la.add_argument("--control-rate", type=float, help="override the control rate [Hz]")

@@ -48,16 +48,23 @@ class LaunchOptions:
     quiet: bool = True
     summary_file: Path | None = None
     record_summary: Path | None = None  # the recorder's counts and CPU use, as JSON
+    replay: Path | None = None  # a bag whose /unicycle/path_state replaces the unicycle (see below)
+    replay_clock_hz: float = 1000.0
     clock_every: int = 10
 
 
 def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
-    # The plant owns simulated time: it publishes /clock and does not subscribe to it.
+    # The plant owns simulated time: it publishes /clock and does not subscribe to it (except when it
+    # follows a bag player's clock in a replay).
     p = {
         "scenario": str(opts.scenario_path),
         "mode": opts.mode,
-        "use_sim_time": "false" if node == "plant_sim" else "true",
+        "use_sim_time": "false" if node == "plant_sim" and not opts.replay else "true",
     }
+    if opts.replay and node == "plant_sim":
+        p.update(robots="manipulator", follow_clock="true")
+    if opts.replay and node == "manipulator_controller":
+        p["publish_status"] = "true"  # no unicycle controller to report the synchronization
     if node == "plant_sim":
         p["clock_every"] = str(opts.clock_every)
     if node != "plant_sim" and opts.mode == "realtime":
@@ -99,7 +106,7 @@ class Launch:
                 cmd += ["--summary", str(self.opts.record_summary)]
             self.procs["recorder"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
         for node, (pkg, exe) in NODES.items():
-            if node == "plant_sim":
+            if node == "plant_sim" or (self.opts.replay and node == "unicycle_controller"):
                 continue
             self.procs[node] = subprocess.Popen(
                 [executable(pkg, exe), *_params(self.opts, self.sc, node)], env=env, preexec_fn=_die_with_parent
@@ -112,6 +119,12 @@ class Launch:
             env=dict(os.environ),
             preexec_fn=_die_with_parent,
         )
+        if self.opts.replay:
+            # the recorded mobile robot: its path states, on the player's clock (which the plant follows)
+            cmd = [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(self.opts.replay)]
+            cmd += ["--topics", "/unicycle/path_state", "--clock", str(self.opts.replay_clock_hz)]
+            out = subprocess.DEVNULL if self.opts.quiet else None
+            self.procs["player"] = subprocess.Popen(cmd, stderr=out, preexec_fn=_die_with_parent)
 
     def stop(self, timeout: float = 10.0) -> dict[str, int | None]:
         for p in self.procs.values():
@@ -130,6 +143,8 @@ class Launch:
 
     def failed(self) -> str | None:
         for name, p in self.procs.items():
+            if name == "player" and p.poll() == 0:
+                continue  # the bag ended: run_launch stops the run
             if name != "plant_sim" and p.poll() is not None:
                 return f"{name} exited with code {p.returncode}"
         return None
@@ -140,7 +155,8 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
     from .schedule import ScheduleApplier
 
     launch = Launch(opts, sc)
-    applier = ScheduleApplier(sc.schedule)
+    # a replayed robot carries its constraint switches in its path states: no schedule to apply then
+    applier = ScheduleApplier(() if opts.replay else sc.schedule)
     code = 0
     try:
         launch.start()
@@ -158,6 +174,10 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
                 if plant.returncode != 0:
                     print(f"spfp launch: plant_sim exited with code {plant.returncode}", file=sys.stderr)
                     code = 1
+                break
+            player = launch.procs.get("player")
+            if player is not None and player.poll() == 0:
+                print("spfp launch: the replayed bag ended", file=sys.stderr)
                 break
             why = launch.failed()
             if why:

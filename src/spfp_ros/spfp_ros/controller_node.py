@@ -167,7 +167,7 @@ class SyncedControllerNode(Node):
         if self._pending is None:
             return
         ns, obs, own_msg, own_cfg = self._pending
-        got = self._peer.get(ns) if self.mode == "lockstep" else self._peer_last
+        got = self._peer.get(ns) if self.mode == "lockstep" else self._peer.get(ns) or self._nearest_peer(ns)
         if got is None:
             return
         self._pending = None
@@ -177,7 +177,7 @@ class SyncedControllerNode(Node):
             self._switch_to(chosen)
         peer_eta = (peer.eta1, peer.eta2)
         lag = ns - peer.stamp_ns
-        if lag > 0:  # realtime: the newest peer state is older than ours; carry it forward at its speed
+        if lag:  # realtime: the peer state nearest ours in time, carried to our stamp at its speed
             peer_eta = ((peer.eta1 + peer.eta2 * lag * 1e-9) % peer.path_length, peer.eta2)
         own = self.own_eta(obs)
         eta_a, eta_b = (own, peer_eta) if self.ORIGIN == 0 else (peer_eta, own)
@@ -199,6 +199,14 @@ class SyncedControllerNode(Node):
                     e2=so.e2, e_v=so.e_v, v_ref=so.v_ref, grad_norm=so.grad_norm,
                 )
             )  # fmt: skip
+
+    def _nearest_peer(self, ns: int) -> tuple[cdr.PeerState, SyncConfig] | None:
+        """Realtime: the newest peer state not after `ns`, or the earliest one if all are after it (a peer
+        played from a bag may run ahead by a few milliseconds)."""
+        if not self._peer:
+            return None
+        before = [k for k in self._peer if k <= ns]
+        return self._peer[max(before) if before else min(self._peer)]
 
     @abstractmethod
     def path_values(self, obs: Any) -> tuple[float, float, list[float], float, int]:

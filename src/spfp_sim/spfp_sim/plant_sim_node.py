@@ -7,6 +7,11 @@ Publishes /clock, /unicycle/odom, /manipulator/joint_states stamped in simulated
   simulator. Until they arrive, the states are republished every `republish_period` seconds (wall).
 - realtime: a wall-clock timer at the control rate advances the plants with the latest commands.
 It waits for the contract topics to have subscribers before step 0, and exits after `duration`.
+
+Replaying a recorded robot into the loop (README, "Replay in the loop"): `robots:=manipulator` simulates
+the arm alone (the unicycle's path states come from a bag), and `follow_clock:=true` (realtime only)
+paces the plant by the /clock a bag player publishes instead of owning time: step k is taken once /clock
+has reached k * dt, and the plant publishes no /clock of its own.
 """
 
 from __future__ import annotations
@@ -25,10 +30,13 @@ from spfp_ros.convert import MalformedMessageError, to_stamp, yaw_to_quaternion
 from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM
 
 from spfp_core.embedded import build_plants
+from spfp_core.errors import ConfigError
 from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
 from spfp_core.unicycle import UnicycleInput, unicycle_step
 from spfp_msgs.msg import UnicycleCommand
 from spfp_ros import cdr
+
+MAX_CATCH_UP = 10  # follow_clock: steps taken at once when /clock moved on by several
 
 
 class PlantSimNode(Node):
@@ -63,7 +71,24 @@ class PlantSimNode(Node):
                 read_only=True, description="[s, wall] lockstep: republish the state while waiting for commands"
             ),
         )
+        self.declare_parameter(
+            "robots",
+            "unicycle,manipulator",
+            ParameterDescriptor(read_only=True, description="which plants to simulate (comma separated)"),
+        )
+        self.declare_parameter(
+            "follow_clock",
+            False,
+            ParameterDescriptor(read_only=True, description="realtime: pace by an external /clock (a bag player)"),
+        )
         g = self.get_parameter
+        robots = {r.strip() for r in g("robots").value.split(",") if r.strip()}
+        if not robots or not robots <= {"unicycle", "manipulator"}:
+            raise ConfigError("robots", f"must name unicycle and/or manipulator, got {g('robots').value!r}")
+        self.sim_a, self.sim_b = "unicycle" in robots, "manipulator" in robots
+        self.follow_clock = bool(g("follow_clock").value)
+        if self.follow_clock and g("mode").value != "realtime":
+            raise ConfigError("follow_clock", "needs mode realtime (in lockstep the plant owns the clock)")
         sc = load_scenario(g("scenario").value)
         if g("duration").value > 0:
             sc = sc.with_options(duration=g("duration").value)
@@ -81,6 +106,8 @@ class PlantSimNode(Node):
         self.dt_ns = int(round(1e9 / sc.control_rate))
         self.steps = int(round(sc.duration * sc.control_rate))
         self.k = 0
+        self.k_end = self.steps  # following an external clock, the run starts at its first time
+        self._clock_ns: int | None = None
         self.started = False
         self.finished = False
         self.dropped = 0
@@ -93,6 +120,8 @@ class PlantSimNode(Node):
         # raw: decoded by spfp_ros.cdr, which checks every field (and is much faster than rclpy's objects)
         self.create_subscription(UnicycleCommand, UNICYCLE_CMD, self._on_cmd_a, STREAM_QOS, raw=True)
         self.create_subscription(JointState, ARM_CMD, self._on_cmd_b, STREAM_QOS, raw=True)
+        if self.follow_clock:
+            self.create_subscription(Clock, CLOCK, self._on_clock, STREAM_QOS)
         self.need = g("wait_for_subscribers").value
         self.declare_parameter(
             "summary_file",
@@ -131,6 +160,9 @@ class PlantSimNode(Node):
                 if now - self._last_publish > self.republish_period:
                     self._publish_state()
                 executor.spin_once(timeout_sec=0.05)
+            elif self.follow_clock:
+                self._follow_clock()
+                executor.spin_once(timeout_sec=0.005)
             else:
                 if now >= next_tick:
                     next_tick += period
@@ -156,11 +188,18 @@ class PlantSimNode(Node):
             return
         from spfp_ros.topics import ARM_PATH, UNICYCLE_PATH
 
-        counts = [self.count_subscribers(t) for t in (UNICYCLE_ODOM, ARM_JOINTS)]
-        peers = [self.count_subscribers(t) for t in (UNICYCLE_PATH, ARM_PATH)]
-        cmd_pubs = [self.count_publishers(t) for t in (UNICYCLE_CMD, ARM_CMD)]
-        if min(counts) < self.need or min(peers) < self.need or min(cmd_pubs) < 1:
+        both = self.sim_a and self.sim_b
+        robots = [r for r, on in ((0, self.sim_a), (1, self.sim_b)) if on]
+        counts = [self.count_subscribers((UNICYCLE_ODOM, ARM_JOINTS)[r]) for r in robots]
+        peers = [self.count_subscribers((UNICYCLE_PATH, ARM_PATH)[r]) for r in robots] if both else []
+        cmd_pubs = [self.count_publishers((UNICYCLE_CMD, ARM_CMD)[r]) for r in robots]
+        if min(counts) < self.need or min(peers, default=self.need) < self.need or min(cmd_pubs) < 1:
             return
+        if self.follow_clock:
+            if self._clock_ns is None:
+                return
+            self.k = self._clock_ns // self.dt_ns
+            self.k_end = self.k + self.steps
         self.started = True
         self._t_start = time.monotonic()
         self.get_logger().info(f"starting: {self.mode}, {self.sc.duration:g} s at {self.sc.control_rate:g} Hz")
@@ -177,6 +216,13 @@ class PlantSimNode(Node):
         self.cmd_stamp[0] = ns
         self._maybe_step()
 
+    def _on_clock(self, msg: Clock) -> None:
+        ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        if self._clock_ns is not None and ns < self._clock_ns:
+            self.get_logger().warning("/clock went backwards (a bag played again?): ignored", throttle_duration_sec=1.0)
+            return
+        self._clock_ns = ns
+
     def _on_cmd_b(self, buf: bytes) -> None:
         try:
             ns, self.cmd_b = cdr.joint_efforts(buf, self.names)
@@ -190,24 +236,45 @@ class PlantSimNode(Node):
         if self.mode != "lockstep" or not self.started or self.finished:
             return
         now = self.k * self.dt_ns
-        if self.cmd_stamp[0] != now or self.cmd_stamp[1] != now:
+        if (self.sim_a and self.cmd_stamp[0] != now) or (self.sim_b and self.cmd_stamp[1] != now):
             return
         self._advance()
         self._publish_state()
 
+    def _follow_clock(self) -> None:
+        """Take the steps /clock has reached. Before the first commands, and after a jump of the clock by
+        more than MAX_CATCH_UP steps (a stalled player), the plant's time is re-anchored to the clock instead
+        of integrating a backlog with a stale command."""
+        behind = self._clock_ns // self.dt_ns - self.k
+        if behind <= 0 or self.finished:
+            return
+        if not self._have_commands() or behind > MAX_CATCH_UP:
+            if self._have_commands():
+                self.get_logger().warning(f"/clock jumped {behind} steps ahead: re-anchored", throttle_duration_sec=1.0)
+            self.k = min(self._clock_ns // self.dt_ns, self.k_end)
+            self._publish_state()
+            return
+        for _ in range(behind):
+            self._tick()
+
+    def _have_commands(self) -> bool:
+        return (not self.sim_a or self.cmd_a is not None) and (not self.sim_b or self.cmd_b is not None)
+
     def _tick(self) -> None:
         if self.finished:
             return
-        if self.cmd_a is not None and self.cmd_b is not None:
+        if self._have_commands():
             self._advance()
         self._publish_state()
 
     def _advance(self) -> None:
         dt, sub = self.sc.dt, self.sc.plant_substeps
-        self.x = unicycle_step(self.x, self.cmd_a, dt, sub)
-        self.arm.step(self.cmd_b, dt, sub)
+        if self.sim_a:
+            self.x = unicycle_step(self.x, self.cmd_a, dt, sub)
+        if self.sim_b:
+            self.arm.step(self.cmd_b, dt, sub)
         self.k += 1
-        if self.k >= self.steps:
+        if self.k >= self.k_end:
             self.finished = True
 
     # --- states -------------------------------------------------------------------------------------
@@ -230,9 +297,11 @@ class PlantSimNode(Node):
         if self.cmd_b is not None:
             js.effort = self.cmd_b.tolist()
         # the states first: they are on the control loop's critical path, /clock is not
-        self.js_pub.publish(js)
-        self.odom_pub.publish(odom)
-        if self.k % self.clock_every == 0 or self.finished:
+        if self.sim_b:
+            self.js_pub.publish(js)
+        if self.sim_a:
+            self.odom_pub.publish(odom)
+        if not self.follow_clock and (self.k % self.clock_every == 0 or self.finished):
             self.clock_pub.publish(Clock(clock=stamp))
         self._last_publish = time.monotonic()
 
