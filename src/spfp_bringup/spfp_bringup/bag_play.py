@@ -12,8 +12,10 @@ rate) and their recorded QoS, as `ros2 bag play` does.
 
 from __future__ import annotations
 
+import gc
 import math
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -62,8 +64,8 @@ class Plan:
             raise BagError(f"{bag}: no such bag folder")
         if not (bag / "metadata.yaml").is_file():
             raise BagError(f"{bag}: not a rosbag2 folder (no metadata.yaml; a killed recording: ./spfp bag reindex)")
-        self.reader = AnyReader([bag])
         try:
+            self.reader = AnyReader([bag])
             self.reader.open()
         except Exception as err:  # rosbags raises several error types for damaged bags
             raise BagError(f"{bag}: cannot be read ({type(err).__name__}: {err})") from None
@@ -98,6 +100,7 @@ def play(bag: Path, opts: PlayOptions) -> int:
     """Play until the end (or forever with loop) or Ctrl-C; returns the exit code."""
     plan = Plan(bag, opts)  # every check before anything starts
     import rclpy
+    from rclpy.duration import Duration
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
@@ -122,14 +125,20 @@ def play(bag: Path, opts: PlayOptions) -> int:
     node.create_service(Trigger, "~/toggle_paused", service(None))
     ex = SingleThreadedExecutor()
     ex.add_node(node)
-    count = 0
+    count, late = 0, 0.0
+    server = None
     t_begin = time.monotonic()
     from_ns = plan.start_ns + int(round(opts.start_offset * 1e9))
     if not opts.quiet:
         paused = " (paused: call /spfp_player/resume)" if opts.start_paused else ""
         print(f"spfp bag play: {bag}, {len(pubs)} topics at rate {opts.rate:g}{paused}", file=sys.stderr)
     try:
-        time.sleep(0.3)  # let subscribers discover the publishers (reliable, volatile: as ros2 bag play)
+        _wait_for_matching(node, ex, pubs, opts.remaps)
+        # the services (pause, resume) are served by a thread; the timeline runs on sleeps alone: an executor
+        # spin in this loop was seen to take up to 180 ms once in a while (rclpy's wait set)
+        server = threading.Thread(target=_serve, args=(ex,), daemon=True)
+        server.start()
+        gc.disable()  # no collector pause in the middle of the timeline (the loop creates no cycles)
         while True:
             w0 = time.monotonic()
             clock_period = 1.0 / opts.clock_hz if opts.clock_hz else math.inf
@@ -139,7 +148,7 @@ def play(bag: Path, opts: PlayOptions) -> int:
                 while True:
                     now = time.monotonic()
                     if state["paused"]:
-                        ex.spin_once(timeout_sec=0.05)
+                        time.sleep(0.02)
                         w0 += time.monotonic() - now  # the timeline stands still while paused
                         next_clock = time.monotonic()
                         continue
@@ -150,20 +159,50 @@ def play(bag: Path, opts: PlayOptions) -> int:
                     wait = w0 + target - now
                     if wait <= 0:
                         break
-                    ex.spin_once(timeout_sec=max(0.0, min(wait, next_clock - now, 0.05)))
+                    time.sleep(max(0.0, min(wait, next_clock - now, 0.05)))
+                late = max(late, now - w0 - target)
                 pubs[topic].publish(raw)
                 count += 1
             if not opts.loop or not rclpy.ok():
                 break
+        for pub in pubs.values():  # a reliable sample still unacknowledged would die with the publisher
+            pub.wait_for_all_acked(Duration(seconds=2.0))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        gc.enable()
+        ex.shutdown(timeout_sec=1.0)
+        if server is not None:
+            server.join(timeout=2.0)
         node.destroy_node()
         rclpy.try_shutdown()
         plan.reader.close()
     if not opts.quiet:
-        print(f"spfp bag play: {count} messages in {time.monotonic() - t_begin:.1f} s", file=sys.stderr)
+        print(
+            f"spfp bag play: {count} messages in {time.monotonic() - t_begin:.1f} s; at most {late * 1e3:.1f} ms late",
+            file=sys.stderr,
+        )
     return 0
+
+
+def _serve(ex) -> None:  # noqa: ANN001
+    from rclpy.executors import ExternalShutdownException
+
+    try:
+        ex.spin()
+    except (ExternalShutdownException, Exception):  # noqa: BLE001 - the context is going down with the player
+        pass
+
+
+def _wait_for_matching(node, ex, pubs: dict, remaps: dict[str, str], timeout: float = 3.0) -> None:  # noqa: ANN001
+    """Before the first message: until every subscriber already on the graph is matched with our publisher
+    (volatile durability: a subscriber matched late misses the start), at most `timeout` seconds."""
+    end = time.monotonic() + timeout
+    ex.spin_once(timeout_sec=0.3)
+    while time.monotonic() < end:
+        if all(p.get_subscription_count() >= node.count_subscribers(remaps.get(t, t)) for t, p in pubs.items()):
+            return
+        ex.spin_once(timeout_sec=0.05)
 
 
 def _stamp(ns: int):  # noqa: ANN202

@@ -17,6 +17,7 @@ republishes with it). Subscriptions are raw: nothing is deserialized on the way 
 
 from __future__ import annotations
 
+import gc
 import importlib
 import json
 import re
@@ -64,6 +65,7 @@ class BagRecorder(Node):
         exclude: str | None = None,
     ) -> None:
         super().__init__("spfp_recorder", parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
+        self.use_sim_time = use_sim_time
         self.all = topics is None
         self.wanted = set(topics or ())
         self.exclude = re.compile(exclude) if exclude else None
@@ -114,10 +116,19 @@ class BagRecorder(Node):
             return
         self.counts[topic] = 0
         write, counts, clock = self.writer.write, self.counts, self.get_clock()
+        if self.use_sim_time:
 
-        def on_message(raw: bytes) -> None:
-            write(conn, clock.now().nanoseconds, raw)
-            counts[topic] += 1
+            def on_message(raw: bytes) -> None:
+                write(conn, clock.now().nanoseconds, raw)
+                counts[topic] += 1
+
+        else:
+            # the middleware's reception time, so that a moment spent writing (a sqlite3 commit) does not
+            # shift the timing of the messages that waited meanwhile
+
+            def on_message(raw: bytes, info: dict) -> None:
+                write(conn, info["received_timestamp"] or time.time_ns(), raw)
+                counts[topic] += 1
 
         self.create_subscription(cls, topic, on_message, qos, raw=True)
 
@@ -176,6 +187,7 @@ def record(
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     t0, next_scan = time.monotonic(), 0.0
+    gc.disable()  # no collector pause while messages wait (the loop creates no reference cycles)
     if not quiet:
         print(f"spfp bag record: recording to {out} ({storage}); Ctrl-C stops", file=sys.stderr)
     try:
@@ -189,6 +201,7 @@ def record(
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
+        gc.enable()
         node.close()
         wall = time.monotonic() - t0
         ru = resource.getrusage(resource.RUSAGE_SELF)
