@@ -12,6 +12,7 @@ rate) and their recorded QoS, as `ros2 bag play` does.
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import math
 import sys
@@ -186,12 +187,9 @@ def play(bag: Path, opts: PlayOptions) -> int:
 
 
 def _serve(ex) -> None:  # noqa: ANN001
-    from rclpy.executors import ExternalShutdownException
-
-    try:
+    # any error here comes from the context going down with the player at its end
+    with contextlib.suppress(Exception):
         ex.spin()
-    except (ExternalShutdownException, Exception):  # noqa: BLE001 - the context is going down with the player
-        pass
 
 
 def _wait_for_matching(node, ex, pubs: dict, remaps: dict[str, str], timeout: float = 3.0) -> None:  # noqa: ANN001
