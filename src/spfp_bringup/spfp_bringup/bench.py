@@ -135,6 +135,11 @@ def run_bench(args: argparse.Namespace) -> int:
         rt = ls["raw_round_trip_us"]
         print(f"  raw rclpy round trip (2 processes): median {rt['median_us']:.0f} us, p99 {rt['p99_us']:.0f} us")
         print(f"  per step / raw round trip: {ls['per_step_over_round_trip']:.1f}")
+    if args.bag:
+        from .bench_bags import bag_bench, print_bag_bench
+
+        res["bags"] = bag_bench(args.bag)
+        print_bag_bench(res["bags"])
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
         print(f"wrote {args.json}")

@@ -345,6 +345,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument(
         "--lockstep", type=float, default=0.0, metavar="S", help="also time S simulated seconds of lockstep over DDS"
     )
+    b.add_argument(
+        "--bag", type=float, default=0.0, metavar="S", help="also measure recorder and player on S s of lockstep"
+    )
     b.add_argument("--json", help="also write the results to this JSON file")
     b.set_defaults(func=cmd_bench, scenario=None)
     return p

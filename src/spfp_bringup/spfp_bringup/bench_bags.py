@@ -1,0 +1,145 @@
+"""`./spfp bench --bag S`: the recorder and the player measured on a live lockstep run at 1 kHz.
+
+1. S simulated seconds of the paper scenario in lockstep, recorded by `launch --record` (the recorder's
+   CPU use and counts from its own summary) and, beside it, by a user's `bag record` (wall-clock times);
+2. every control step checked for a message on every contract topic (loss);
+3. the user's bag played at rate 1 while `bag record` records it again: payloads compared and the
+   timing difference of every message (its time in the second bag against the first, both relative
+   to their first message, less the median offset)."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .bag_compare import compare, messages, missing_steps
+
+
+def _cli(*args: str) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "spfp_bringup.cli", *args], stderr=subprocess.DEVNULL)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    proc.send_signal(signal.SIGINT)
+    proc.wait(timeout=60)
+
+
+def bag_bench(seconds: float) -> dict:
+    from spfp_core.scenario import load_scenario
+
+    from .cli import default_scenario
+    from .launch import LaunchOptions, run_launch
+
+    sc = load_scenario(default_scenario()).with_options(duration=seconds)
+    with tempfile.TemporaryDirectory() as tmp:
+        t = Path(tmp)
+        user = _cli("bag", "record", "-o", str(t / "wall"))
+        time.sleep(3.0)
+        opts = LaunchOptions(
+            default_scenario(),
+            duration=seconds,
+            nominal=True,
+            record=t / "live",
+            summary_file=t / "plant.json",
+            record_summary=t / "recorder.json",
+        )
+        code = run_launch(opts, sc)
+        _stop(user)
+        if code != 0:
+            raise RuntimeError("the lockstep run failed")
+        plant, rec = json.loads((t / "plant.json").read_text()), json.loads((t / "recorder.json").read_text())
+        lost = missing_steps(t / "live", plant["steps"], int(round(1e9 / sc.control_rate)))
+        again = _cli("bag", "record", "-o", str(t / "again"))
+        time.sleep(3.0)
+        subprocess.run([sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(t / "wall")], check=True)
+        time.sleep(0.5)
+        _stop(again)
+        differ, dt = compare(messages(t / "wall"), messages(t / "again"))
+        realtime = _realtime_recording(sc, t, seconds)
+    late = np.abs(dt - np.median(dt)) if len(dt) else np.zeros(1)
+    return {
+        "realtime_1khz": realtime,
+        "simulated_seconds": plant["sim_s"],
+        "steps": plant["steps"],
+        "lockstep_wall_seconds_with_recorder": plant["wall_s"],
+        "recorder": {
+            "messages": sum(rec["messages"].values()),
+            "cpu_seconds": rec["cpu_s"],
+            "wall_seconds": rec["wall_s"],
+            "cpu_percent_of_one_core": 100.0 * rec["cpu_s"] / rec["wall_s"],
+            "messages_per_second": sum(rec["messages"].values()) / plant["wall_s"],
+        },
+        "steps_missing_per_topic": lost,
+        "replay": {
+            "messages": int(len(dt)),
+            "topics_differing": differ,
+            "timing_ms": {
+                "p50": float(np.percentile(late, 50) * 1e3),
+                "p99": float(np.percentile(late, 99) * 1e3),
+                "p999": float(np.percentile(late, 99.9) * 1e3),
+                "max": float(late.max() * 1e3),
+                "within_5ms_percent": float(100.0 * np.mean(late <= 0.005)),
+            },
+        },
+    }
+
+
+def _realtime_recording(sc, t: Path, seconds: float) -> dict:  # noqa: ANN001
+    """The recorder at 1 kHz of wall time: realtime mode at a 1 kHz control rate (every contract topic at
+    1 kHz, /clock at 100 Hz); states the plant published that the bag lacks."""
+    from .launch import LaunchOptions, run_launch
+
+    opts = LaunchOptions(
+        sc.source,
+        mode="realtime",
+        duration=seconds,
+        control_rate=1000.0,
+        nominal=True,
+        record=t / "rt",
+        summary_file=t / "rt-plant.json",
+        record_summary=t / "rt-recorder.json",
+    )
+    if run_launch(opts, sc) != 0:
+        raise RuntimeError("the realtime run failed")
+    plant, rec = json.loads((t / "rt-plant.json").read_text()), json.loads((t / "rt-recorder.json").read_text())
+    lost = missing_steps(t / "rt", plant["steps"], 1_000_000)
+    return {
+        "steps": plant["steps"],
+        "wall_seconds": plant["wall_s"],
+        "messages": sum(rec["messages"].values()),
+        "messages_per_second": sum(rec["messages"].values()) / plant["wall_s"],
+        "cpu_percent_of_one_core": 100.0 * rec["cpu_s"] / rec["wall_s"],
+        "states_missing": lost["/unicycle/odom"] + lost["/manipulator/joint_states"],
+        "steps_missing_per_topic": lost,
+    }
+
+
+def print_bag_bench(res: dict) -> None:
+    rt = res["realtime_1khz"]
+    print(
+        f"recorder, realtime at 1 kHz for {rt['steps']} steps ({rt['wall_seconds']:.1f} s): {rt['messages']} messages "
+        f"({rt['messages_per_second']:.0f}/s), CPU {rt['cpu_percent_of_one_core']:.0f} % of one core; "
+        f"plant states missing in the bag: {rt['states_missing']}"
+    )
+    r, p = res["recorder"], res["replay"]
+    print(
+        f"recorder, lockstep {res['simulated_seconds']:g} s at 1 kHz ({res['steps']} steps, "
+        f"{res['lockstep_wall_seconds_with_recorder']:.1f} s wall):"
+    )
+    print(
+        f"  {r['messages']} messages ({r['messages_per_second']:.0f}/s), CPU {r['cpu_seconds']:.1f} s = "
+        f"{r['cpu_percent_of_one_core']:.0f} % of one core; steps missing: {sum(res['steps_missing_per_topic'].values())}"
+    )
+    tm = p["timing_ms"]
+    print(f"record -> play (rate 1) -> record: {p['messages']} messages, differing topics {p['topics_differing']}")
+    print(
+        f"  timing difference p50 {tm['p50']:.2f} ms, p99 {tm['p99']:.2f} ms, p99.9 {tm['p999']:.2f} ms, "
+        f"max {tm['max']:.1f} ms; {tm['within_5ms_percent']:.2f} % within 5 ms"
+    )
