@@ -133,9 +133,10 @@ def print_bag_bench(res: dict) -> None:
         f"recorder, lockstep {res['simulated_seconds']:g} s at 1 kHz ({res['steps']} steps, "
         f"{res['lockstep_wall_seconds_with_recorder']:.1f} s wall):"
     )
+    missing = sum(res["steps_missing_per_topic"].values())
     print(
         f"  {r['messages']} messages ({r['messages_per_second']:.0f}/s), CPU {r['cpu_seconds']:.1f} s = "
-        f"{r['cpu_percent_of_one_core']:.0f} % of one core; steps missing: {sum(res['steps_missing_per_topic'].values())}"
+        f"{r['cpu_percent_of_one_core']:.0f} % of one core; steps missing: {missing}"
     )
     tm = p["timing_ms"]
     print(f"record -> play (rate 1) -> record: {p['messages']} messages, differing topics {p['topics_differing']}")
