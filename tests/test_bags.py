@@ -168,8 +168,10 @@ def test_a_recorder_killed_with_sigkill_leaves_a_bag_that_reindex_repairs(wall, 
     assert spfp("bag", "reindex", str(killed)).returncode == 2  # closed now: nothing to do, and it says so
 
 
-def test_bad_input_is_refused_with_exit_code_2_and_nothing_is_overwritten(live, tmp_path):
+def test_bad_input_is_refused_with_exit_code_2_and_nothing_is_overwritten(live, wall, tmp_path):
     cases = [
+        (("bag", "play", str(live), "--remap", "/unicycle/odom:=not a topic"), "invalid topic name"),
+        (("launch", "--replay", str(wall)), "not its simulated stamps"),  # a wall-clock bag cannot drive nodes
         (("bag", "play", str(tmp_path / "missing")), "no such bag folder"),
         (("bag", "play", str(live), "--rate", "0"), "--rate"),
         (("bag", "play", str(live), "--rate", "-2"), "--rate"),
@@ -324,3 +326,25 @@ def test_play_start_paused_waits_for_resume(small, tmp_path):
     first = got["/unicycle/path_state"][0][0]
     assert first >= t_resume[0]  # nothing before the resume request
     assert len(got["/unicycle/path_state"]) == len(messages(small)["/unicycle/path_state"])
+
+
+def test_reindex_survives_a_data_file_cut_anywhere(live, tmp_path):
+    """A recorder can die in the middle of any record: reindex recovers what precedes the cut, or says
+    there is nothing to recover; it never fails otherwise."""
+    from spfp_bringup.bag_read import BagError
+    from spfp_bringup.bag_reindex import reindex
+
+    data = (live / f"{live.name}.mcap").read_bytes()
+    cuts = sorted({8, 20, 100, 1000, len(data) // 3, len(data) // 2, len(data) - 1, *range(60_000, 60_400, 37)})
+    for cut in cuts:
+        bag = tmp_path / f"cut{cut}"
+        bag.mkdir()
+        (bag / f"cut{cut}.mcap").write_bytes(data[:cut])
+        try:
+            report = reindex(bag)
+        except BagError as err:
+            assert "no readable topic" in str(err), (cut, err)
+            continue
+        assert "recovered" in report
+        assert (bag / "metadata.yaml").is_file() and (bag / f"cut{cut}.mcap.damaged").is_file()
+        messages(bag)  # readable

@@ -24,6 +24,8 @@ from pathlib import Path
 from .bag_qos import for_playback
 from .bag_read import BagError
 
+GRACE_S = 0.5  # [s] after the publishers have matched the subscribers on the graph, before the first message
+
 
 @dataclass
 class PlayOptions:
@@ -43,6 +45,12 @@ def parse_remaps(items: list[str]) -> dict[str, str]:
         src, sep, dst = item.partition(":=")
         if not sep or not src or not dst:
             raise BagError(f"--remap {item!r}: expected FROM:=TO")
+        try:
+            from rclpy.validate_full_topic_name import validate_full_topic_name
+
+            validate_full_topic_name(dst)
+        except Exception as err:  # rclpy's InvalidTopicNameException
+            raise BagError(f"--remap {item!r}: invalid topic name {dst!r} ({err})") from None
         out[src] = dst
     return out
 
@@ -90,6 +98,22 @@ class Plan:
         if opts.start_offset * 1e9 > self.duration_ns:
             raise BagError(
                 f"--start-offset {opts.start_offset} s is past the bag's end ({self.duration_ns * 1e-9:.3f} s)"
+            )
+
+    def check_simulated_timeline(self, topic: str) -> None:
+        """BagError unless the bag's times are the simulated times of `topic`'s header stamps (a bag of
+        `launch --record`, `demo` or `bag record --use-sim-time`), as a replay into live nodes needs."""
+        conns = [c for c in self.connections if c.topic == topic]
+        offsets = []
+        for i, (conn, ns, raw) in enumerate(self.reader.messages(connections=conns)):
+            st = self.reader.deserialize(raw, conn.msgtype).header.stamp
+            offsets.append(abs(ns - (st.sec * 1_000_000_000 + st.nanosec)))
+            if i >= 50:
+                break
+        if not offsets or sorted(offsets)[len(offsets) // 2] > 1_000_000_000:
+            raise BagError(
+                f"the times of {topic} in the bag are not its simulated stamps (recorded on the wall clock?): "
+                "replay a bag of `./spfp launch --record`, `./spfp demo` or `./spfp bag record --use-sim-time`"
             )
 
     def messages(self, from_ns: int):  # noqa: ANN201
@@ -143,7 +167,7 @@ def play(bag: Path, opts: PlayOptions) -> int:
         while True:
             w0 = time.monotonic()
             clock_period = 1.0 / opts.clock_hz if opts.clock_hz else math.inf
-            next_clock = w0
+            next_clock = w0 if clock_pub is not None else math.inf
             for topic, ns, raw in plan.messages(from_ns):
                 target = (ns - from_ns) * 1e-9 / opts.rate
                 while True:
@@ -151,7 +175,7 @@ def play(bag: Path, opts: PlayOptions) -> int:
                     if state["paused"]:
                         time.sleep(0.02)
                         w0 += time.monotonic() - now  # the timeline stands still while paused
-                        next_clock = time.monotonic()
+                        next_clock = time.monotonic() if clock_pub is not None else math.inf
                         continue
                     if clock_pub is not None and now >= next_clock:
                         bag_ns = from_ns + int((now - w0) * opts.rate * 1e9)
@@ -162,7 +186,12 @@ def play(bag: Path, opts: PlayOptions) -> int:
                         break
                     time.sleep(max(0.0, min(wait, next_clock - now, 0.05)))
                 late = max(late, now - w0 - target)
-                pubs[topic].publish(raw)
+                try:
+                    pubs[topic].publish(raw)
+                except Exception:
+                    if rclpy.ok():
+                        raise
+                    break  # Ctrl-C or SIGTERM shut the context down between two checks
                 count += 1
             if not opts.loop or not rclpy.ok():
                 break
@@ -194,13 +223,17 @@ def _serve(ex) -> None:  # noqa: ANN001
 
 def _wait_for_matching(node, ex, pubs: dict, remaps: dict[str, str], timeout: float = 3.0) -> None:  # noqa: ANN001
     """Before the first message: until every subscriber already on the graph is matched with our publisher
-    (volatile durability: a subscriber matched late misses the start), at most `timeout` seconds."""
+    (volatile durability: a subscriber matched late misses the start), at most `timeout` seconds, then
+    GRACE_S more: the publisher sees the match before the subscriber has matched it back, and a reliable
+    subscriber drops what comes from a publisher it does not know yet (seen: the first 0.1 s lost)."""
     end = time.monotonic() + timeout
     ex.spin_once(timeout_sec=0.3)
     while time.monotonic() < end:
         if all(p.get_subscription_count() >= node.count_subscribers(remaps.get(t, t)) for t, p in pubs.items()):
-            return
+            break
         ex.spin_once(timeout_sec=0.05)
+    if any(p.get_subscription_count() for p in pubs.values()):
+        ex.spin_once(timeout_sec=GRACE_S)
 
 
 def _stamp(ns: int):  # noqa: ANN202

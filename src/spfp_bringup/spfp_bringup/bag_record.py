@@ -63,8 +63,9 @@ class BagRecorder(Node):
         custom_data: dict[str, str] | None = None,
         flush_period: float = 0.5,
         exclude: str | None = None,
+        node_name: str = "spfp_recorder",
     ) -> None:
-        super().__init__("spfp_recorder", parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
+        super().__init__(node_name, parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
         self.use_sim_time = use_sim_time
         self.all = topics is None
         self.wanted = set(topics or ())
@@ -178,12 +179,13 @@ def record(
     summary: Path | None = None,
     exclude: str | None = None,
     quiet: bool = False,
+    node_name: str = "spfp_recorder",
 ) -> int:
     """Record until Ctrl-C or SIGTERM; print (and write to `summary` as JSON) the counts and CPU used."""
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
     rclpy.init()
-    node = BagRecorder(out, topics, storage, use_sim_time, custom_data, exclude=exclude)
+    node = BagRecorder(out, topics, storage, use_sim_time, custom_data, exclude=exclude, node_name=node_name)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     t0, next_scan = time.monotonic(), 0.0
@@ -238,6 +240,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--sim-time", action="store_true")
     p.add_argument("--scenario", help="scenario YAML to store in the bag's custom_data")
     p.add_argument("--summary")
+    p.add_argument("--node-name", default="spfp_recorder")
     a = p.parse_args(argv)
     custom = None
     if a.scenario:
@@ -252,6 +255,7 @@ def main(argv: list[str] | None = None) -> int:
         custom,
         Path(a.summary) if a.summary else None,
         quiet=True,
+        node_name=a.node_name,
     )
 
 

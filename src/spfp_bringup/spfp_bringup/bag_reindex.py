@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import shutil
 import sqlite3
+import struct
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
@@ -55,22 +56,36 @@ def _mcap_records(path: Path) -> tuple[dict[int, Topic], list[tuple[int, int, by
                     channels[rec.id] = Topic(rec.topic, sch.name, sch.data.decode(), qos)
                 elif isinstance(rec, Message) and rec.channel_id in channels:
                     messages.append((rec.channel_id, rec.log_time, bytes(rec.data)))
-        except (McapError, EOFError, ValueError, OSError) as err:
+        except (McapError, EOFError, ValueError, OSError, struct.error) as err:  # a cut or damaged record
             stop = f"{type(err).__name__}: {err}" if str(err) else type(err).__name__
     return channels, messages, stop
 
 
 def _sqlite_records(path: Path) -> tuple[dict[int, Topic], Iterator[tuple[int, int, bytes]], str | None]:
-    try:
-        db = sqlite3.connect(f"file:{path}?mode=ro", uri=True)
-        defs = {t: d for t, d in db.execute("SELECT topic_type, encoded_message_definition FROM message_definitions")}
-        topics = {
-            i: Topic(name, typ, defs.get(typ, ""), qos or "")
-            for i, name, typ, qos in db.execute("SELECT id, name, type, offered_qos_profiles FROM topics")
-        }
-        rows = db.execute("SELECT topic_id, timestamp, data FROM messages ORDER BY timestamp, id").fetchall()
-    except sqlite3.DatabaseError as err:
-        raise BagError(f"{path}: not a readable sqlite3 bag ({err})") from None
+    """A killed writer may leave a hot rollback journal that sqlite must replay (write) before reading:
+    the database and its journal are copied aside and opened there, so the bag itself is not touched."""
+    with tempfile.TemporaryDirectory() as tmp:
+        copy = Path(tmp) / path.name
+        shutil.copy2(path, copy)
+        for suffix in ("-journal", "-wal"):
+            side = path.with_name(path.name + suffix)
+            if side.is_file():
+                shutil.copy2(side, copy.with_name(copy.name + suffix))
+        db = None
+        try:
+            db = sqlite3.connect(copy)
+            sql = "SELECT topic_type, encoded_message_definition FROM message_definitions"
+            defs = dict(db.execute(sql))
+            topics = {
+                i: Topic(name, typ, defs.get(typ, ""), qos or "")
+                for i, name, typ, qos in db.execute("SELECT id, name, type, offered_qos_profiles FROM topics")
+            }
+            rows = db.execute("SELECT topic_id, timestamp, data FROM messages ORDER BY timestamp, id").fetchall()
+        except sqlite3.DatabaseError as err:
+            raise BagError(f"{path}: not a readable sqlite3 bag ({err})") from None
+        finally:
+            if db is not None:
+                db.close()
     return topics, iter(rows), None
 
 
@@ -112,7 +127,14 @@ def reindex(bag: Path) -> str:
                     w.write(conns[cid], ns, raw)
                     count += 1
         src.rename(src.with_name(src.name + ".damaged"))
+        for side in (src.with_name(src.name + s) for s in ("-journal", "-wal")):
+            if side.is_file():
+                side.rename(side.with_name(side.name + ".damaged"))
+        new = sorted(f.name for f in out.iterdir() if f.name != "metadata.yaml")
         for f in out.iterdir():
             shutil.move(str(f), bag / f.name)
     note = f"; the scan stopped at a damaged record ({stop})" if stop else ""
-    return f"reindexed {bag}: {count} messages on {len(topics)} topics recovered into {src.name}{note}"
+    return (
+        f"reindexed {bag}: {count} messages on {len(topics)} topics recovered into {', '.join(new)} "
+        f"(custom data such as the stored scenario is written only by a clean close: not recoverable){note}"
+    )

@@ -35,32 +35,27 @@ def bag_bench(seconds: float) -> dict:
     from spfp_core.scenario import load_scenario
 
     from .cli import default_scenario
-    from .launch import LaunchOptions, run_launch
 
     sc = load_scenario(default_scenario()).with_options(duration=seconds)
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
         user = _cli("bag", "record", "-o", str(t / "wall"))
-        time.sleep(3.0)
-        opts = LaunchOptions(
-            default_scenario(),
-            duration=seconds,
-            nominal=True,
-            record=t / "live",
-            summary_file=t / "plant.json",
-            record_summary=t / "recorder.json",
-        )
-        code = run_launch(opts, sc)
-        _stop(user)
+        try:
+            time.sleep(3.0)
+            code = _lockstep_recorded(t, seconds, sc)
+        finally:
+            _stop(user)
         if code != 0:
             raise RuntimeError("the lockstep run failed")
         plant, rec = json.loads((t / "plant.json").read_text()), json.loads((t / "recorder.json").read_text())
         lost = missing_steps(t / "live", plant["steps"], int(round(1e9 / sc.control_rate)))
         again = _cli("bag", "record", "-o", str(t / "again"))
-        time.sleep(3.0)
-        subprocess.run([sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(t / "wall")], check=True)
-        time.sleep(0.5)
-        _stop(again)
+        try:
+            time.sleep(3.0)
+            subprocess.run([sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(t / "wall")], check=True)
+            time.sleep(0.5)
+        finally:
+            _stop(again)
         differ, dt = compare(messages(t / "wall"), messages(t / "again"))
         realtime = _realtime_recording(sc, t, seconds)
     late = np.abs(dt - np.median(dt)) if len(dt) else np.zeros(1)
@@ -89,6 +84,21 @@ def bag_bench(seconds: float) -> dict:
             },
         },
     }
+
+
+def _lockstep_recorded(t: Path, seconds: float, sc) -> int:  # noqa: ANN001
+    from .cli import default_scenario
+    from .launch import LaunchOptions, run_launch
+
+    opts = LaunchOptions(
+        default_scenario(),
+        duration=seconds,
+        nominal=True,
+        record=t / "live",
+        summary_file=t / "plant.json",
+        record_summary=t / "recorder.json",
+    )
+    return run_launch(opts, sc)
 
 
 def _realtime_recording(sc, t: Path, seconds: float) -> dict:  # noqa: ANN001

@@ -140,10 +140,16 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
     tmp = None
     if args.replay:
+        from .bag_play import Plan, PlayOptions
         from .bag_read import bag_scenario_text
 
         if args.mode == "lockstep":
             raise UsageError("--replay runs in realtime: the recorded robot does not wait for the live one")
+        plan = Plan(Path(args.replay), PlayOptions(topics=["/unicycle/path_state"], clock_hz=1000.0))
+        try:
+            plan.check_simulated_timeline("/unicycle/path_state")  # before anything starts
+        finally:
+            plan.reader.close()
         args.mode = "realtime"
         if not args.scenario:
             text = bag_scenario_text(Path(args.replay))

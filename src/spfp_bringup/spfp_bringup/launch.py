@@ -20,6 +20,9 @@ NODES = {
 }
 
 
+RECORDER_NODE = "spfp_launch_recorder"  # not `bag record`'s default name: a user's recorder may run beside
+
+
 def _die_with_parent() -> None:
     """In the child before exec: get SIGTERM when the launcher dies, even by SIGKILL (Linux prctl), so
     that no node is ever left running."""
@@ -76,7 +79,9 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
         p["nominal"] = "true" if opts.nominal else "false"
         if opts.seed is not None:
             p["seed"] = str(opts.seed)
-        p["wait_for_subscribers"] = "2" if opts.record else "1"
+        p["wait_for_subscribers"] = "1"
+        if opts.record:  # the run starts once the launch's own recorder is subscribed to every stream
+            p["wait_for_node"] = RECORDER_NODE
         if opts.summary_file:
             p["summary_file"] = str(opts.summary_file)
     out = ["--ros-args"]
@@ -98,6 +103,7 @@ class Launch:
         if self.opts.record:
             # the recorder of `./spfp bag record`, on simulated time (the bag's timeline is the run's)
             cmd = [sys.executable, "-m", "spfp_bringup.bag_record", str(self.opts.record), "--sim-time"]
+            cmd += ["--node-name", RECORDER_NODE]
             if self.opts.scenario_text is not None:
                 tmp = self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml"
                 tmp.write_text(self.opts.scenario_text)
@@ -123,8 +129,7 @@ class Launch:
             # the recorded mobile robot: its path states, on the player's clock (which the plant follows)
             cmd = [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(self.opts.replay)]
             cmd += ["--topics", "/unicycle/path_state", "--clock", str(self.opts.replay_clock_hz)]
-            out = subprocess.DEVNULL if self.opts.quiet else None
-            self.procs["player"] = subprocess.Popen(cmd, stderr=out, preexec_fn=_die_with_parent)
+            self.procs["player"] = subprocess.Popen(cmd, preexec_fn=_die_with_parent)
 
     def stop(self, timeout: float = 10.0) -> dict[str, int | None]:
         for p in self.procs.values():

@@ -10,6 +10,7 @@ so a message lost at start-up does not stall the loop and nothing is computed tw
 
 from __future__ import annotations
 
+import math
 import os
 from abc import abstractmethod
 from typing import Any
@@ -94,6 +95,7 @@ class SyncedControllerNode(Node):
         self.create_subscription(PathState, self.PEER_PATH, self._on_peer, STREAM_QOS, raw=True)  # see cdr.py
         self._peer: dict[int, tuple[cdr.PeerState, SyncConfig]] = {}
         self._peer_last: tuple[cdr.PeerState, SyncConfig] | None = None
+        self._peer_cfg_ok: SyncConfig | None = None
         self._pending: tuple[int, Any, PathState] | None = None  # (stamp, observation, our path state)
         self._answered: tuple[int, PathState, Any] | None = None  # (stamp, path state, command)
 
@@ -148,6 +150,12 @@ class SyncedControllerNode(Node):
     def _on_peer(self, buf: bytes) -> None:
         try:
             peer, cfg = cdr.path_state(buf)
+            if cfg != self._peer_cfg_ok:  # a config not seen before: valid for our curves? (cached)
+                try:
+                    sync_params.validate(cfg, self.la, self.lb)
+                except SpfpError as err:
+                    raise MalformedMessageError(f"path state config: {err}") from None
+                self._peer_cfg_ok = cfg
         except MalformedMessageError as err:
             self.dropped += 1
             self.get_logger().warning(
@@ -179,6 +187,12 @@ class SyncedControllerNode(Node):
         lag = ns - peer.stamp_ns
         if lag:  # realtime: the peer state nearest ours in time, carried to our stamp at its speed
             peer_eta = ((peer.eta1 + peer.eta2 * lag * 1e-9) % peer.path_length, peer.eta2)
+            if not math.isfinite(peer_eta[0]):  # an absurd (finite) speed times the lag
+                self.dropped += 1
+                self.get_logger().warning(
+                    f"peer path state unusable at t = {ns * 1e-9:.3f} s", throttle_duration_sec=1.0
+                )
+                return
         own = self.own_eta(obs)
         eta_a, eta_b = (own, peer_eta) if self.ORIGIN == 0 else (peer_eta, own)
         t = ns * 1e-9

@@ -106,6 +106,7 @@ class PlantSimNode(Node):
         self.dt_ns = int(round(1e9 / sc.control_rate))
         self.steps = int(round(sc.duration * sc.control_rate))
         self.k = 0
+        self.k_start = 0
         self.k_end = self.steps  # following an external clock, the run starts at its first time
         self._clock_ns: int | None = None
         self.started = False
@@ -123,6 +124,14 @@ class PlantSimNode(Node):
         if self.follow_clock:
             self.create_subscription(Clock, CLOCK, self._on_clock, STREAM_QOS)
         self.need = g("wait_for_subscribers").value
+        self.declare_parameter(
+            "wait_for_node",
+            "",
+            ParameterDescriptor(
+                read_only=True, description="also wait until this node (a recorder) subscribes to every stream topic"
+            ),
+        )
+        self.wait_for_node = g("wait_for_node").value
         self.declare_parameter(
             "summary_file",
             "",
@@ -171,16 +180,18 @@ class PlantSimNode(Node):
                     self._tick()
                 executor.spin_once(timeout_sec=max(0.0, min(next_tick - time.monotonic(), 0.01)))
         wall = time.monotonic() - self._t_start
-        sim = self.k * self.dt_ns * 1e-9
+        steps = self.k - self.k_start
+        sim = steps * self.dt_ns * 1e-9
         self.get_logger().info(
-            f"done: {self.k} steps, t = {sim:.3f} s in {wall:.2f} s wall ({sim / wall:.2f}x real time)"
+            f"done: {steps} steps, t = {self.k * self.dt_ns * 1e-9:.3f} s; {sim:.3f} s simulated in {wall:.2f} s "
+            f"wall ({sim / wall:.2f}x real time)"
         )
         summary = self.get_parameter("summary_file").value
         if summary:
             import json
 
             with open(summary, "w") as f:
-                json.dump({"steps": self.k, "wall_s": wall, "sim_s": sim, "mode": self.mode}, f)
+                json.dump({"steps": steps, "wall_s": wall, "sim_s": sim, "mode": self.mode}, f)
 
     # --- start-up -----------------------------------------------------------------------------------
     def _wait_and_start(self) -> None:
@@ -195,15 +206,22 @@ class PlantSimNode(Node):
         cmd_pubs = [self.count_publishers((UNICYCLE_CMD, ARM_CMD)[r]) for r in robots]
         if min(counts) < self.need or min(peers, default=self.need) < self.need or min(cmd_pubs) < 1:
             return
+        if self.wait_for_node and not self._subscribed_everywhere(self.wait_for_node):
+            return
         if self.follow_clock:
             if self._clock_ns is None:
                 return
-            self.k = self._clock_ns // self.dt_ns
+            self.k = self.k_start = self._clock_ns // self.dt_ns
             self.k_end = self.k + self.steps
         self.started = True
         self._t_start = time.monotonic()
         self.get_logger().info(f"starting: {self.mode}, {self.sc.duration:g} s at {self.sc.control_rate:g} Hz")
         self._publish_state()
+
+    def _subscribed_everywhere(self, node: str) -> bool:
+        from spfp_ros.topics import TYPES
+
+        return all(any(i.node_name == node for i in self.get_subscriptions_info_by_topic(topic)) for topic in TYPES)
 
     # --- commands -----------------------------------------------------------------------------------
     def _on_cmd_a(self, buf: bytes) -> None:

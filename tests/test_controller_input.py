@@ -1,0 +1,56 @@
+"""A controller node fed bad peer messages in-process (no other process): a peer config our curves
+cannot build, or a speed that overflows when carried forward, is dropped and counted, never raised."""
+
+from __future__ import annotations
+
+import rclpy
+from nav_msgs.msg import Odometry
+from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
+from spfp_ros.convert import fill_config, to_stamp, yaw_to_quaternion
+from spfp_unicycle.controller_node import UnicycleControllerNode
+
+from spfp_core.sync_config import SyncConfig
+from spfp_msgs.msg import PathState
+
+
+def _peer(cfg: SyncConfig, eta2: float = 0.05, stamp_ns: int = 0) -> bytes:
+    m = PathState(eta1=0.1, eta2=eta2, path_length=0.828, xi=[0.0, 0.0, 0.0, 0.0], distance=0.0, mode=1)
+    m.header.stamp = to_stamp(stamp_ns)
+    fill_config(m, cfg)
+    return serialize_message(m)
+
+
+def _odom(stamp_ns: int) -> bytes:
+    m = Odometry()
+    m.header.stamp = to_stamp(stamp_ns)
+    m.pose.pose.position.x, m.pose.pose.position.y = 0.08, 0.5
+    _, _, m.pose.pose.orientation.z, m.pose.pose.orientation.w = yaw_to_quaternion(1.5707963)
+    return serialize_message(m)
+
+
+def test_bad_peer_configs_and_overflowing_speeds_are_dropped():
+    rclpy.init()
+    try:
+        node = UnicycleControllerNode(parameter_overrides=[Parameter("mode", value="realtime")])
+        line = SyncConfig("line", "line", (1.0, 1.0), (0.05, 0.025, 10.0), 0, 0, 1)
+        bad = [
+            line._replace(kind="square"),  # unknown kind
+            line._replace(params=(1.0,)),  # wrong count
+            line._replace(kind="circle", params=(0.2, 0.4, 5.0)),  # circle outside (0, L_a) x (0, L_b)
+            line._replace(params=(0.0, 0.0)),  # dG = 0 on G^-1(0)
+            line._replace(profile=(0.05, 0.025, 0.0)),  # period 0
+        ]
+        for i, cfg in enumerate(bad, start=1):
+            node._on_peer(_peer(cfg))
+            assert node.dropped == i, cfg
+        assert node._peer == {}
+        node._on_peer(_peer(line, eta2=1e308))  # a valid config, an absurd (finite) speed: stored
+        assert node.dropped == len(bad) and len(node._peer) == 1
+        sent = []
+        node.publish_command = sent.append
+        node._on_odom(_odom(1_000_000_000))  # carried 1 s forward: 1e308 m/s * 1 s overflows
+        assert sent == [] and node.dropped == len(bad) + 1
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
