@@ -24,6 +24,7 @@ from pathlib import Path
 from .bag_qos import for_playback
 from .bag_read import BagError
 
+DISCOVERY_S = 1.0  # [s] for this new participant to discover the subscribers already running (seen: > 0.3 s)
 GRACE_S = 0.5  # [s] after the publishers have matched the subscribers on the graph, before the first message
 
 
@@ -226,8 +227,10 @@ def _wait_for_matching(node, ex, pubs: dict, remaps: dict[str, str], timeout: fl
     (volatile durability: a subscriber matched late misses the start), at most `timeout` seconds, then
     GRACE_S more: the publisher sees the match before the subscriber has matched it back, and a reliable
     subscriber drops what comes from a publisher it does not know yet (seen: the first 0.1 s lost)."""
-    end = time.monotonic() + timeout
-    ex.spin_once(timeout_sec=0.3)
+    t0 = time.monotonic()
+    end = t0 + timeout
+    while time.monotonic() < t0 + DISCOVERY_S:  # until then the graph may not show the subscribers yet
+        ex.spin_once(timeout_sec=0.05)
     while time.monotonic() < end:
         if all(p.get_subscription_count() >= node.count_subscribers(remaps.get(t, t)) for t, p in pubs.items()):
             break
