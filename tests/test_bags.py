@@ -289,7 +289,7 @@ def test_play_rate_topics_remap_and_start_offset(small, tmp_path):
 
 def test_play_publishes_a_clock_and_loops(small, tmp_path):
     def stop_after_three_loops(player):  # noqa: ANN001, ANN202
-        time.sleep(0.3 + 3 * 2.0 + 1.0)
+        time.sleep(4.0 + 3 * 2.0 + 2.0)  # start-up (process, 1.5 s of discovery), three 2 s loops, margin
         player.send_signal(signal.SIGINT)
 
     got = _record_while(
