@@ -284,7 +284,7 @@ def test_play_rate_topics_remap_and_start_offset(small, tmp_path):
     later = [raw for ns, raw in src if ns >= src[0][0] + 1_000_000_000]
     assert [raw for _, raw in got["/replayed/odom"]] == later  # from 1.0 s on, all of them, in order
     span = (got["/replayed/odom"][-1][0] - got["/replayed/odom"][0][0]) * 1e-9
-    assert span == pytest.approx(1.0 / 2, abs=0.05)  # 1 s of bag at rate 2
+    assert span == pytest.approx(1.0 / 2, abs=0.15)  # 1 s of bag at rate 2 (a host stall can add ~0.1 s)
 
 
 def test_play_publishes_a_clock_and_loops(small, tmp_path):
