@@ -172,6 +172,8 @@ def play(bag: Path, opts: PlayOptions) -> int:
             for topic, ns, raw in plan.messages(from_ns):
                 target = (ns - from_ns) * 1e-9 / opts.rate
                 while True:
+                    if not rclpy.ok():  # SIGTERM (or Ctrl-C) shut the context down
+                        raise ExternalShutdownException()
                     now = time.monotonic()
                     if state["paused"]:
                         time.sleep(0.02)
@@ -196,7 +198,7 @@ def play(bag: Path, opts: PlayOptions) -> int:
                 count += 1
             if not opts.loop or not rclpy.ok():
                 break
-        for pub in pubs.values():  # a reliable sample still unacknowledged would die with the publisher
+        for pub in pubs.values() if rclpy.ok() else ():  # an unacknowledged sample would die with it
             pub.wait_for_all_acked(Duration(seconds=2.0))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
