@@ -130,6 +130,7 @@ def play(bag: Path, opts: PlayOptions) -> int:
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
+    from spfp_ros.convert import to_stamp
     from std_srvs.srv import Trigger
 
     rclpy.init()
@@ -182,7 +183,7 @@ def play(bag: Path, opts: PlayOptions) -> int:
                         continue
                     if clock_pub is not None and now >= next_clock:
                         bag_ns = from_ns + int((now - w0) * opts.rate * 1e9)
-                        clock_pub.publish(Clock(clock=_stamp(bag_ns)))
+                        clock_pub.publish(Clock(clock=to_stamp(bag_ns)))
                         next_clock = max(next_clock + clock_period, now)  # no burst after a stall
                     wait = w0 + target - now
                     if wait <= 0:
@@ -239,9 +240,3 @@ def _wait_for_matching(node, ex, pubs: dict, remaps: dict[str, str], timeout: fl
         ex.spin_once(timeout_sec=0.05)
     if any(p.get_subscription_count() for p in pubs.values()):
         ex.spin_once(timeout_sec=GRACE_S)
-
-
-def _stamp(ns: int):  # noqa: ANN202
-    from builtin_interfaces.msg import Time
-
-    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)

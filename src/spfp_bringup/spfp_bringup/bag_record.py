@@ -81,7 +81,8 @@ class BagRecorder(Node):
         self.flush_period = flush_period
         self._last_flush = time.monotonic()
         for topic in sorted(self.wanted & set(CONTRACT)):
-            self._subscribe(topic, CONTRACT[topic], contract_qos(topic), [bag_qos.to_bag(contract_qos(topic))])
+            qos = contract_qos(topic)
+            self._subscribe(topic, CONTRACT[topic], qos, [bag_qos.to_bag(qos)])
         self.discover()
 
     # --- topics ---------------------------------------------------------------------------------------

@@ -106,7 +106,9 @@ def odometry(buf: bytes) -> tuple[int, UnicycleState]:
     r.skip_f64(36)  # pose covariance
     vx = r.f64s(6)[0]  # twist: linear, angular
     r.skip_f64(36)  # twist covariance (read past, so that a truncated message is caught)
-    yaw = math.atan2(2.0 * (ow * oz + ox * oy), 1.0 - 2.0 * (oy * oy + oz * oz))  # as convert.odom_to_state
+    yaw = math.atan2(
+        2.0 * (ow * oz + ox * oy), 1.0 - 2.0 * (oy * oy + oz * oz)
+    )  # the yaw of (x, y, z, w), as rclpy's path did
     return ns, UnicycleState(px, py, yaw, vx)
 
 

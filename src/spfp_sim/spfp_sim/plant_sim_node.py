@@ -26,7 +26,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from spfp_ros.controller_node import run_node
-from spfp_ros.convert import MalformedMessageError, to_stamp, yaw_to_quaternion
+from spfp_ros.convert import MalformedMessageError, stamp_ns, to_stamp, yaw_to_quaternion
 from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM
 
 from spfp_core.embedded import build_plants
@@ -235,7 +235,7 @@ class PlantSimNode(Node):
         self._maybe_step()
 
     def _on_clock(self, msg: Clock) -> None:
-        ns = msg.clock.sec * 1_000_000_000 + msg.clock.nanosec
+        ns = stamp_ns(msg.clock)
         if self._clock_ns is not None and ns < self._clock_ns:
             self.get_logger().warning("/clock went backwards (a bag played again?): ignored", throttle_duration_sec=1.0)
             return
