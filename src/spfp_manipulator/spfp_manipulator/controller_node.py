@@ -18,7 +18,7 @@ from spfp_core.arm_control import ArmController, ArmPath
 from spfp_core.arm_model import ArmModel
 from spfp_core.sync_control import SyncOutput
 from spfp_msgs.msg import PathState
-from spfp_ros import cdr
+from spfp_ros import cdr, cdr_write
 
 MODE_STARTUP = PathState.MODE_STARTUP
 
@@ -62,15 +62,12 @@ class ManipulatorControllerNode(SyncedControllerNode):
         p = obs[0]
         return p.eta1, p.eta2, list(p.xi), p.distance, PathState.MODE_NORMAL_FORM
 
-    def make_command(self, obs: tuple[ArmPath, Any, Any], v_par: float, stamp: Any) -> JointState:
+    def make_command(self, obs: tuple[ArmPath, Any, Any], v_par: float, stamp_ns: int) -> bytes:
         p, q, v = obs
         tau = self.ctrl.command(p, q, v, v_par)
-        cmd = JointState(name=self.names, effort=tau.tolist())
-        cmd.header.stamp = stamp
-        cmd.header.frame_id = "manipulator/base_link"
-        return cmd
+        return cdr_write.joint_state(stamp_ns, "manipulator/base_link", self.names, effort=tau.tolist())
 
-    def publish_command(self, cmd: JointState) -> None:
+    def publish_command(self, cmd: bytes) -> None:
         self.cmd_pub.publish(cmd)
 
 

@@ -24,8 +24,8 @@ from spfp_core.sync_config import SyncConfig, build_constraint, build_profile, n
 from spfp_core.sync_control import SyncOutput, tangential_commands
 from spfp_msgs.msg import PathState, SyncStatus
 
-from . import cdr, sync_params
-from .convert import MalformedMessageError, fill_config, to_stamp
+from . import cdr, cdr_write, sync_params
+from .convert import MalformedMessageError
 from .topics import STREAM_QOS, SYNC_STATUS
 
 
@@ -83,10 +83,9 @@ class SyncedControllerNode(Node):
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
+        # the loop's messages are published as bytes encoded by cdr_write (same bytes as rclpy's, cheaper)
         self.path_pub = self.create_publisher(PathState, self.OWN_PATH, STREAM_QOS)
-        self._path_msg = PathState(path_length=self.la if self.ORIGIN == 0 else self.lb)
-        self._path_msg.header.frame_id = self.FRAME
-        self._msg_cfg: SyncConfig | None = None
+        self._own_length = self.la if self.ORIGIN == 0 else self.lb
         self.status_pub = (
             self.create_publisher(SyncStatus, SYNC_STATUS, STREAM_QOS)
             if self.get_parameter("publish_status").value
@@ -96,8 +95,8 @@ class SyncedControllerNode(Node):
         self._peer: dict[int, tuple[cdr.PeerState, SyncConfig]] = {}
         self._peer_last: tuple[cdr.PeerState, SyncConfig] | None = None
         self._peer_cfg_ok: SyncConfig | None = None
-        self._pending: tuple[int, Any, PathState] | None = None  # (stamp, observation, our path state)
-        self._answered: tuple[int, PathState, Any] | None = None  # (stamp, path state, command)
+        self._pending: tuple[int, Any, bytes, SyncConfig] | None = None  # (stamp, obs, our path state, its config)
+        self._answered: tuple[int, bytes, bytes | None] | None = None  # (stamp, path state, command)
 
     # --- hooks of the two controllers ---------------------------------------------------------------
     @abstractmethod
@@ -113,11 +112,11 @@ class SyncedControllerNode(Node):
         """This robot's tangential command out of the law's output."""
 
     @abstractmethod
-    def make_command(self, obs: Any, v_par: float, stamp: Any) -> Any:
-        """Command message for this robot."""
+    def make_command(self, obs: Any, v_par: float, stamp_ns: int) -> bytes:
+        """Command message for this robot, serialized (spfp_ros.cdr_write)."""
 
     @abstractmethod
-    def publish_command(self, cmd: Any) -> None: ...
+    def publish_command(self, cmd: bytes) -> None: ...
 
     # --- the control step ---------------------------------------------------------------------------
     def handle_state(self, ns: int, observe) -> None:  # noqa: ANN001
@@ -134,14 +133,13 @@ class SyncedControllerNode(Node):
             return  # an old state (replayed or reordered): ignore
         self._last_stamp_ns = ns
         obs = observe()
-        # one message object, updated each step (publishing copies it); the config only when it changes
-        msg = self._path_msg
-        msg.header.stamp = to_stamp(ns)
-        msg.eta1, msg.eta2, msg.xi, msg.distance, msg.mode = self.path_values(obs)
-        if self._msg_cfg is not self.latest:
-            fill_config(msg, self.latest)
-            self._msg_cfg = self.latest
+        eta1, eta2, xi, distance, mode = self.path_values(obs)
         msg_cfg = self.latest
+        try:
+            msg = cdr_write.path_state(ns, self.FRAME, eta1, eta2, self._own_length, xi, distance, mode, msg_cfg)
+        except ValueError as err:  # a non-finite own state: nothing goes out (the plant's timeout takes over)
+            self.get_logger().error(f"no path state at t = {ns * 1e-9:.3f} s: {err}", throttle_duration_sec=1.0)
+            return
         self.path_pub.publish(msg)
         self._pending = (ns, obs, msg, msg_cfg)
         self._answered = None
@@ -203,16 +201,21 @@ class SyncedControllerNode(Node):
         except ControlError as err:
             self.get_logger().error(f"no command at t = {t:.3f} s: {err}", throttle_duration_sec=1.0)
             return
-        cmd = self.make_command(obs, self.pick(so), own_msg.header.stamp)
+        try:
+            cmd = self.make_command(obs, self.pick(so), ns)
+        except ValueError as err:  # a non-finite command is never published
+            self.get_logger().error(f"no command at t = {t:.3f} s: {err}", throttle_duration_sec=1.0)
+            return
         self.publish_command(cmd)
         self._answered = (ns, own_msg, cmd)
         if self.status_pub is not None:
-            self.status_pub.publish(
-                SyncStatus(
-                    header=own_msg.header, constraint=self.active.name, kind=self.active.kind, g=so.g, e1=so.e1,
-                    e2=so.e2, e_v=so.e_v, v_ref=so.v_ref, grad_norm=so.grad_norm,
+            values = (so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm)
+            try:
+                self.status_pub.publish(
+                    cdr_write.sync_status(ns, self.FRAME, self.active.name, self.active.kind, values)
                 )
-            )  # fmt: skip
+            except ValueError as err:
+                self.get_logger().error(f"no status at t = {t:.3f} s: {err}", throttle_duration_sec=1.0)
 
     def _nearest_peer(self, ns: int) -> tuple[cdr.PeerState, SyncConfig] | None:
         """Realtime: the newest peer state not after `ns`, or the earliest one if all are after it (a peer

@@ -26,7 +26,7 @@ from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from spfp_ros.controller_node import run_node
-from spfp_ros.convert import MalformedMessageError, stamp_ns, to_stamp, yaw_to_quaternion
+from spfp_ros.convert import MalformedMessageError, stamp_ns, yaw_to_quaternion
 from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM
 
 from spfp_core.embedded import build_plants
@@ -34,8 +34,10 @@ from spfp_core.errors import ConfigError
 from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
 from spfp_core.unicycle import UnicycleInput, unicycle_step
 from spfp_msgs.msg import UnicycleCommand
-from spfp_ros import cdr
+from spfp_ros import cdr, cdr_write
 
+UNICYCLE_FRAME = "unicycle/base_link"
+ARM_FRAME = "manipulator/base_link"
 MAX_CATCH_UP = 10  # follow_clock: steps taken at once when /clock moved on by several
 
 
@@ -111,6 +113,7 @@ class PlantSimNode(Node):
         self._clock_ns: int | None = None
         self.started = False
         self.finished = False
+        self.failed = False
         self.dropped = 0
         self.cmd_a: UnicycleInput | None = None
         self.cmd_b = None
@@ -144,11 +147,6 @@ class PlantSimNode(Node):
         )
         self.clock_every = max(1, self.get_parameter("clock_every").value)
         self.republish_period = self.get_parameter("republish_period").value
-        self._odom = Odometry()
-        self._odom.header.frame_id = "odom"
-        self._odom.child_frame_id = "unicycle/base_link"
-        self._js = JointState(name=self.names)
-        self._js.header.frame_id = "manipulator/base_link"
         self._t_start = 0.0
         self._last_publish = 0.0
 
@@ -192,6 +190,8 @@ class PlantSimNode(Node):
 
             with open(summary, "w") as f:
                 json.dump({"steps": steps, "wall_s": wall, "sim_s": sim, "mode": self.mode}, f)
+        if self.failed:
+            raise SystemExit(1)
 
     # --- start-up -----------------------------------------------------------------------------------
     def _wait_and_start(self) -> None:
@@ -297,30 +297,26 @@ class PlantSimNode(Node):
 
     # --- states -------------------------------------------------------------------------------------
     def _publish_state(self) -> None:
-        """Step k's states (the message objects are built once and updated: publishing copies them)."""
-        stamp = to_stamp(self.k * self.dt_ns)
+        """Step k's states, serialized by spfp_ros.cdr_write (the same bytes as rclpy's, cheaper)."""
+        ns = self.k * self.dt_ns
         x1, x2, x3, x4 = self.x
-        odom, js = self._odom, self._js
-        odom.header.stamp = stamp
-        pose = odom.pose.pose
-        pose.position.x = float(x1)
-        pose.position.y = float(x2)
-        _, _, pose.orientation.z, pose.orientation.w = yaw_to_quaternion(x3)
-        odom.twist.twist.linear.x = float(x4)
-        if self.cmd_a is not None:
-            odom.twist.twist.angular.z = float(self.cmd_a.u2)
-        js.header.stamp = stamp
-        js.position = self.arm.q.tolist()
-        js.velocity = self.arm.v.tolist()
-        if self.cmd_b is not None:
-            js.effort = self.cmd_b.tolist()
+        u2 = float(self.cmd_a.u2) if self.cmd_a is not None else 0.0
+        effort = self.cmd_b.tolist() if self.cmd_b is not None else ()
+        try:
+            js = cdr_write.joint_state(ns, ARM_FRAME, self.names, self.arm.q.tolist(), self.arm.v.tolist(), effort)
+            quat = yaw_to_quaternion(float(x3))
+            odom = cdr_write.odometry(ns, "odom", UNICYCLE_FRAME, (float(x1), float(x2), 0.0), quat, float(x4), u2)
+        except ValueError as err:  # the integration blew up: stop rather than publish a NaN
+            self.get_logger().error(f"plant state not finite at t = {ns * 1e-9:.3f} s ({err}): stopping")
+            self.finished = self.failed = True
+            return
         # the states first: they are on the control loop's critical path, /clock is not
         if self.sim_b:
             self.js_pub.publish(js)
         if self.sim_a:
             self.odom_pub.publish(odom)
         if not self.follow_clock and (self.k % self.clock_every == 0 or self.finished):
-            self.clock_pub.publish(Clock(clock=stamp))
+            self.clock_pub.publish(cdr_write.clock(ns))
         self._last_publish = time.monotonic()
 
 

@@ -15,7 +15,7 @@ from spfp_ros.topics import ARM_PATH, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, U
 from spfp_core.sync_control import SyncOutput
 from spfp_core.unicycle_control import MODE_STARTUP, UnicycleController, UnicyclePath
 from spfp_msgs.msg import UnicycleCommand
-from spfp_ros import cdr
+from spfp_ros import cdr, cdr_write
 
 
 class UnicycleControllerNode(SyncedControllerNode):
@@ -51,14 +51,11 @@ class UnicycleControllerNode(SyncedControllerNode):
     def path_values(self, obs: UnicyclePath) -> tuple[float, float, list[float], float, int]:
         return obs.eta1, obs.eta2, [obs.l, obs.xi2], obs.distance, self.ctrl.mode
 
-    def make_command(self, obs: UnicyclePath, v_par: float, stamp: Any) -> UnicycleCommand:
+    def make_command(self, obs: UnicyclePath, v_par: float, stamp_ns: int) -> bytes:
         u = self.ctrl.command(obs, v_par)
-        cmd = UnicycleCommand(u1=float(u.u1), u2=float(u.u2))
-        cmd.header.stamp = stamp
-        cmd.header.frame_id = "unicycle/base_link"
-        return cmd
+        return cdr_write.unicycle_command(stamp_ns, "unicycle/base_link", float(u.u1), float(u.u2))
 
-    def publish_command(self, cmd: UnicycleCommand) -> None:
+    def publish_command(self, cmd: bytes) -> None:
         self.cmd_pub.publish(cmd)
 
 
