@@ -65,9 +65,10 @@ def test_unicycle_command_clock_and_status() -> None:
     assert cdr.unicycle_command(buf) == (1_500_000_000, 0.25, -1.5)
     assert stamp_ns(deserialize_message(cdr_write.clock(25_000_000_001), Clock).clock) == 25_000_000_001
     vals = tuple(rng.normal(size=6))
-    s = deserialize_message(cdr_write.sync_status(7, "odom", "circle", "circle", vals), SyncStatus)
+    s = deserialize_message(cdr_write.sync_status(7, "odom", "circle", "circle", vals, 1, 0.125), SyncStatus)
     assert (s.constraint, s.kind, stamp_ns(s.header.stamp)) == ("circle", "circle", 7)
     assert (s.g, s.e1, s.e2, s.e_v, s.v_ref, s.grad_norm) == vals
+    assert (s.team, s.peer_age) == (SyncStatus.TEAM_PEER_LOST, 0.125)
 
 
 @pytest.mark.parametrize("params", [(), (0.5,), (1.0, -2.0), (0.3, 0.4, 0.1)])

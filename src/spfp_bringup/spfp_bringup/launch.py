@@ -54,6 +54,8 @@ class LaunchOptions:
     replay: Path | None = None  # a bag whose /unicycle/path_state replaces the unicycle (see below)
     replay_clock_hz: float = 1000.0
     clock_every: int = 10
+    record_extra: tuple[str, ...] = ()  # topics recorded besides the contract's (e.g. /diagnostics)
+    record_wall_clock: bool = False  # log times from the middleware's reception (a plant restart resets /clock)
 
 
 def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
@@ -102,7 +104,9 @@ class Launch:
         env = dict(os.environ)
         if self.opts.record:
             # the recorder of `./spfp bag record`, on simulated time (the bag's timeline is the run's)
-            cmd = [sys.executable, "-m", "spfp_bringup.bag_record", str(self.opts.record), "--sim-time"]
+            cmd = [sys.executable, "-m", "spfp_bringup.bag_record", str(self.opts.record)]
+            if not self.opts.record_wall_clock:
+                cmd.append("--sim-time")
             cmd += ["--node-name", RECORDER_NODE]
             if self.opts.scenario_text is not None:
                 tmp = self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml"
@@ -110,6 +114,10 @@ class Launch:
                 cmd += ["--scenario", str(tmp)]
             if self.opts.record_summary is not None:
                 cmd += ["--summary", str(self.opts.record_summary)]
+            if self.opts.record_extra:
+                from .bag_record import DEFAULT_TOPICS
+
+                cmd[4:4] = [*DEFAULT_TOPICS, *self.opts.record_extra]  # positional, right after the folder
             self.procs["recorder"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
         for node, (pkg, exe) in NODES.items():
             if node == "plant_sim" or (self.opts.replay and node == "unicycle_controller"):
@@ -132,9 +140,9 @@ class Launch:
             self.procs["player"] = subprocess.Popen(cmd, preexec_fn=_die_with_parent)
 
     def stop(self, timeout: float = 10.0) -> dict[str, int | None]:
-        for p in self.procs.values():
-            if p.poll() is None:
-                p.send_signal(signal.SIGINT)
+        for name, p in self.procs.items():
+            if p.poll() is None:  # the nodes: SIGTERM (rclpy's handler ends their loop between callbacks)
+                p.send_signal(signal.SIGTERM if name in NODES else signal.SIGINT)
         deadline = time.monotonic() + timeout
         for p in self.procs.values():
             try:
@@ -157,6 +165,8 @@ class Launch:
 
 def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) -> int:
     """Run to the end (the plant exits after `duration`) or until Ctrl-C; returns the exit code."""
+    from rclpy.executors import ExternalShutdownException
+
     from .schedule import ScheduleApplier
 
     launch = Launch(opts, sc)
@@ -193,7 +203,8 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
                 print(f"spfp launch: no end after {timeout:.0f} s (wall)", file=sys.stderr)
                 code = 1
                 break
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
+        # Ctrl-C: rclpy's own SIGINT handler may shut the context down before Python raises KeyboardInterrupt
         print("spfp launch: interrupted, stopping the nodes", file=sys.stderr)
     finally:
         applier.close()

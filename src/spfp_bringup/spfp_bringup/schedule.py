@@ -22,7 +22,11 @@ class ScheduleApplier:
 
     def __init__(self, schedule: tuple[tuple[float, str], ...]) -> None:
         if not rclpy.ok():
-            rclpy.init()
+            # Ctrl-C stays Python's KeyboardInterrupt: the launch stops its nodes itself (rclpy's handler
+            # would shut this context down first and make the next spin raise instead)
+            from rclpy.signals import SignalHandlerOptions
+
+            rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node("spfp_launch")  # simulated time from its own /clock subscription below
         self.pending = [(t, name) for t, name in schedule if t > 0.0]
         self.now = 0.0

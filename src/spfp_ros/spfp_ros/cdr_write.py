@@ -140,13 +140,17 @@ def path_state(
     return w.bytes()
 
 
-def sync_status(ns: int, frame_id: str, constraint: str, kind: str, values: Sequence[float]) -> bytes:
+def sync_status(
+    ns: int, frame_id: str, constraint: str, kind: str, values: Sequence[float], team: int = 0, peer_age: float = 0.0
+) -> bytes:
     """spfp_msgs/SyncStatus; values = (g, e1, e2, e_v, v_ref, grad_norm)."""
     w = CdrWriter()
     w.header(ns, frame_id)
     w.string(constraint)
     w.string(kind)
     w.f64s(values)
+    w.u8(team)
+    w.f64s((peer_age,))
     return w.bytes()
 
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import os
+import time
 from abc import abstractmethod
 from typing import Any
 
@@ -26,6 +27,7 @@ from spfp_msgs.msg import PathState, SyncStatus
 
 from . import cdr, cdr_write, sync_params
 from .convert import MalformedMessageError
+from .diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
 from .topics import STREAM_QOS, SYNC_STATUS
 
 
@@ -67,6 +69,7 @@ class SyncedControllerNode(Node):
         self.mode = self.get_parameter("mode").value
         if self.mode not in ("lockstep", "realtime"):
             raise ConfigError("mode", f"must be lockstep or realtime, got {self.mode!r}")
+        self._declare_watchdogs()
         self.kinds = sync_params.declare(self, self.sc)
         self.shared = sync_params.shared_names(self.kinds)
         self.curve_a, self.curve_b = self.sc.curves()
@@ -80,6 +83,7 @@ class SyncedControllerNode(Node):
         self._mirroring = False
         self._last_stamp_ns = 0
         self.dropped = 0
+        self.diag = DiagnosticsPublisher(self)
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
 
@@ -97,6 +101,39 @@ class SyncedControllerNode(Node):
         self._peer_cfg_ok: SyncConfig | None = None
         self._pending: tuple[int, Any, bytes, SyncConfig] | None = None  # (stamp, obs, our path state, its config)
         self._answered: tuple[int, bytes, bytes | None] | None = None  # (stamp, path state, command)
+
+    def _declare_watchdogs(self) -> None:
+        """Read-only parameters of the fault behaviour (README, "Faults")."""
+        period = 1.0 / self.sc.control_rate
+        specs = {
+            "peer_timeout": (0.0, "[s, simulated] peer path state older than this: degraded "
+                             "(0: 5 control periods in lockstep, 0.05 s in realtime)"),
+            "peer_wait": (0.2, "[s, wall] lockstep: wait this long for the peer's path state of a step"),
+            "plant_timeout": (0.5, "[s, wall] no plant state for this long: plant lost, not commanding"),
+            "degraded_speed": (self.default_degraded_speed(), "[m/s] speed along the path while degraded"),
+            "degraded_gain": (1.0, "[1/s] rate at which the speed along the path goes to degraded_speed"),
+        }  # fmt: skip
+        values = {}
+        for name, (default, text) in specs.items():
+            self.declare_parameter(name, default, ParameterDescriptor(read_only=True, description=text))
+            v = self.get_parameter(name).value
+            if not isinstance(v, float) or not math.isfinite(v) or v < 0.0:
+                raise ConfigError(name, f"must be a finite number >= 0, got {v!r}")
+            values[name] = v
+        timeout = values["peer_timeout"] or (5 * period if self.mode == "lockstep" else 0.05)
+        self.peer_timeout_ns = int(round(timeout * 1e9))
+        self.peer_wait, self.plant_timeout = values["peer_wait"], values["plant_timeout"]
+        self.degraded_speed, self.degraded_gain = values["degraded_speed"], values["degraded_gain"]
+        self.peer_lost = self.plant_lost = False
+        self.peer_age = 0.0
+        self.peer_losses = 0
+        self._first_stamp_ns: int | None = None
+        self._pending_since = 0.0
+        self._last_state_wall = 0.0
+
+    def default_degraded_speed(self) -> float:
+        """Speed along the path while the peer is lost [m/s]: rest, unless the robot needs motion."""
+        return 0.0
 
     # --- hooks of the two controllers ---------------------------------------------------------------
     @abstractmethod
@@ -121,6 +158,9 @@ class SyncedControllerNode(Node):
     # --- the control step ---------------------------------------------------------------------------
     def handle_state(self, ns: int, observe) -> None:  # noqa: ANN001
         """Called by the subclass with the state's stamp and a thunk computing the observation."""
+        if not self.context.ok():
+            return  # shutting down (Ctrl-C): publishing would fail
+        self._last_state_wall = time.monotonic()
         if self._answered is not None and self._answered[0] == ns:
             self.path_pub.publish(self._answered[1])
             if self._answered[2] is not None:
@@ -132,6 +172,12 @@ class SyncedControllerNode(Node):
         if ns < self._last_stamp_ns:
             return  # an old state (replayed or reordered): ignore
         self._last_stamp_ns = ns
+        self._last_state_wall = time.monotonic()
+        if self.plant_lost:
+            self.plant_lost = False
+            self.get_logger().info(f"plant states again from t = {ns * 1e-9:.3f} s")
+        if self._first_stamp_ns is None:
+            self._first_stamp_ns = ns
         obs = observe()
         eta1, eta2, xi, distance, mode = self.path_values(obs)
         msg_cfg = self.latest
@@ -142,6 +188,7 @@ class SyncedControllerNode(Node):
             return
         self.path_pub.publish(msg)
         self._pending = (ns, obs, msg, msg_cfg)
+        self._pending_since = self._last_state_wall
         self._answered = None
         self._try_command()
 
@@ -169,53 +216,127 @@ class SyncedControllerNode(Node):
                 del self._peer[k]
         self._try_command()
 
-    def _try_command(self) -> None:
+    def _try_command(self, force: bool = False) -> None:
+        """Command the pending step. Lockstep waits for the peer's path state of the same step, unless the
+        peer is already lost or `force` (poll(): waited peer_wait of wall time); realtime takes the nearest."""
         if self._pending is None:
             return
         ns, obs, own_msg, own_cfg = self._pending
-        got = self._peer.get(ns) if self.mode == "lockstep" else self._peer.get(ns) or self._nearest_peer(ns)
-        if got is None:
-            return
+        got = self._peer.get(ns)
+        if got is None and (self.mode == "realtime" or force or self.peer_lost):
+            got = self._nearest_peer(ns)
+        waiting = self.mode == "lockstep" or ns - self._first_stamp_ns <= self.peer_timeout_ns
+        if got is None and not force and not self.peer_lost and waiting:
+            return  # wait for the peer: this step's path state (lockstep) or its first one (realtime)
         self._pending = None
-        peer, peer_cfg = got
-        chosen = select_active(self.active, own_cfg, peer_cfg, ns)
-        if chosen != self.active:
-            self._switch_to(chosen)
-        peer_eta = (peer.eta1, peer.eta2)
-        lag = ns - peer.stamp_ns
-        if lag:  # realtime: the peer state nearest ours in time, carried to our stamp at its speed
-            peer_eta = ((peer.eta1 + peer.eta2 * lag * 1e-9) % peer.path_length, peer.eta2)
+        peer, peer_cfg = got if got is not None else (None, own_cfg)
+        age_ns = ns - peer.stamp_ns if peer is not None else ns - self._first_stamp_ns
+        self._set_peer_lost(age_ns > self.peer_timeout_ns, ns)
+        self.peer_age = age_ns * 1e-9
+        if peer is not None:
+            chosen = select_active(self.active, own_cfg, peer_cfg, ns)
+            if chosen != self.active:
+                self._switch_to(chosen)
+        own = self.own_eta(obs)
+        t = ns * 1e-9
+        so = None
+        if peer is not None:
+            peer_eta = (peer.eta1, peer.eta2)
+            if age_ns:  # the peer state nearest ours in time, carried to our stamp at its speed
+                peer_eta = ((peer.eta1 + peer.eta2 * age_ns * 1e-9) % peer.path_length, peer.eta2)
             if not math.isfinite(peer_eta[0]):  # an absurd (finite) speed times the lag
                 self.dropped += 1
-                self.get_logger().warning(
-                    f"peer path state unusable at t = {ns * 1e-9:.3f} s", throttle_duration_sec=1.0
-                )
+                self.get_logger().warning(f"peer path state unusable at t = {t:.3f} s", throttle_duration_sec=1.0)
                 return
-        own = self.own_eta(obs)
-        eta_a, eta_b = (own, peer_eta) if self.ORIGIN == 0 else (peer_eta, own)
-        t = ns * 1e-9
+            eta_a, eta_b = (own, peer_eta) if self.ORIGIN == 0 else (peer_eta, own)
+            try:
+                so = tangential_commands(
+                    self.constraint, eta_a, eta_b, t, self.profile, self.sc.sync_gains,
+                    self.unicycle_starting(obs, peer),
+                )  # fmt: skip
+            except ControlError as err:
+                self.get_logger().error(f"no command at t = {t:.3f} s: {err}", throttle_duration_sec=1.0)
+                return
+        # degraded (peer lost): the transversal loop stays as it is, the motion along the path slows down
+        v_par = self.degraded_gain * (self.degraded_speed - own[1]) if self.peer_lost else self.pick(so)
         try:
-            so = tangential_commands(
-                self.constraint, eta_a, eta_b, t, self.profile, self.sc.sync_gains, self.unicycle_starting(obs, peer)
-            )
-        except ControlError as err:
-            self.get_logger().error(f"no command at t = {t:.3f} s: {err}", throttle_duration_sec=1.0)
-            return
-        try:
-            cmd = self.make_command(obs, self.pick(so), ns)
+            cmd = self.make_command(obs, v_par, ns)
         except ValueError as err:  # a non-finite command is never published
             self.get_logger().error(f"no command at t = {t:.3f} s: {err}", throttle_duration_sec=1.0)
             return
         self.publish_command(cmd)
         self._answered = (ns, own_msg, cmd)
         if self.status_pub is not None:
-            values = (so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm)
-            try:
-                self.status_pub.publish(
-                    cdr_write.sync_status(ns, self.FRAME, self.active.name, self.active.kind, values)
-                )
-            except ValueError as err:
-                self.get_logger().error(f"no status at t = {t:.3f} s: {err}", throttle_duration_sec=1.0)
+            values = (so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm) if so is not None else (0.0,) * 6
+            self._publish_status(ns, values)
+
+    def _publish_status(self, ns: int, values: tuple[float, ...]) -> None:
+        team = (
+            SyncStatus.TEAM_PLANT_LOST if self.plant_lost
+            else SyncStatus.TEAM_PEER_LOST if self.peer_lost else SyncStatus.TEAM_SYNCHRONIZED
+        )  # fmt: skip
+        try:
+            msg = cdr_write.sync_status(
+                ns, self.FRAME, self.active.name, self.active.kind, values, team, min(self.peer_age, 1e9)
+            )
+        except ValueError as err:
+            self.get_logger().error(f"no status at t = {ns * 1e-9:.3f} s: {err}", throttle_duration_sec=1.0)
+            return
+        self.status_pub.publish(msg)
+
+    def _set_peer_lost(self, lost: bool, ns: int) -> None:
+        if lost == self.peer_lost:
+            return
+        self.peer_lost = lost
+        t = ns * 1e-9
+        if lost:
+            self.peer_losses += 1
+            self.get_logger().warning(
+                f"peer lost at t = {t:.3f} s (its newest path state is older than {self.peer_timeout_ns * 1e-9:g} s):"
+                f" degraded, slowing to {self.degraded_speed:g} m/s along the path"
+            )
+        else:
+            self.get_logger().info(f"peer back at t = {t:.3f} s: re-synchronizing")
+
+    # --- watchdogs (wall time), called by the run loop between callbacks ---------------------------
+    def poll(self) -> None:
+        now = time.monotonic()
+        if self._pending is not None and self.mode == "lockstep" and now - self._pending_since > self.peer_wait:
+            self._try_command(force=True)
+        if not self.plant_lost and self._last_state_wall and now - self._last_state_wall > self.plant_timeout:
+            self.plant_lost = True
+            self.get_logger().error(
+                f"no plant state for {self.plant_timeout:g} s (wall) after t = {self._last_stamp_ns * 1e-9:.3f} s:"
+                " not commanding until it is back"
+            )
+            if self.status_pub is not None:
+                self._publish_status(self._last_stamp_ns, (0.0,) * 6)
+            # a plant that restarts starts its time again: forget the old timeline
+            self._last_stamp_ns = -1
+            self._first_stamp_ns = None
+            self._pending = self._answered = None
+            self._peer.clear()
+            self.reset_robot()
+        self.diag.maybe_publish(self._last_stamp_ns, self._report)
+
+    def reset_robot(self) -> None:
+        """Called when the plant was lost (it may come back from its initial state)."""
+
+    def _report(self) -> list[tuple[str, int, str, dict]]:
+        if self.plant_lost:
+            level, msg = ERROR, "plant lost: not commanding"
+        elif self.peer_lost:
+            level, msg = WARN, "peer lost: degraded (on its path, slowing down)"
+        elif self._last_state_wall == 0.0:
+            level, msg = OK, "waiting for the plant"
+        else:
+            level, msg = OK, "synchronized"
+        values = {
+            "t [s]": f"{max(self._last_stamp_ns, 0) * 1e-9:.3f}", "mode": self.mode, "constraint": self.active.name,
+            "peer_age [s]": f"{self.peer_age:.4f}", "peer_timeout [s]": self.peer_timeout_ns * 1e-9,
+            "peer_losses": self.peer_losses, "dropped_messages": self.dropped,
+        }  # fmt: skip
+        return [("synchronization", level, msg, values)]
 
     def _nearest_peer(self, ns: int) -> tuple[cdr.PeerState, SyncConfig] | None:
         """Realtime: the newest peer state not after `ns`, or the earliest one if all are after it (a peer
@@ -314,7 +435,8 @@ def run_node(factory) -> None:  # noqa: ANN001
             node.run(executor)
         else:
             while rclpy.ok():
-                executor.spin_once(timeout_sec=0.1)
+                executor.spin_once(timeout_sec=0.02)
+                node.poll()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SpfpError as err:

@@ -27,10 +27,12 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from spfp_ros.controller_node import run_node
 from spfp_ros.convert import MalformedMessageError, stamp_ns, yaw_to_quaternion
+from spfp_ros.diagnostics import OK, WARN, DiagnosticsPublisher
 from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM
 
 from spfp_core.embedded import build_plants
 from spfp_core.errors import ConfigError
+from spfp_core.safety import ArmHold, brake_unicycle, saturate_efforts, saturate_unicycle
 from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
 from spfp_core.unicycle import UnicycleInput, unicycle_step
 from spfp_msgs.msg import UnicycleCommand
@@ -83,6 +85,15 @@ class PlantSimNode(Node):
             False,
             ParameterDescriptor(read_only=True, description="realtime: pace by an external /clock (a bag player)"),
         )
+        self.declare_parameter(
+            "command_timeout",
+            0.0,
+            ParameterDescriptor(
+                read_only=True,
+                description="[s] a command older than this is replaced by the safe input (README, Faults); "
+                "0: 0.05 s of simulated time in realtime, 1 s of wall time waited for in lockstep",
+            ),
+        )
         g = self.get_parameter
         robots = {r.strip() for r in g("robots").value.split(",") if r.strip()}
         if not robots or not robots <= {"unicycle", "manipulator"}:
@@ -103,8 +114,20 @@ class PlantSimNode(Node):
             sc = sc.with_options(uncertainty=Uncertainty(u.armature, u.damping, u.mass, g("seed").value))
         self.sc = sc
         self.mode = g("mode").value
+        if self.mode not in ("lockstep", "realtime"):
+            raise ConfigError("mode", f"must be lockstep or realtime, got {self.mode!r}")
         self.x, self.arm, nominal = build_plants(sc)
         self.names = nominal.joint_names
+        self.hold = ArmHold(nominal)  # the arm's safe input; the unicycle's is safety.brake_unicycle
+        self.effort_limit = nominal.effort_limit
+        timeout = g("command_timeout").value
+        if timeout < 0 or timeout != timeout:
+            raise ConfigError("command_timeout", f"must be >= 0 s, got {timeout}")
+        self.command_timeout = timeout or (1.0 if self.mode == "lockstep" else 0.05)
+        self.safe = [False, False]  # robot driven by its safe input (no recent command)
+        self.safe_steps = [0, 0]
+        self.clipped = 0
+        self._waiting_since = 0.0  # lockstep: wall time step k's state went out
         self.dt_ns = int(round(1e9 / sc.control_rate))
         self.steps = int(round(sc.duration * sc.control_rate))
         self.k = 0
@@ -149,6 +172,8 @@ class PlantSimNode(Node):
         self.republish_period = self.get_parameter("republish_period").value
         self._t_start = 0.0
         self._last_publish = 0.0
+        self._published_k = -1
+        self.diag = DiagnosticsPublisher(self)
 
     def run(self, executor) -> None:  # noqa: ANN001
         """The node's own loop (the plant owns simulated time, so its pacing is on the wall clock, steady):
@@ -157,6 +182,7 @@ class PlantSimNode(Node):
         next_check = next_tick = time.monotonic()
         while rclpy.ok() and not self.finished:
             now = time.monotonic()
+            self.diag.maybe_publish(self.k * self.dt_ns, self._report)
             if not self.started:
                 if now >= next_check:
                     next_check = now + 0.05
@@ -164,9 +190,11 @@ class PlantSimNode(Node):
                     next_tick = time.monotonic() + period
                 executor.spin_once(timeout_sec=0.02)
             elif self.mode == "lockstep":
-                if now - self._last_publish > self.republish_period:
+                if now - self._waiting_since > self.command_timeout:
+                    self._command_timed_out()
+                elif now - self._last_publish > self.republish_period:
                     self._publish_state()
-                executor.spin_once(timeout_sec=0.05)
+                executor.spin_once(timeout_sec=0.02)
             elif self.follow_clock:
                 self._follow_clock()
                 executor.spin_once(timeout_sec=0.005)
@@ -230,6 +258,8 @@ class PlantSimNode(Node):
         except MalformedMessageError:
             self.dropped += 1
             return
+        u1, u2, clipped = saturate_unicycle(u1, u2)
+        self.clipped += clipped
         self.cmd_a = UnicycleInput(u1, u2)
         self.cmd_stamp[0] = ns
         self._maybe_step()
@@ -243,21 +273,73 @@ class PlantSimNode(Node):
 
     def _on_cmd_b(self, buf: bytes) -> None:
         try:
-            ns, self.cmd_b = cdr.joint_efforts(buf, self.names)
+            ns, tau = cdr.joint_efforts(buf, self.names)
         except MalformedMessageError:
             self.dropped += 1
             return
+        self.cmd_b, clipped = saturate_efforts(tau, self.effort_limit)
+        self.clipped += clipped
         self.cmd_stamp[1] = ns
         self._maybe_step()
 
     def _maybe_step(self) -> None:
-        if self.mode != "lockstep" or not self.started or self.finished:
+        if self.mode != "lockstep" or not self.started or self.finished or not self.context.ok():
             return
         now = self.k * self.dt_ns
-        if (self.sim_a and self.cmd_stamp[0] != now) or (self.sim_b and self.cmd_stamp[1] != now):
+        for r, on in ((0, self.sim_a), (1, self.sim_b)):
+            if on and self.cmd_stamp[r] == now and self.safe[r]:
+                self._set_safe(r, False)  # its controller is back
+        if any(on and self.cmd_stamp[r] != now and not self.safe[r] for r, on in self._robots()):
             return
         self._advance()
         self._publish_state()
+
+    def _report(self) -> list[tuple[str, int, str, dict]]:
+        """/diagnostics: one status per simulated robot."""
+        out = []
+        for r, on in self._robots():
+            if not on:
+                continue
+            name = ("unicycle", "manipulator")[r]
+            if not self.started:
+                level, msg = OK, "waiting for subscribers"
+            elif self.safe[r]:
+                level, msg = WARN, "no recent command: " + ("braking to rest" if r == 0 else "holding its pose")
+            else:
+                level, msg = OK, "commanded"
+            values = {
+                "t [s]": f"{self.k * self.dt_ns * 1e-9:.3f}", "mode": self.mode, "safe_input": self.safe[r],
+                "safe_steps": self.safe_steps[r], "command_timeout [s]": self.command_timeout,
+                "dropped_commands": self.dropped, "clipped_commands": self.clipped,
+            }  # fmt: skip
+            out.append((name, level, msg, values))
+        return out
+
+    def _robots(self) -> tuple[tuple[int, bool], ...]:
+        return ((0, self.sim_a), (1, self.sim_b))
+
+    def _command_timed_out(self) -> None:
+        """Lockstep: a command of step k did not come within the timeout: its robot gets the safe input
+        (and is not waited for) until its controller answers a step again."""
+        now = self.k * self.dt_ns
+        for r, on in self._robots():  # a controller that never answered yet is waited for (start-up)
+            if on and 0 <= self.cmd_stamp[r] != now and not self.safe[r]:
+                self._set_safe(r, True)
+        self._waiting_since = time.monotonic()
+        self._maybe_step()
+
+    def _set_safe(self, r: int, on: bool) -> None:
+        self.safe[r] = on
+        name = ("unicycle", "manipulator")[r]
+        t = self.k * self.dt_ns * 1e-9
+        if on:
+            self.get_logger().warning(
+                f"no command for the {name} at t = {t:.3f} s: "
+                + ("braking to rest" if r == 0 else "holding its pose (gravity compensation and damping)")
+            )
+        else:
+            self.hold.release()
+            self.get_logger().info(f"commands for the {name} are back at t = {t:.3f} s")
 
     def _follow_clock(self) -> None:
         """Take the steps /clock has reached. Before the first commands, and after a jump of the clock by
@@ -287,10 +369,24 @@ class PlantSimNode(Node):
 
     def _advance(self) -> None:
         dt, sub = self.sc.dt, self.sc.plant_substeps
+        if self.mode == "realtime":  # a command older than the timeout (simulated time) is not used
+            now = self.k * self.dt_ns
+            for r, on in self._robots():
+                stale = now - self.cmd_stamp[r] > self.command_timeout * 1e9
+                if on and stale != self.safe[r]:
+                    self._set_safe(r, stale)
         if self.sim_a:
-            self.x = unicycle_step(self.x, self.cmd_a, dt, sub)
+            u = self.cmd_a
+            if self.safe[0] or u is None:
+                self.safe_steps[0] += 1
+                u = UnicycleInput(*brake_unicycle(float(self.x[3])))
+            self.x = unicycle_step(self.x, u, dt, sub)
         if self.sim_b:
-            self.arm.step(self.cmd_b, dt, sub)
+            tau = self.cmd_b
+            if self.safe[1] or tau is None:
+                self.safe_steps[1] += 1
+                tau = self.hold.torque(self.arm.q, self.arm.v)
+            self.arm.step(tau, dt, sub)
         self.k += 1
         if self.k >= self.k_end:
             self.finished = True
@@ -318,6 +414,8 @@ class PlantSimNode(Node):
         if not self.follow_clock and (self.k % self.clock_every == 0 or self.finished):
             self.clock_pub.publish(cdr_write.clock(ns))
         self._last_publish = time.monotonic()
+        if self._published_k != self.k:
+            self._published_k, self._waiting_since = self.k, self._last_publish
 
 
 def main() -> None:

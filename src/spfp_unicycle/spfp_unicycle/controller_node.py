@@ -17,6 +17,8 @@ from spfp_core.unicycle_control import MODE_STARTUP, UnicycleController, Unicycl
 from spfp_msgs.msg import UnicycleCommand
 from spfp_ros import cdr, cdr_write
 
+DEGRADED_SPEED = 0.01  # [m/s], far outside M_delta (radius 3e-4) and a third of the start-up speed
+
 
 class UnicycleControllerNode(SyncedControllerNode):
     ORIGIN = 0
@@ -38,6 +40,13 @@ class UnicycleControllerNode(SyncedControllerNode):
             self.get_logger().warning(f"dropped odometry ({self.dropped} so far): {err}", throttle_duration_sec=1.0)
             return
         self.handle_state(ns, lambda: self.ctrl.observe(x))
+
+    def default_degraded_speed(self) -> float:
+        """A creep, not rest: the unicycle's transversal feedback is singular at rest (M_delta)."""
+        return DEGRADED_SPEED
+
+    def reset_robot(self) -> None:
+        self.ctrl = UnicycleController(self.curve_a, self.sc.unicycle_gains)  # a restarted plant: start-up law
 
     def own_eta(self, obs: UnicyclePath) -> tuple[float, float]:
         return obs.eta1, obs.eta2

@@ -1,0 +1,173 @@
+"""Faults (README, "Faults"): a controller or the plant SIGKILLed in the middle of a realtime run at 200 Hz,
+then restarted. Real processes; what happened is read back from the bag of the run."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+from conftest import paper_scenario_path
+from rosbags.highlevel import AnyReader
+
+from spfp_bringup.bag_read import read_trace
+from spfp_bringup.launch import Launch, LaunchOptions, _die_with_parent
+from spfp_core.metrics import distances
+from spfp_core.scenario import Uncertainty, load_scenario
+
+RATE = 200.0
+
+
+def _scenario(tmp_path: Path, duration: float) -> Path:
+    data = yaml.safe_load(paper_scenario_path().read_text())
+    data.update(duration=duration, control_rate=RATE, record_rate=RATE)
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _messages(bag: Path, topic: str) -> list[tuple[int, float, object]]:
+    """(log time [ns], header stamp [s], message) of one topic, in log order."""
+    out = []
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == topic]
+        for conn, log_ns, raw in reader.messages(connections=conns):
+            m = reader.deserialize(raw, conn.msgtype)
+            st = m.header.stamp
+            out.append((log_ns, st.sec + 1e-9 * st.nanosec, m))
+    return out
+
+
+def _gap(stamps: np.ndarray, min_gap: float = 0.2) -> tuple[float, float]:
+    """(last stamp before, first stamp after) the longest gap in a stream of stamps [s]."""
+    d = np.diff(stamps)
+    i = int(np.argmax(d))
+    assert d[i] > min_gap, f"no gap in the stream (longest {d[i]:.3f} s)"
+    return float(stamps[i]), float(stamps[i + 1])
+
+
+class FaultRun:
+    """A realtime launch with a recorder (also of /diagnostics) whose nodes the test can kill and restart."""
+
+    def __init__(self, tmp_path: Path, duration: float) -> None:
+        self.sc_path = _scenario(tmp_path, duration)
+        self.sc = load_scenario(self.sc_path)
+        self.bag = tmp_path / "bag"
+        opts = LaunchOptions(
+            self.sc_path, mode="realtime", nominal=True, record=self.bag, record_extra=("/diagnostics",),
+            record_wall_clock=True,
+        )  # fmt: skip
+        self.launch = Launch(opts, self.sc)
+
+    def __enter__(self) -> FaultRun:
+        self.launch.start()
+        self.launch.start_plant()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.launch.stop()
+
+    def kill(self, node: str) -> list[str]:
+        p = self.launch.procs[node]
+        p.send_signal(signal.SIGKILL)
+        p.wait(timeout=10)
+        return list(p.args)
+
+    def restart(self, node: str, args: list[str]) -> None:
+        self.launch.procs[node] = subprocess.Popen(args, preexec_fn=_die_with_parent)
+
+    def wait_plant(self, timeout: float) -> int:
+        return self.launch.procs["plant_sim"].wait(timeout=timeout)
+
+
+def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the_team_resyncs(tmp_path):
+    with FaultRun(tmp_path, duration=16.0) as run:
+        time.sleep(7.0)  # the run starts ~1 s after the plant: the unicycle is on its path from t = 3.6 s
+        args = run.kill("manipulator_controller")
+        time.sleep(3.0)
+        run.restart("manipulator_controller", args)
+        assert run.wait_plant(timeout=60) == 0
+    tr = read_trace(run.bag)
+    sc = run.sc.with_options(uncertainty=Uncertainty())
+    da, db = distances(tr, sc)
+    arm_paths = np.array([s for _, s, _ in _messages(run.bag, "/manipulator/path_state")])
+    t_kill, t_back = _gap(np.unique(arm_paths))
+    assert t_kill > 4.0 and t_back - t_kill > 2.0
+    # the survivor: on its path all along, slowing to the degraded creep while its peer is gone
+    on = tr.odom_t > 4.0
+    assert np.max(da[on]) < 1e-3, f"unicycle left its path by {np.max(da[on]) * 1e3:.2f} mm"
+    speed = tr.odom[:, 3]
+    before = speed[np.searchsorted(tr.odom_t, t_kill)]
+    after = speed[np.searchsorted(tr.odom_t, t_back) - 1]
+    assert abs(after - 0.01) < 0.5 * abs(before - 0.01) + 2e-3, (before, after)
+    # the orphaned arm: held in place by the plant's brake (gravity compensation and damping)
+    dead = (tr.joint_t > t_kill + 0.5) & (tr.joint_t < t_back)
+    q = tr.joint_q[dead]
+    assert np.max(np.abs(q - q[0])) < 0.02, "the arm moved while held"
+    assert np.max(db[tr.joint_t > 1.0]) < 1e-3, f"the arm left its path by {np.max(db[tr.joint_t > 1.0]) * 1e3:.2f} mm"
+    # the unicycle's diagnostics said so
+    diag = [(m.status[0].level, m.status[0].message) for _, _, m in _messages(run.bag, "/diagnostics")
+            if m.status and m.status[0].name.startswith("unicycle_controller")]  # fmt: skip
+    assert any(lv == 1 and "peer lost" in msg for lv, msg in diag), diag
+    # re-synchronized: the restarted arm reports the team synchronized and G back near zero
+    late = [(s, m) for _, s, m in _messages(run.bag, "/sync/status") if s > t_back + 4.0]
+    assert late and all(m.team == 0 for _, m in late)
+    assert max(abs(m.g) for _, m in late) < 5e-3
+
+
+def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_its_path(tmp_path):
+    with FaultRun(tmp_path, duration=14.0) as run:
+        time.sleep(6.0)
+        args = run.kill("unicycle_controller")
+        time.sleep(3.0)
+        run.restart("unicycle_controller", args)
+        assert run.wait_plant(timeout=60) == 0
+    tr = read_trace(run.bag)
+    sc = run.sc.with_options(uncertainty=Uncertainty())
+    da, db = distances(tr, sc)
+    uni_paths = np.array([s for _, s, _ in _messages(run.bag, "/unicycle/path_state")])
+    t_kill, t_back = _gap(np.unique(uni_paths))
+    assert np.max(db[tr.joint_t > 1.0]) < 1e-3
+    # the unicycle's plant brakes to rest: no stale command drives it on
+    i_back = np.searchsorted(tr.odom_t, t_back) - 1
+    assert abs(tr.odom[i_back, 3]) < 1e-3, f"unicycle still at {tr.odom[i_back, 3]:.4f} m/s"
+    # the arm slowed down along its path while its peer was gone (degraded: to rest)
+    status = _messages(run.bag, "/sync/status")
+    degraded = [m for _, s, m in status if t_kill + 0.1 < s < t_back]
+    assert degraded and all(m.team == 1 for m in degraded)
+    arm = [m for _, s, m in _messages(run.bag, "/manipulator/path_state") if t_back - 0.5 < s < t_back]
+    assert max(abs(m.eta2) for m in arm) < 0.01
+    # back: the restarted unicycle controller takes its robot again, the status says synchronized
+    assert any(m.team == 0 for _, s, m in status if s > t_back + 1.0)
+    cmds = np.array([s for _, s, _ in _messages(run.bag, "/unicycle/cmd")])
+    assert np.sum(cmds > t_back) > 100
+
+
+def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
+    with FaultRun(tmp_path, duration=6.0) as run:
+        time.sleep(4.0)
+        args = run.kill("plant_sim")
+        kill_ns = time.time_ns()
+        time.sleep(2.0)
+        restart_ns = time.time_ns()
+        run.restart("plant_sim", [a.replace("duration:=6.0", "duration:=3.0") for a in args])
+        assert run.wait_plant(timeout=60) == 0
+    # both controllers reported the plant lost (their timeout: 0.5 s of wall time; diagnostics at 1 Hz)
+    diag = _messages(run.bag, "/diagnostics")
+    for node in ("unicycle_controller", "manipulator_controller"):
+        lost = [log for log, _, m in diag for st in m.status if st.name.startswith(node) and st.level == 2]
+        assert lost, f"{node} did not report the plant lost"
+        assert kill_ns < lost[0] < kill_ns + 2.0e9
+    # no commands while the plant was gone (a grace of 0.1 s for the last ones in flight), then they follow
+    # the restarted plant, whose time starts again at 0
+    for topic in ("/unicycle/cmd", "/manipulator/cmd"):
+        msgs = _messages(run.bag, topic)
+        assert not [s for log, s, _ in msgs if kill_ns + 1e8 < log < restart_ns]
+        after = [s for log, s, _ in msgs if log > restart_ns]
+        assert len(after) > 300 and min(after) < 0.1
+    status = _messages(run.bag, "/sync/status")
+    assert any(m.team == 2 for log, _, m in status if kill_ns < log < restart_ns)
+    assert status[-1][2].team == 0
