@@ -1,7 +1,9 @@
 """A controller node fed bad peer messages in-process (no other process): a peer config our curves
-cannot build, or a speed that overflows when carried forward, is dropped and counted, never raised."""
+cannot build, an out-of-range speed or another path's length is dropped and counted, never raised."""
 
 from __future__ import annotations
+
+import struct
 
 import rclpy
 from nav_msgs.msg import Odometry
@@ -10,12 +12,15 @@ from rclpy.serialization import serialize_message
 from spfp_ros.convert import fill_config, to_stamp, yaw_to_quaternion
 from spfp_unicycle.controller_node import UnicycleControllerNode
 
+from spfp_core.scenario import default_scenario_path, load_scenario
 from spfp_core.sync_config import SyncConfig
 from spfp_msgs.msg import PathState
 
+LB = load_scenario(default_scenario_path()).curves()[1].length  # the peer's (the arm's) path length
+
 
 def _peer(cfg: SyncConfig, eta2: float = 0.05, stamp_ns: int = 0) -> bytes:
-    m = PathState(eta1=0.1, eta2=eta2, path_length=0.828, xi=[0.0, 0.0, 0.0, 0.0], distance=0.0, mode=1)
+    m = PathState(eta1=0.1, eta2=eta2, path_length=LB, xi=[0.0, 0.0, 0.0, 0.0], distance=0.0, mode=1)
     m.header.stamp = to_stamp(stamp_ns)
     fill_config(m, cfg)
     return serialize_message(m)
@@ -45,12 +50,13 @@ def test_bad_peer_configs_and_overflowing_speeds_are_dropped():
             node._on_peer(_peer(cfg))
             assert node.dropped == i, cfg
         assert node._peer == {}
-        node._on_peer(_peer(line, eta2=1e308))  # a valid config, an absurd (finite) speed: stored
-        assert node.dropped == len(bad) and len(node._peer) == 1
-        sent = []
-        node.publish_command = sent.append
-        node._on_odom(_odom(1_000_000_000))  # carried 1 s forward: 1e308 m/s * 1 s overflows
-        assert sent == [] and node.dropped == len(bad) + 1
+        node._on_peer(_peer(line, eta2=1e308))  # a valid config, an absurd (finite) speed: out of range
+        assert node.dropped == len(bad) + 1 and node._peer == {}
+        node._on_peer(_peer(line, eta2=0.05))  # a plausible one is kept
+        assert node.dropped == len(bad) + 1 and len(node._peer) == 1
+        wrong = _peer(line)
+        node._on_peer(wrong.replace(struct.pack("<d", LB), struct.pack("<d", LB * 1.01)))  # another path
+        assert node.dropped == len(bad) + 2 and len(node._peer) == 1
         node.destroy_node()
     finally:
         rclpy.try_shutdown()

@@ -101,6 +101,8 @@ def write_bag(
                 e_v=e_v,
                 v_ref=v_ref,
                 grad_norm=gn,
+                team=0,  # TEAM_SYNCHRONIZED: an embedded run has no watchdogs to trip
+                peer_age=0.0,
             )
             msgs = (
                 ("/clock", Clock(clock=stamp)),

@@ -25,6 +25,19 @@ from .convert import MalformedMessageError
 
 _ENCAPSULATION = {b"\x00\x00": ">", b"\x00\x01": "<"}  # CDR_BE, CDR_LE
 
+# Plausibility bounds: a finite value beyond these is out of range for our robots (dropped and counted
+# like a NaN): positions [m], speeds [m/s], joint angles [rad], joint rates [rad/s].
+MAX_POSITION = 1.0e3
+MAX_SPEED = 1.0e2
+MAX_JOINT_ANGLE = 1.0e2
+MAX_JOINT_RATE = 1.0e3
+
+
+def _bounded(what: str, field: str, vals, limit: float) -> None:  # noqa: ANN001
+    for v in vals:
+        if abs(v) > limit:
+            raise MalformedMessageError(f"{what}: {field} {v:g} out of range (|{field}| <= {limit:g})")
+
 
 class CdrReader:
     """A cursor over one serialized message; offsets are aligned relative to the body (after the 4-byte
@@ -106,6 +119,8 @@ def odometry(buf: bytes) -> tuple[int, UnicycleState]:
     r.skip_f64(36)  # pose covariance
     vx = r.f64s(6)[0]  # twist: linear, angular
     r.skip_f64(36)  # twist covariance (read past, so that a truncated message is caught)
+    _bounded("odometry", "position", (px, py), MAX_POSITION)
+    _bounded("odometry", "speed", (vx,), MAX_SPEED)
     yaw = math.atan2(
         2.0 * (ow * oz + ox * oy), 1.0 - 2.0 * (oy * oy + oz * oz)
     )  # the yaw of (x, y, z, w), as rclpy's path did
@@ -132,6 +147,8 @@ def joint_positions(buf: bytes, names: list[str]) -> tuple[int, np.ndarray, np.n
     js = joint_state(buf)
     if list(js.names) != names or len(js.position) != len(names) or len(js.velocity) != len(names):
         raise MalformedMessageError(f"joint state: expected joints {names} with positions and velocities")
+    _bounded("joint state", "position", js.position, MAX_JOINT_ANGLE)
+    _bounded("joint state", "velocity", js.velocity, MAX_JOINT_RATE)
     return js.stamp_ns, np.array(js.position), np.array(js.velocity)
 
 
@@ -179,6 +196,9 @@ def path_state(buf: bytes) -> tuple[PeerState, SyncConfig]:
     effective = r.i64()
     if length <= 0.0:
         raise MalformedMessageError(f"path state: path_length {length} is not positive")
+    if not 0.0 <= eta1 <= length:
+        raise MalformedMessageError(f"path state: eta1 {eta1:g} outside [0, path_length = {length:g}]")
+    _bounded("path state", "eta2", (eta2,), MAX_SPEED)
     return PeerState(ns, eta1, eta2, length, xi, distance, mode), SyncConfig(
         name, kind, params, profile, version, effective, origin
     )

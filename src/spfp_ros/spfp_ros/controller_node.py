@@ -25,7 +25,7 @@ from spfp_core.sync_config import SyncConfig, build_constraint, build_profile, n
 from spfp_core.sync_control import SyncOutput, tangential_commands
 from spfp_msgs.msg import PathState, SyncStatus
 
-from . import cdr, cdr_write, sync_params
+from . import cdr, cdr_write, param_service, sync_params
 from .convert import MalformedMessageError
 from .diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
 from .topics import STREAM_QOS, SYNC_STATUS
@@ -41,7 +41,8 @@ class SyncedControllerNode(Node):
     FRAME = ""
 
     def __init__(self, name: str, **kwargs: Any) -> None:
-        super().__init__(name, **kwargs)
+        super().__init__(name, start_parameter_services=False, **kwargs)
+        param_service.start(self)  # the standard services, answering malformed requests with a reason
         ro = ParameterDescriptor(read_only=True)
         self.declare_parameter(
             "scenario",
@@ -90,6 +91,7 @@ class SyncedControllerNode(Node):
         # the loop's messages are published as bytes encoded by cdr_write (same bytes as rclpy's, cheaper)
         self.path_pub = self.create_publisher(PathState, self.OWN_PATH, STREAM_QOS)
         self._own_length = self.la if self.ORIGIN == 0 else self.lb
+        self._peer_length = self.lb if self.ORIGIN == 0 else self.la
         self.status_pub = (
             self.create_publisher(SyncStatus, SYNC_STATUS, STREAM_QOS)
             if self.get_parameter("publish_status").value
@@ -178,7 +180,12 @@ class SyncedControllerNode(Node):
             self.get_logger().info(f"plant states again from t = {ns * 1e-9:.3f} s")
         if self._first_stamp_ns is None:
             self._first_stamp_ns = ns
-        obs = observe()
+        try:
+            obs = observe()
+        except SpfpError as err:  # e.g. a state outside the projection's tube: no command (the plant brakes)
+            self.dropped += 1
+            self.get_logger().error(f"no control at t = {ns * 1e-9:.3f} s: {err}", throttle_duration_sec=1.0)
+            return
         eta1, eta2, xi, distance, mode = self.path_values(obs)
         msg_cfg = self.latest
         try:
@@ -195,6 +202,11 @@ class SyncedControllerNode(Node):
     def _on_peer(self, buf: bytes) -> None:
         try:
             peer, cfg = cdr.path_state(buf)
+            if abs(peer.path_length - self._peer_length) > 1e-6 * self._peer_length:
+                raise MalformedMessageError(
+                    f"path state: path_length {peer.path_length:.6g} m is not the peer's path "
+                    f"({self._peer_length:.6f} m): a different scenario?"
+                )
             if cfg != self._peer_cfg_ok:  # a config not seen before: valid for our curves? (cached)
                 try:
                     sync_params.validate(cfg, self.la, self.lb)
@@ -374,6 +386,11 @@ class SyncedControllerNode(Node):
     def _check_parameters(self, params: list) -> SetParametersResult:
         if self._mirroring:
             return SetParametersResult(successful=True)
+        for p in params:  # the timing of a switch: a finite time [s, simulated], not negative
+            if p.name in ("switch_time", "switch_delay"):
+                v = p.value
+                if isinstance(v, bool) or not isinstance(v, float | int) or not math.isfinite(v) or v < 0:
+                    return SetParametersResult(successful=False, reason=f"{p.name}: must be a number >= 0 s, got {v!r}")
         values = sync_params.current_values(self, self.shared)
         touched = False
         for p in params:

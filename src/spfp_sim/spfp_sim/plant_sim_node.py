@@ -36,7 +36,7 @@ from spfp_core.safety import ArmHold, brake_unicycle, saturate_efforts, saturate
 from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
 from spfp_core.unicycle import UnicycleInput, unicycle_step
 from spfp_msgs.msg import UnicycleCommand
-from spfp_ros import cdr, cdr_write
+from spfp_ros import cdr, cdr_write, param_service
 
 UNICYCLE_FRAME = "unicycle/base_link"
 ARM_FRAME = "manipulator/base_link"
@@ -45,7 +45,8 @@ MAX_CATCH_UP = 10  # follow_clock: steps taken at once when /clock moved on by s
 
 class PlantSimNode(Node):
     def __init__(self, **kwargs: Any) -> None:
-        super().__init__("plant_sim", **kwargs)
+        super().__init__("plant_sim", start_parameter_services=False, **kwargs)
+        param_service.start(self)
         ro = ParameterDescriptor(read_only=True)
         self.declare_parameter("scenario", str(default_scenario_path()), ro)
         self.declare_parameter("mode", "lockstep", ro)
