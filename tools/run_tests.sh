@@ -3,6 +3,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
+bash "$ROOT/tools/system_deps.sh"
 echo "[spfp test] ruff check"
 ruff check src tests tools
 echo "[spfp test] ruff format --check"

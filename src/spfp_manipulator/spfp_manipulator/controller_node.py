@@ -11,7 +11,16 @@ from typing import Any
 from sensor_msgs.msg import JointState
 from spfp_ros.controller_node import SyncedControllerNode, run_node
 from spfp_ros.convert import MalformedMessageError
-from spfp_ros.topics import ARM_CMD, ARM_JOINTS, ARM_PATH, LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, UNICYCLE_PATH
+from spfp_ros.topics import (
+    ARM_CMD,
+    ARM_JOINTS,
+    ARM_PATH,
+    LATCHED_QOS,
+    ROBOT_DESCRIPTION,
+    STREAM_QOS,
+    UNICYCLE_PATH,
+    loop_qos,
+)
 from std_msgs.msg import String
 
 from spfp_core.arm_control import ArmController, ArmPath
@@ -38,7 +47,7 @@ class ManipulatorControllerNode(SyncedControllerNode):
         self.cmd_pub = self.create_publisher(JointState, ARM_CMD, STREAM_QOS)
         self.desc_pub = self.create_publisher(String, ROBOT_DESCRIPTION, LATCHED_QOS)
         self.desc_pub.publish(String(data=self.arm.urdf_text))
-        self.create_subscription(JointState, ARM_JOINTS, self._on_joints, STREAM_QOS, raw=True)  # see cdr.py
+        self.create_subscription(JointState, ARM_JOINTS, self._on_joints, loop_qos(self.mode), raw=True)  # see cdr.py
 
     def _on_joints(self, buf: bytes) -> None:
         try:

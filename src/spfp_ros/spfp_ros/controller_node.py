@@ -14,6 +14,7 @@ import math
 import os
 import time
 from abc import abstractmethod
+from collections import deque
 from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -28,7 +29,7 @@ from spfp_msgs.msg import PathState, SyncStatus
 from . import cdr, cdr_write, param_service, sync_params
 from .convert import MalformedMessageError
 from .diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
-from .topics import STREAM_QOS, SYNC_STATUS
+from .topics import STREAM_QOS, SYNC_STATUS, loop_qos
 
 
 class SyncedControllerNode(Node):
@@ -97,7 +98,7 @@ class SyncedControllerNode(Node):
             if self.get_parameter("publish_status").value
             else None
         )
-        self.create_subscription(PathState, self.PEER_PATH, self._on_peer, STREAM_QOS, raw=True)  # see cdr.py
+        self.create_subscription(PathState, self.PEER_PATH, self._on_peer, loop_qos(self.mode), raw=True)  # see cdr.py
         self._peer: dict[int, tuple[cdr.PeerState, SyncConfig]] = {}
         self._peer_last: tuple[cdr.PeerState, SyncConfig] | None = None
         self._peer_cfg_ok: SyncConfig | None = None
@@ -114,6 +115,8 @@ class SyncedControllerNode(Node):
             "plant_timeout": (0.5, "[s, wall] no plant state for this long: plant lost, not commanding"),
             "degraded_speed": (self.default_degraded_speed(), "[m/s] speed along the path while degraded"),
             "degraded_gain": (1.0, "[1/s] rate at which the speed along the path goes to degraded_speed"),
+            "test_peer_delay": (0.0, "[s, wall] TEST ONLY: hold each received peer path state this long before "
+                                "using it (network delay: this kernel has no netem)"),
         }  # fmt: skip
         values = {}
         for name, (default, text) in specs.items():
@@ -126,6 +129,8 @@ class SyncedControllerNode(Node):
         self.peer_timeout_ns = int(round(timeout * 1e9))
         self.peer_wait, self.plant_timeout = values["peer_wait"], values["plant_timeout"]
         self.degraded_speed, self.degraded_gain = values["degraded_speed"], values["degraded_gain"]
+        self.peer_delay = values["test_peer_delay"]
+        self._delayed: deque[tuple[float, bytes]] = deque()
         self.peer_lost = self.plant_lost = False
         self.peer_age = 0.0
         self.peer_losses = 0
@@ -162,6 +167,8 @@ class SyncedControllerNode(Node):
         """Called by the subclass with the state's stamp and a thunk computing the observation."""
         if not self.context.ok():
             return  # shutting down (Ctrl-C): publishing would fail
+        if self._delayed:
+            self._release_delayed()
         self._last_state_wall = time.monotonic()
         if self._answered is not None and self._answered[0] == ns:
             self.path_pub.publish(self._answered[1])
@@ -200,6 +207,18 @@ class SyncedControllerNode(Node):
         self._try_command()
 
     def _on_peer(self, buf: bytes) -> None:
+        if self.peer_delay > 0.0:  # test only: network delay, on the receiving side
+            self._delayed.append((time.monotonic() + self.peer_delay, buf))
+            self._release_delayed()
+            return
+        self._take_peer(buf)
+
+    def _release_delayed(self) -> None:
+        now = time.monotonic()
+        while self._delayed and self._delayed[0][0] <= now:
+            self._take_peer(self._delayed.popleft()[1])
+
+    def _take_peer(self, buf: bytes) -> None:
         try:
             peer, cfg = cdr.path_state(buf)
             if abs(peer.path_length - self._peer_length) > 1e-6 * self._peer_length:
@@ -312,6 +331,8 @@ class SyncedControllerNode(Node):
 
     # --- watchdogs (wall time), called by the run loop between callbacks ---------------------------
     def poll(self) -> None:
+        if self._delayed:
+            self._release_delayed()
         now = time.monotonic()
         if self._pending is not None and self.mode == "lockstep" and now - self._pending_since > self.peer_wait:
             self._try_command(force=True)

@@ -7,6 +7,10 @@ QoS choices:
   moment must not lose any: a reliable writer drops unacknowledged samples once its history is full, so
   the history holds one second at 1 kHz. Readers of the control loop itself keep the same depth; they
   only ever look at the newest stamps.
+- realtime mode: the control loop's own readers (plant states, commands, the peer's path states) are
+  best effort, keep last 10: a late sample is worth less than the next one, and a reliable reader would
+  hold every later sample back until a lost one is repaired (on a lossy network, for up to the writers'
+  heartbeat period). The writers stay reliable, so a recorder still gets every message.
 - /manipulator/robot_description: reliable, transient local, depth 1 (a late RViz still gets the URDF).
 """
 
@@ -45,6 +49,17 @@ STREAM_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1000,
     durability=DurabilityPolicy.VOLATILE,
 )  # fmt: skip
+REALTIME_LOOP_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=10,
+    durability=DurabilityPolicy.VOLATILE,
+)  # fmt: skip
+
+
+def loop_qos(mode: str) -> QoSProfile:
+    """QoS of a control-loop subscription in `mode` (lockstep or realtime)."""
+    return REALTIME_LOOP_QOS if mode == "realtime" else STREAM_QOS
+
+
 LATCHED_QOS = QoSProfile(
     reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1,
     durability=DurabilityPolicy.TRANSIENT_LOCAL,

@@ -28,7 +28,7 @@ from sensor_msgs.msg import JointState
 from spfp_ros.controller_node import run_node
 from spfp_ros.convert import MalformedMessageError, stamp_ns, yaw_to_quaternion
 from spfp_ros.diagnostics import OK, WARN, DiagnosticsPublisher
-from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM
+from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, loop_qos
 
 from spfp_core.embedded import build_plants
 from spfp_core.errors import ConfigError
@@ -146,8 +146,8 @@ class PlantSimNode(Node):
         self.odom_pub = self.create_publisher(Odometry, UNICYCLE_ODOM, STREAM_QOS)
         self.js_pub = self.create_publisher(JointState, ARM_JOINTS, STREAM_QOS)
         # raw: decoded by spfp_ros.cdr, which checks every field (and is much faster than rclpy's objects)
-        self.create_subscription(UnicycleCommand, UNICYCLE_CMD, self._on_cmd_a, STREAM_QOS, raw=True)
-        self.create_subscription(JointState, ARM_CMD, self._on_cmd_b, STREAM_QOS, raw=True)
+        self.create_subscription(UnicycleCommand, UNICYCLE_CMD, self._on_cmd_a, loop_qos(self.mode), raw=True)
+        self.create_subscription(JointState, ARM_CMD, self._on_cmd_b, loop_qos(self.mode), raw=True)
         if self.follow_clock:
             self.create_subscription(Clock, CLOCK, self._on_clock, STREAM_QOS)
         self.need = g("wait_for_subscribers").value

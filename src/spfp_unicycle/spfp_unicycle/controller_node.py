@@ -10,7 +10,7 @@ from typing import Any
 from nav_msgs.msg import Odometry
 from spfp_ros.controller_node import SyncedControllerNode, run_node
 from spfp_ros.convert import MalformedMessageError
-from spfp_ros.topics import ARM_PATH, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, UNICYCLE_PATH
+from spfp_ros.topics import ARM_PATH, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, UNICYCLE_PATH, loop_qos
 
 from spfp_core.sync_control import SyncOutput
 from spfp_core.unicycle_control import MODE_STARTUP, UnicycleController, UnicyclePath
@@ -30,7 +30,7 @@ class UnicycleControllerNode(SyncedControllerNode):
         super().__init__("unicycle_controller", **kwargs)
         self.ctrl = UnicycleController(self.curve_a, self.sc.unicycle_gains)
         self.cmd_pub = self.create_publisher(UnicycleCommand, UNICYCLE_CMD, STREAM_QOS)
-        self.create_subscription(Odometry, UNICYCLE_ODOM, self._on_odom, STREAM_QOS, raw=True)  # see cdr.py
+        self.create_subscription(Odometry, UNICYCLE_ODOM, self._on_odom, loop_qos(self.mode), raw=True)  # see cdr.py
 
     def _on_odom(self, buf: bytes) -> None:
         try:
