@@ -112,6 +112,10 @@ def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the
     diag = [(m.status[0].level, m.status[0].message) for _, _, m in _messages(run.bag, "/diagnostics")
             if m.status and m.status[0].name.startswith("unicycle_controller")]  # fmt: skip
     assert any(lv == 1 and "peer lost" in msg for lv, msg in diag), diag
+    statuses = [st for _, _, m in _messages(run.bag, "/diagnostics") for st in m.status]
+    misses = [int(kv.value) for st in statuses if st.name.startswith("unicycle_controller") for kv in st.values
+              if kv.key == "deadline_misses"]  # fmt: skip
+    assert max(misses) > 0, "the QoS deadline (the watchdog's second signal) never fired"
     # re-synchronized: the restarted arm reports the team synchronized and G back near zero
     late = [(s, m) for _, s, m in _messages(run.bag, "/sync/status") if s > t_back + 4.0]
     assert late and all(m.team == 0 for _, m in late)

@@ -18,7 +18,10 @@ from collections import deque
 from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.duration import Duration
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
 
 from spfp_core.errors import ConfigError, ControlError, SpfpError
 from spfp_core.scenario import Scenario, default_scenario_path, load_scenario
@@ -90,7 +93,7 @@ class SyncedControllerNode(Node):
         self.add_post_set_parameters_callback(self._apply_parameters)
 
         # the loop's messages are published as bytes encoded by cdr_write (same bytes as rclpy's, cheaper)
-        self.path_pub = self.create_publisher(PathState, self.OWN_PATH, STREAM_QOS)
+        self.path_pub = self.create_publisher(PathState, self.OWN_PATH, self._path_qos(offered=True))
         self._own_length = self.la if self.ORIGIN == 0 else self.lb
         self._peer_length = self.lb if self.ORIGIN == 0 else self.la
         self.status_pub = (
@@ -98,7 +101,10 @@ class SyncedControllerNode(Node):
             if self.get_parameter("publish_status").value
             else None
         )
-        self.create_subscription(PathState, self.PEER_PATH, self._on_peer, loop_qos(self.mode), raw=True)  # see cdr.py
+        self.create_subscription(
+            PathState, self.PEER_PATH, self._on_peer, self._path_qos(offered=False), raw=True,  # see cdr.py
+            event_callbacks=SubscriptionEventCallbacks(deadline=self._on_peer_deadline),
+        )  # fmt: skip
         self._peer: dict[int, tuple[cdr.PeerState, SyncConfig]] = {}
         self._peer_last: tuple[cdr.PeerState, SyncConfig] | None = None
         self._peer_cfg_ok: SyncConfig | None = None
@@ -126,6 +132,8 @@ class SyncedControllerNode(Node):
                 raise ConfigError(name, f"must be a finite number >= 0, got {v!r}")
             values[name] = v
         timeout = values["peer_timeout"] or (5 * period if self.mode == "lockstep" else 0.05)
+        if self.mode == "realtime" and timeout < 2 * period:
+            raise ConfigError("peer_timeout", f"must be at least 2 control periods ({2 * period:g} s) in realtime")
         self.peer_timeout_ns = int(round(timeout * 1e9))
         self.peer_wait, self.plant_timeout = values["peer_wait"], values["plant_timeout"]
         self.degraded_speed, self.degraded_gain = values["degraded_speed"], values["degraded_gain"]
@@ -134,9 +142,30 @@ class SyncedControllerNode(Node):
         self.peer_lost = self.plant_lost = False
         self.peer_age = 0.0
         self.peer_losses = 0
+        self.deadline_misses = 0
         self._first_stamp_ns: int | None = None
         self._pending_since = 0.0
         self._last_state_wall = 0.0
+
+    def _path_qos(self, offered: bool) -> QoSProfile:
+        """Path states in realtime carry a QoS deadline, the watchdog's second signal: the writer offers
+        2 control periods, the peer's reader requests peer_timeout (>= 2 periods, so they always match)."""
+        if self.mode != "realtime":
+            return STREAM_QOS
+        base = STREAM_QOS if offered else loop_qos(self.mode)
+        deadline = 2.0 / self.sc.control_rate if offered else self.peer_timeout_ns * 1e-9
+        return QoSProfile(
+            reliability=base.reliability, history=base.history, depth=base.depth, durability=base.durability,
+            deadline=Duration(nanoseconds=int(round(deadline * 1e9))),
+        )  # fmt: skip
+
+    def _on_peer_deadline(self, event) -> None:  # noqa: ANN001
+        """No peer path state within peer_timeout (wall): degraded now, without waiting for the next step's
+        age check (which brings the team back once fresh states arrive)."""
+        self.deadline_misses = event.total_count
+        if not self.peer_lost and self._last_stamp_ns >= 0 and self._first_stamp_ns is not None:
+            self.get_logger().warning("QoS deadline: no peer path state within peer_timeout", throttle_duration_sec=1.0)
+            self._set_peer_lost(True, self._last_stamp_ns)
 
     def default_degraded_speed(self) -> float:
         """Speed along the path while the peer is lost [m/s]: rest, unless the robot needs motion."""
@@ -262,7 +291,7 @@ class SyncedControllerNode(Node):
         self._pending = None
         peer, peer_cfg = got if got is not None else (None, own_cfg)
         age_ns = ns - peer.stamp_ns if peer is not None else ns - self._first_stamp_ns
-        self._set_peer_lost(age_ns > self.peer_timeout_ns, ns)
+        self._set_peer_lost(peer is None or age_ns > self.peer_timeout_ns, ns)  # no peer: nothing to sync with
         self.peer_age = age_ns * 1e-9
         if peer is not None:
             chosen = select_active(self.active, own_cfg, peer_cfg, ns)
@@ -367,7 +396,8 @@ class SyncedControllerNode(Node):
         values = {
             "t [s]": f"{max(self._last_stamp_ns, 0) * 1e-9:.3f}", "mode": self.mode, "constraint": self.active.name,
             "peer_age [s]": f"{self.peer_age:.4f}", "peer_timeout [s]": self.peer_timeout_ns * 1e-9,
-            "peer_losses": self.peer_losses, "dropped_messages": self.dropped,
+            "peer_losses": self.peer_losses, "deadline_misses": self.deadline_misses,
+            "dropped_messages": self.dropped,
         }  # fmt: skip
         return [("synchronization", level, msg, values)]
 
