@@ -3,6 +3,7 @@ then restarted. Real processes; what happened is read back from the bag of the r
 
 from __future__ import annotations
 
+import json
 import signal
 import subprocess
 import time
@@ -39,6 +40,11 @@ def _messages(bag: Path, topic: str) -> list[tuple[int, float, object]]:
             st = m.header.stamp
             out.append((log_ns, st.sec + 1e-9 * st.nanosec, m))
     return out
+
+
+def _report(what: str, **figures: object) -> None:
+    """The measured figures (README, "Faults"; visible with pytest -s)."""
+    print(json.dumps({"fault": what, **{k: np.round(v, 6).tolist() for k, v in figures.items()}}))
 
 
 def _gap(stamps: np.ndarray, min_gap: float = 0.2) -> tuple[float, float]:
@@ -120,6 +126,9 @@ def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the
     late = [(s, m) for _, s, m in _messages(run.bag, "/sync/status") if s > t_back + 4.0]
     assert late and all(m.team == 0 for _, m in late)
     assert max(abs(m.g) for _, m in late) < 5e-3
+    _report("manipulator_controller killed", t_kill=t_kill, t_back=t_back, unicycle_max_mm=np.max(da[on]) * 1e3,
+            unicycle_speed=(before, after), arm_held_max_dq=np.max(np.abs(q - q[0])),
+            arm_max_mm=np.max(db[tr.joint_t > 1.0]) * 1e3, g_after=max(abs(m.g) for _, m in late))  # fmt: skip
 
 
 def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_its_path(tmp_path):
@@ -135,9 +144,11 @@ def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_
     uni_paths = np.array([s for _, s, _ in _messages(run.bag, "/unicycle/path_state")])
     t_kill, t_back = _gap(np.unique(uni_paths))
     assert np.max(db[tr.joint_t > 1.0]) < 1e-3
-    # the unicycle's plant brakes to rest: no stale command drives it on
-    i_back = np.searchsorted(tr.odom_t, t_back) - 1
-    assert abs(tr.odom[i_back, 3]) < 1e-3, f"unicycle still at {tr.odom[i_back, 3]:.4f} m/s"
+    # the unicycle's plant brakes to rest: no stale command drives it on (the restarted controller may have
+    # commanded a little before the recorder discovered its first path state: the minimum over the gap)
+    gap = (tr.odom_t > t_kill) & (tr.odom_t < t_back)
+    rest = float(np.min(np.abs(tr.odom[gap, 3])))
+    assert rest < 1e-3, f"unicycle never below {rest:.4f} m/s"
     # the arm slowed down along its path while its peer was gone (degraded: to rest)
     status = _messages(run.bag, "/sync/status")
     degraded = [m for _, s, m in status if t_kill + 0.1 < s < t_back]
@@ -148,6 +159,8 @@ def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_
     assert any(m.team == 0 for _, s, m in status if s > t_back + 1.0)
     cmds = np.array([s for _, s, _ in _messages(run.bag, "/unicycle/cmd")])
     assert np.sum(cmds > t_back) > 100
+    _report("unicycle_controller killed", t_kill=t_kill, t_back=t_back, arm_max_mm=np.max(db[tr.joint_t > 1.0]) * 1e3,
+            unicycle_min_speed=rest, arm_eta2_max=max(abs(m.eta2) for m in arm))  # fmt: skip
 
 
 def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
@@ -165,6 +178,7 @@ def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
         lost = [log for log, _, m in diag for st in m.status if st.name.startswith(node) and st.level == 2]
         assert lost, f"{node} did not report the plant lost"
         assert kill_ns < lost[0] < kill_ns + 2.0e9
+        _report(f"plant killed: {node}", reported_after_s=(lost[0] - kill_ns) * 1e-9)
     # no commands while the plant was gone (a grace of 0.1 s for the last ones in flight), then they follow
     # the restarted plant, whose time starts again at 0
     for topic in ("/unicycle/cmd", "/manipulator/cmd"):

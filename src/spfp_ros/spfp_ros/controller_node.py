@@ -103,7 +103,8 @@ class SyncedControllerNode(Node):
         )
         self.create_subscription(
             PathState, self.PEER_PATH, self._on_peer, self._path_qos(offered=False), raw=True,  # see cdr.py
-            event_callbacks=SubscriptionEventCallbacks(deadline=self._on_peer_deadline),
+            event_callbacks=SubscriptionEventCallbacks(deadline=self._on_peer_deadline)
+            if self.mode == "realtime" else None,
         )  # fmt: skip
         self._peer: dict[int, tuple[cdr.PeerState, SyncConfig]] = {}
         self._peer_last: tuple[cdr.PeerState, SyncConfig] | None = None
