@@ -89,26 +89,33 @@ class FaultRun:
         return self.launch.procs["plant_sim"].wait(timeout=timeout)
 
 
-def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the_team_resyncs(tmp_path):
-    with FaultRun(tmp_path, duration=16.0) as run:
-        time.sleep(7.0)  # the run starts ~1 s after the plant: the unicycle is on its path from t = 3.6 s
-        args = run.kill("manipulator_controller")
+def _kill_and_restart(tmp_path: Path, node: str, duration: float, after: float):  # noqa: ANN202
+    """Kill `node` `after` seconds (wall) into a realtime run, restart it 3 s later, run to the end. Returns
+    the run, its trace, both distances to the paths, and (last stamp before, first after) of the node's
+    path states in the bag."""
+    with FaultRun(tmp_path, duration=duration) as run:
+        time.sleep(after)  # the run starts ~1 s after the plant
+        args = run.kill(node)
         time.sleep(3.0)
-        run.restart("manipulator_controller", args)
+        run.restart(node, args)
         assert run.wait_plant(timeout=60) == 0
     tr = read_trace(run.bag)
-    sc = run.sc.with_options(uncertainty=Uncertainty())
-    da, db = distances(tr, sc)
-    arm_paths = np.array([s for _, s, _ in _messages(run.bag, "/manipulator/path_state")])
-    t_kill, t_back = _gap(np.unique(arm_paths))
-    assert t_kill > 4.0 and t_back - t_kill > 2.0
+    da, db = distances(tr, run.sc.with_options(uncertainty=Uncertainty()))
+    topic = "/manipulator/path_state" if node == "manipulator_controller" else "/unicycle/path_state"
+    stamps = np.unique([s for _, s, _ in _messages(run.bag, topic)])
+    return run, tr, da, db, _gap(stamps)
+
+
+def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the_team_resyncs(tmp_path):
+    run, tr, da, db, (t_kill, t_back) = _kill_and_restart(tmp_path, "manipulator_controller", 16.0, after=7.0)
+    assert t_kill > 1.0 and t_back - t_kill > 2.5
     # the survivor: on its path all along, slowing to the degraded creep while its peer is gone
-    on = tr.odom_t > 4.0
+    on = tr.odom_t > 4.0  # the unicycle is on its path from t = 3.6 s
     assert np.max(da[on]) < 1e-3, f"unicycle left its path by {np.max(da[on]) * 1e3:.2f} mm"
     speed = tr.odom[:, 3]
     before = speed[np.searchsorted(tr.odom_t, t_kill)]
-    after = speed[np.searchsorted(tr.odom_t, t_back) - 1]
-    assert abs(after - 0.01) < 0.5 * abs(before - 0.01) + 2e-3, (before, after)
+    after = speed[np.searchsorted(tr.odom_t, t_kill + 2.0)]  # 2 s degraded (rate 1/s): near the creep
+    assert abs(after - 0.01) < 1e-3 and abs(after - 0.01) < abs(before - 0.01) + 1e-4, (before, after)
     # the orphaned arm: held in place by the plant's brake (gravity compensation and damping)
     dead = (tr.joint_t > t_kill + 0.5) & (tr.joint_t < t_back)
     q = tr.joint_q[dead]
@@ -132,17 +139,7 @@ def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the
 
 
 def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_its_path(tmp_path):
-    with FaultRun(tmp_path, duration=14.0) as run:
-        time.sleep(6.0)
-        args = run.kill("unicycle_controller")
-        time.sleep(3.0)
-        run.restart("unicycle_controller", args)
-        assert run.wait_plant(timeout=60) == 0
-    tr = read_trace(run.bag)
-    sc = run.sc.with_options(uncertainty=Uncertainty())
-    da, db = distances(tr, sc)
-    uni_paths = np.array([s for _, s, _ in _messages(run.bag, "/unicycle/path_state")])
-    t_kill, t_back = _gap(np.unique(uni_paths))
+    run, tr, _, db, (t_kill, t_back) = _kill_and_restart(tmp_path, "unicycle_controller", 14.0, after=6.0)
     assert np.max(db[tr.joint_t > 1.0]) < 1e-3
     # the unicycle's plant brakes to rest: no stale command drives it on (the restarted controller may have
     # commanded a little before the recorder discovered its first path state: the minimum over the gap)
