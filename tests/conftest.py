@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
+
+# The tests' nodes talk on a DDS domain of their own (unless ROS_DOMAIN_ID is set), so that a test run never
+# mixes with other ROS 2 processes on this machine, another test run included (two /unicycle_controller
+# nodes on one graph answer each other's service calls and read each other's states).
+os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
 
 import numpy as np
 import pytest

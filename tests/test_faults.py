@@ -148,7 +148,7 @@ def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_
     assert rest < 1e-3, f"unicycle never below {rest:.4f} m/s"
     # the arm slowed down along its path while its peer was gone (degraded: to rest)
     status = _messages(run.bag, "/sync/status")
-    degraded = [m for _, s, m in status if t_kill + 0.1 < s < t_back]
+    degraded = [m for _, s, m in status if t_kill + 0.1 < s < t_back - 0.5]  # (the recorder sees t_back late)
     assert degraded and all(m.team == 1 for m in degraded)
     arm = [m for _, s, m in _messages(run.bag, "/manipulator/path_state") if t_back - 0.5 < s < t_back]
     assert max(abs(m.eta2) for m in arm) < 0.01

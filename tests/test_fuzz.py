@@ -103,9 +103,18 @@ def test_random_bytes_to_every_handler(nodes, data):
     joints=st.lists(wild, min_size=8, max_size=8),
     cmd=st.lists(wild, min_size=6, max_size=6),
     names=st.sampled_from([NAMES, NAMES[:3], [*NAMES[1:], "x"], []]),
+    config=st.tuples(
+        st.sampled_from(["line", "circle", "periodic", "velocity", "foo"]),
+        st.sampled_from(["line", "circle", "periodic", "velocity", "square"]),
+        st.sampled_from([0, 1, 7, 2**32 - 2, 2**32 - 1]),
+        st.integers(0, 1),
+        st.integers(-(2**63), 2**63 - 1),
+    ),
 )
-def test_structured_messages_with_wild_values(nodes, stamp, pose, peer, joints, cmd, names):
+def test_structured_messages_with_wild_values(nodes, stamp, pose, peer, joints, cmd, names, config):
     uni, arm, plant, sent = nodes
+    for n in (uni, arm):  # each example starts a new timeline (otherwise most stamps would be "old")
+        n._last_stamp_ns, n._pending, n._answered = -1, None, None
     odom = Odometry()
     _stamp(odom, stamp)
     p = odom.pose.pose
@@ -113,8 +122,9 @@ def test_structured_messages_with_wild_values(nodes, stamp, pose, peer, joints, 
     p.orientation.w = 1.0
     js = JointState(name=names, position=joints[: len(names)], velocity=joints[4 : 4 + len(names)])
     _stamp(js, stamp)
-    ps = PathState(eta1=peer[0], eta2=peer[1], path_length=peer[2], xi=[0.0, 0.0], constraint="line")
-    ps.constraint_kind, ps.constraint_params, ps.profile = "line", [1.0, 1.0], [0.05, 0.0, 10.0]
+    ps = PathState(eta1=peer[0], eta2=peer[1], path_length=peer[2], xi=[0.0, 0.0], constraint=config[0])
+    ps.constraint_kind, ps.constraint_params, ps.profile = config[1], [1.0, 1.0], [0.05, 0.0, 10.0]
+    ps.config_version, ps.config_origin, ps.config_effective_ns = config[2], config[3], config[4]
     _stamp(ps, stamp)
     uc = UnicycleCommand(u1=cmd[0], u2=cmd[1])
     _stamp(uc, stamp)

@@ -20,7 +20,7 @@ from conftest import paper_scenario_path
 from netns import TestNetwork, unavailable
 
 from spfp_bringup.bag_read import read_trace
-from spfp_bringup.launch import NODES, RECORDER_NODE, LaunchOptions, _params, executable
+from spfp_bringup.launch import NODES, RECORDER_NODE, LaunchOptions, _die_with_parent, _params, executable
 from spfp_core.metrics import distances
 from spfp_core.scenario import Uncertainty, load_scenario
 
@@ -52,13 +52,14 @@ def run_on_test_network(tmp_path: Path, loss: float, delay: float, duration: flo
         for host in ("plant", "uni", "arm"):
             net.drop_input(host, loss)
         rec = [sys.executable, "-m", "spfp_bringup.bag_record", str(bag), "--sim-time", "--node-name", RECORDER_NODE]
-        procs.append(subprocess.Popen(net.command("rec", rec), env=ENV))
-        for node in ("unicycle_controller", "manipulator_controller", "plant_sim"):
-            args = _params(opts, sc, node)
-            if node != "plant_sim":
-                args[1:1] = ["-p", f"test_peer_delay:={delay}", "-p", f"peer_timeout:={peer_timeout}"]
-            procs.append(subprocess.Popen(net.command(HOST[node], [executable(*NODES[node]), *args]), env=ENV))
         try:
+            procs.append(subprocess.Popen(net.command("rec", rec), env=ENV, preexec_fn=_die_with_parent))
+            for node in ("unicycle_controller", "manipulator_controller", "plant_sim"):
+                args = _params(opts, sc, node)
+                if node != "plant_sim":
+                    args[1:1] = ["-p", f"test_peer_delay:={delay}", "-p", f"peer_timeout:={peer_timeout}"]
+                cmd = net.command(HOST[node], [executable(*NODES[node]), *args])
+                procs.append(subprocess.Popen(cmd, env=ENV, preexec_fn=_die_with_parent))
             assert procs[-1].wait(timeout=150) == 0, "plant_sim failed"
             dropped = {h: net.dropped(h) for h in ("plant", "uni", "arm")}
         finally:
@@ -70,6 +71,7 @@ def run_on_test_network(tmp_path: Path, loss: float, delay: float, duration: flo
                     p.wait(timeout=20)
                 except subprocess.TimeoutExpired:
                     p.kill()
+                    p.wait()
     tr = read_trace(bag)
     da, db = distances(tr, sc.with_options(uncertainty=Uncertainty()))
     late = tr.status_t > 5.0

@@ -70,10 +70,13 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
         p.update(robots="manipulator", follow_clock="true")
     if opts.replay and node == "manipulator_controller":
         p["publish_status"] = "true"  # no unicycle controller to report the synchronization
+        p["peer_deadline"] = "false"  # the player offers no QoS deadline
     if node == "plant_sim":
         p["clock_every"] = str(opts.clock_every)
     if node != "plant_sim" and opts.mode == "realtime":
-        p["switch_delay"] = str(10.0 / sc.control_rate)
+        p["switch_delay"] = str(10.0 / (opts.control_rate or sc.control_rate))
+    if node != "plant_sim" and opts.control_rate:
+        p["control_rate"] = str(float(opts.control_rate))
     if node == "plant_sim":
         p["duration"] = str(float(opts.duration or sc.duration))
         if opts.control_rate:

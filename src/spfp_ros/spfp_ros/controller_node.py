@@ -20,6 +20,7 @@ from typing import Any
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
@@ -33,6 +34,8 @@ from . import cdr, cdr_write, param_service, sync_params
 from .convert import MalformedMessageError
 from .diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
 from .topics import STREAM_QOS, SYNC_STATUS, loop_qos
+
+RESTART_JUMP_NS = 1_000_000_000  # plant states this far back in time: the plant was restarted
 
 
 class SyncedControllerNode(Node):
@@ -70,7 +73,15 @@ class SyncedControllerNode(Node):
             ),
         )
         self.declare_parameter("publish_status", self.PUBLISH_STATUS, ro)
+        self.declare_parameter(
+            "control_rate", 0.0, ParameterDescriptor(read_only=True, description="[Hz] (0: the scenario's)")
+        )
         self.sc: Scenario = load_scenario(self.get_parameter("scenario").value)
+        rate = self.get_parameter("control_rate").value
+        if not isinstance(rate, float) or not math.isfinite(rate) or rate < 0:
+            raise ConfigError("control_rate", f"must be a number >= 0 Hz, got {rate!r}")
+        if rate > 0:
+            self.sc = self.sc.with_options(control_rate=rate)
         self.mode = self.get_parameter("mode").value
         if self.mode not in ("lockstep", "realtime"):
             raise ConfigError("mode", f"must be lockstep or realtime, got {self.mode!r}")
@@ -103,8 +114,7 @@ class SyncedControllerNode(Node):
         )
         self.create_subscription(
             PathState, self.PEER_PATH, self._on_peer, self._path_qos(offered=False), raw=True,  # see cdr.py
-            event_callbacks=SubscriptionEventCallbacks(deadline=self._on_peer_deadline)
-            if self.mode == "realtime" else None,
+            event_callbacks=SubscriptionEventCallbacks(deadline=self._on_peer_deadline) if self.use_deadline else None,
         )  # fmt: skip
         self._peer: dict[int, tuple[cdr.PeerState, SyncConfig]] = {}
         self._peer_last: tuple[cdr.PeerState, SyncConfig] | None = None
@@ -118,7 +128,8 @@ class SyncedControllerNode(Node):
         specs = {
             "peer_timeout": (0.0, "[s, simulated] peer path state older than this: degraded "
                              "(0: 5 control periods in lockstep, 0.05 s in realtime)"),
-            "peer_wait": (0.2, "[s, wall] lockstep: wait this long for the peer's path state of a step"),
+            "peer_wait": (1.0, "[s, wall] lockstep: wait this long for the peer's path state of a step "
+                          "(above the plant's republish period, so a lost message is recovered first)"),
             "plant_timeout": (0.5, "[s, wall] no plant state for this long: plant lost, not commanding"),
             "degraded_speed": (self.default_degraded_speed(), "[m/s] speed along the path while degraded"),
             "degraded_gain": (1.0, "[1/s] rate at which the speed along the path goes to degraded_speed"),
@@ -132,6 +143,16 @@ class SyncedControllerNode(Node):
             if not isinstance(v, float) or not math.isfinite(v) or v < 0.0:
                 raise ConfigError(name, f"must be a finite number >= 0, got {v!r}")
             values[name] = v
+        self.declare_parameter(
+            "peer_deadline",
+            True,
+            ParameterDescriptor(
+                read_only=True,
+                description="realtime: request a QoS deadline (peer_timeout) on the peer's path states; a "
+                "publisher without a deadline (a bag player, ros2 topic pub) then does not match: set false",
+            ),
+        )
+        self.use_deadline = self.mode == "realtime" and bool(self.get_parameter("peer_deadline").value)
         timeout = values["peer_timeout"] or (5 * period if self.mode == "lockstep" else 0.05)
         if self.mode == "realtime" and timeout < 2 * period:
             raise ConfigError("peer_timeout", f"must be at least 2 control periods ({2 * period:g} s) in realtime")
@@ -144,6 +165,7 @@ class SyncedControllerNode(Node):
         self.peer_age = 0.0
         self.peer_losses = 0
         self.deadline_misses = 0
+        self.forced_steps = 0  # lockstep steps commanded without the peer's path state of the step
         self._first_stamp_ns: int | None = None
         self._pending_since = 0.0
         self._last_state_wall = 0.0
@@ -153,6 +175,8 @@ class SyncedControllerNode(Node):
         2 control periods, the peer's reader requests peer_timeout (>= 2 periods, so they always match)."""
         if self.mode != "realtime":
             return STREAM_QOS
+        if not offered and not self.use_deadline:
+            return loop_qos(self.mode)
         base = STREAM_QOS if offered else loop_qos(self.mode)
         deadline = 2.0 / self.sc.control_rate if offered else self.peer_timeout_ns * 1e-9
         return QoSProfile(
@@ -164,7 +188,8 @@ class SyncedControllerNode(Node):
         """No peer path state within peer_timeout (wall): degraded now, without waiting for the next step's
         age check (which brings the team back once fresh states arrive)."""
         self.deadline_misses = event.total_count
-        if not self.peer_lost and self._last_stamp_ns >= 0 and self._first_stamp_ns is not None:
+        own_fresh = time.monotonic() - self._last_state_wall < self.peer_timeout_ns * 1e-9  # else: the plant
+        if not self.peer_lost and own_fresh and self._first_stamp_ns is not None:
             self.get_logger().warning("QoS deadline: no peer path state within peer_timeout", throttle_duration_sec=1.0)
             self._set_peer_lost(True, self._last_stamp_ns)
 
@@ -199,7 +224,10 @@ class SyncedControllerNode(Node):
             return  # shutting down (Ctrl-C): publishing would fail
         if self._delayed:
             self._release_delayed()
-        self._last_state_wall = time.monotonic()
+        if ns < self._last_stamp_ns - RESTART_JUMP_NS:
+            self._forget_timeline(f"plant time went back from {self._last_stamp_ns * 1e-9:.3f} s: a restarted plant")
+        if ns >= self._last_stamp_ns:
+            self._last_state_wall = time.monotonic()
         if self._answered is not None and self._answered[0] == ns:
             self.path_pub.publish(self._answered[1])
             if self._answered[2] is not None:
@@ -257,6 +285,10 @@ class SyncedControllerNode(Node):
                     f"({self._peer_length:.6f} m): a different scenario?"
                 )
             if cfg != self._peer_cfg_ok:  # a config not seen before: valid for our curves? (cached)
+                if self.kinds.get(cfg.name) != cfg.kind:
+                    raise MalformedMessageError(f"path state config: no constraint {cfg.name!r} of kind {cfg.kind!r}")
+                if cfg.version >= 2**32 - 1:
+                    raise MalformedMessageError(f"path state config: version {cfg.version} at its limit")
                 try:
                     sync_params.validate(cfg, self.la, self.lb)
                 except SpfpError as err:
@@ -364,7 +396,11 @@ class SyncedControllerNode(Node):
         if self._delayed:
             self._release_delayed()
         now = time.monotonic()
-        if self._pending is not None and self.mode == "lockstep" and now - self._pending_since > self.peer_wait:
+        if (
+            self._pending is not None and self.mode == "lockstep" and self._peer_last is not None
+            and now - self._pending_since > self.peer_wait
+        ):  # fmt: skip
+            self.forced_steps += 1
             self._try_command(force=True)
         if not self.plant_lost and self._last_state_wall and now - self._last_state_wall > self.plant_timeout:
             self.plant_lost = True
@@ -374,13 +410,20 @@ class SyncedControllerNode(Node):
             )
             if self.status_pub is not None:
                 self._publish_status(self._last_stamp_ns, (0.0,) * 6)
-            # a plant that restarts starts its time again: forget the old timeline
-            self._last_stamp_ns = -1
-            self._first_stamp_ns = None
-            self._pending = self._answered = None
-            self._peer.clear()
-            self.reset_robot()
+            self._forget_timeline(None)  # a plant that restarts starts its time again
         self.diag.maybe_publish(self._last_stamp_ns, self._report)
+
+    def _forget_timeline(self, why: str | None) -> None:
+        if why:
+            self.get_logger().warning(why)
+        self._last_stamp_ns = -1
+        self._first_stamp_ns = None
+        self._pending = self._answered = None
+        self._peer.clear()
+        self._peer_last = None
+        self._delayed.clear()
+        self.peer_lost, self.peer_age = False, 0.0
+        self.reset_robot()
 
     def reset_robot(self) -> None:
         """Called when the plant was lost (it may come back from its initial state)."""
@@ -398,6 +441,7 @@ class SyncedControllerNode(Node):
             "t [s]": f"{max(self._last_stamp_ns, 0) * 1e-9:.3f}", "mode": self.mode, "constraint": self.active.name,
             "peer_age [s]": f"{self.peer_age:.4f}", "peer_timeout [s]": self.peer_timeout_ns * 1e-9,
             "peer_losses": self.peer_losses, "deadline_misses": self.deadline_misses,
+            "forced_steps": self.forced_steps,
             "dropped_messages": self.dropped,
         }  # fmt: skip
         return [("synchronization", level, msg, values)]
@@ -428,6 +472,8 @@ class SyncedControllerNode(Node):
             self._mirroring = True
             try:
                 self.set_parameters(sync_params.mirror_parameters(cfg))
+            except (ParameterException, ValueError, TypeError) as err:  # _take_peer checks; never crash here
+                self.get_logger().error(f"could not mirror the peer's config {cfg.name!r}: {err}")
             finally:
                 self._mirroring = False
         self.get_logger().info(

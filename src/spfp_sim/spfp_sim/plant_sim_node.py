@@ -339,7 +339,8 @@ class PlantSimNode(Node):
                 + ("braking to rest" if r == 0 else "holding its pose (gravity compensation and damping)")
             )
         else:
-            self.hold.release()
+            if r == 1:
+                self.hold.release()
             self.get_logger().info(f"commands for the {name} are back at t = {t:.3f} s")
 
     def _follow_clock(self) -> None:
