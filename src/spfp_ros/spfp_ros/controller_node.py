@@ -239,6 +239,7 @@ class SyncedControllerNode(Node):
         if ns < self._last_stamp_ns:
             return  # an old state (replayed or reordered): ignore
         self._last_stamp_ns = ns
+        self._last_state_wall = time.monotonic()
         if self.plant_lost:
             self.plant_lost = False
             self.get_logger().info(f"plant states again from t = {ns * 1e-9:.3f} s")

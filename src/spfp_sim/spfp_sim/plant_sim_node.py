@@ -287,7 +287,7 @@ class PlantSimNode(Node):
         if self.mode != "lockstep" or not self.started or self.finished or not self.context.ok():
             return
         now = self.k * self.dt_ns
-        for r, on in self._robots():
+        for r, on in ((0, self.sim_a), (1, self.sim_b)):
             if on and self.cmd_stamp[r] == now and self.safe[r]:
                 self._set_safe(r, False)  # its controller is back
         if any(on and self.cmd_stamp[r] != now and not self.safe[r] for r, on in self._robots()):
