@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from clockwatch import ClockWatch
 from conftest import paper_scenario_path
 from rosbags.highlevel import AnyReader
 
@@ -48,24 +49,26 @@ def start(*args) -> subprocess.Popen:
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory) -> tuple[Path, Path]:
+def run(tmp_path_factory) -> tuple[Path, Path, ClockWatch]:
     """A 10 s lockstep run of the paper scenario at 1 kHz with a switch to the circle at 7 s, recorded
     twice at the same time: by `launch --record` (the bag's time is simulated time, from /clock) and by
-    a user's `bag record` beside it (wall-clock reception times, as ros2 bag record)."""
+    a user's `bag record` beside it (wall-clock reception times, as ros2 bag record), with the wall clock
+    watched against the monotonic clock meanwhile."""
     tmp = tmp_path_factory.mktemp("live")
     data = yaml.safe_load(paper_scenario_path().read_text())
     data.update(duration=10.0, schedule=[{"time": 0.0, "constraint": "line"}, {"time": 7.0, "constraint": "circle"}])
     sc = tmp / "scenario.yaml"
     sc.write_text(yaml.safe_dump(data))
-    user = start("bag", "record", "-o", str(tmp / "user"))
-    try:
-        time.sleep(3.0)
-        res = spfp("launch", "--scenario", str(sc), "--nominal", "--record", str(tmp / "bag"), timeout=300)
-        assert res.returncode == 0, res.stderr
-    finally:
-        user.send_signal(signal.SIGINT)
-        assert user.wait(timeout=60) == 0
-    return tmp / "bag", tmp / "user"
+    with ClockWatch() as watch:
+        user = start("bag", "record", "-o", str(tmp / "user"))
+        try:
+            time.sleep(3.0)
+            res = spfp("launch", "--scenario", str(sc), "--nominal", "--record", str(tmp / "bag"), timeout=300)
+            assert res.returncode == 0, res.stderr
+        finally:
+            user.send_signal(signal.SIGINT)
+            assert user.wait(timeout=60) == 0
+    return tmp / "bag", tmp / "user", watch
 
 
 @pytest.fixture(scope="module")
@@ -76,6 +79,11 @@ def live(run) -> Path:
 @pytest.fixture(scope="module")
 def wall(run) -> Path:
     return run[1]
+
+
+@pytest.fixture(scope="module")
+def wall_watch(run) -> ClockWatch:
+    return run[2]
 
 
 def test_a_live_10s_lockstep_recording_holds_every_message(live):
@@ -115,26 +123,33 @@ def test_the_mcap_library_decodes_the_live_bag(live):
 
 
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
-def test_play_while_recording_again_gives_the_same_messages_and_timing(wall, tmp_path, storage):
+def test_play_while_recording_again_gives_the_same_messages_and_timing(wall, wall_watch, tmp_path, storage):
     again = tmp_path / "again"
-    rec = start("bag", "record", "-o", str(again), "--storage", storage)
-    try:
-        time.sleep(3.0)  # the recorder subscribes to the contract topics at once; let discovery settle
-        play = spfp("bag", "play", str(wall), "--rate", "1", timeout=120)
-        assert play.returncode == 0, play.stderr
-        time.sleep(1.0)
-    finally:
-        rec.send_signal(signal.SIGTERM)  # a clean close by SIGTERM, as a service manager would stop it
-        assert rec.wait(timeout=60) == 0, rec.stderr.read()
+    with ClockWatch() as watch:
+        rec = start("bag", "record", "-o", str(again), "--storage", storage)
+        try:
+            time.sleep(3.0)  # the recorder subscribes to the contract topics at once; let discovery settle
+            play = spfp("bag", "play", str(wall), "--rate", "1", timeout=120)
+            assert play.returncode == 0, play.stderr
+            time.sleep(1.0)
+        finally:
+            rec.send_signal(signal.SIGTERM)  # a clean close by SIGTERM, as a service manager would stop it
+            assert rec.wait(timeout=60) == 0, rec.stderr.read()
     assert (again / ("again.mcap" if storage == "mcap" else "again.db3")).is_file()
-    a, b = messages(wall), messages(again)
+    # both recordings are stamped on the wall clock, the player keeps the monotonic clock: compare on that one
+    # (a CI run once failed here with a steady 90 ms ramp over the 10 s, the same in both replays: the shape a
+    # wall clock being set during the first recording gives; the figures below say how far it moved)
+    a, b = wall_watch.on_monotonic(messages(wall)), watch.on_monotonic(messages(again))
     differ, dt = compare(a, b)
     assert differ == [], f"count or payloads differ on {differ}"
     assert len(dt) == sum(map(len, a.values()))
     late = np.abs(dt - np.median(dt))
+    order = np.argsort(np.concatenate([[ns for ns, _ in a[t]] for t in a if a[t]]))
+    drift = np.polyfit(np.arange(len(dt)) / len(dt), dt[order], 1)[0]  # over the whole bag
     print(
         f"{storage}: {len(dt)} messages; timing p99 {np.percentile(late, 99) * 1e3:.2f} ms, "
-        f"max {late.max() * 1e3:.1f} ms"
+        f"max {late.max() * 1e3:.1f} ms, drift {drift * 1e3:.2f} ms; wall clock moved {wall_watch.wander_ms:.2f} ms "
+        f"(recording) and {watch.wander_ms:.2f} ms (replay); player: {play.stderr.strip().splitlines()[-1]}"
     )
     # the 5 ms figure is the benchmark's (README): this host stalls a process for up to ~0.2 s now and
     # then, so the test bounds the bulk of the timeline and the catch-up after a stall

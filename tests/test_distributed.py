@@ -137,7 +137,12 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
         time.sleep(2.0)
         res = spfp("constraint", "set", "periodic", "--node", "/unicycle_controller", timeout=30)
         assert res.returncode == 0 and res.stdout.strip() == "Set parameter successful", res.stdout
-        time.sleep(9.0)  # at least 3 s of simulated time after the switch, down to 0.35x real time
+        # the other node mirrors it (bounded wait), then at least 3 s of simulated time after the switch
+        end = time.monotonic() + 30.0
+        while _get("/manipulator_controller", ["constraint"]) != ["periodic"]:
+            assert time.monotonic() < end, "the manipulator controller never took the switch"
+            time.sleep(0.5)
+        time.sleep(9.0)  # down to 0.35x real time
         assert nodes.stop() == 0
         left = subprocess.run(
             ["pgrep", "-f", "lib/spfp_(sim|unicycle|manipulator)/|spfp_bringup.bag_record"],
@@ -156,7 +161,7 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
     assert np.all(names[k:] == "periodic")
     assert t_switch > 1.0
     # the other node switched too (it mirrors the parameter) and the team converged onto G1 = 0
-    assert _mirrored_in_bag(nodes.bag)
+    assert _last_constraints(nodes.bag) == {"/unicycle/path_state": "periodic", "/manipulator/path_state": "periodic"}
     g_after = np.abs(tr.status_g[k : k + 200]).max()
     g_end = np.abs(tr.status_g[-100:]).max()
     assert tr.status_t[-1] - t_switch > 3.0, t_switch
@@ -169,8 +174,8 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
     assert np.max(da[after]) < 1e-3 and np.max(db[tr.joint_t > t_switch]) < 1e-3
 
 
-def _mirrored_in_bag(bag: Path) -> bool:
-    """Both controllers' path states end up carrying the new config."""
+def _last_constraints(bag: Path) -> dict[str, str]:
+    """The constraint each controller's last recorded path state carries."""
     from rosbags.highlevel import AnyReader
 
     last = {}
@@ -178,7 +183,7 @@ def _mirrored_in_bag(bag: Path) -> bool:
         conns = [c for c in r.connections if c.topic.endswith("path_state")]
         for conn, _, raw in r.messages(connections=conns):
             last[conn.topic] = r.deserialize(raw, conn.msgtype).constraint
-    return last == {"/unicycle/path_state": "periodic", "/manipulator/path_state": "periodic"}
+    return last
 
 
 def test_realtime_mode_runs_at_200_hz_and_keeps_both_robots_near_their_paths(tmp_path):
