@@ -7,8 +7,10 @@ import argparse
 import os
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
+from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH as OBSERVER_BANDWIDTH
 from spfp_core.errors import SpfpError
 from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
 
@@ -50,6 +52,10 @@ def _load(args: argparse.Namespace):  # noqa: ANN202
         if not args.control_rate > 0:
             raise UsageError(f"--control-rate must be > 0, got {args.control_rate}")
         sc = sc.with_options(control_rate=args.control_rate, record_rate=min(sc.record_rate, args.control_rate))
+    if getattr(args, "observer", None) is not None:
+        if not (args.observer > 0 and args.observer * sc.dt <= 1.0):  # math.isfinite implied by the second
+            raise UsageError(f"--observer must be in (0, {sc.control_rate:g}] rad/s, got {args.observer}")
+        sc = sc.with_options(arm_gains=replace(sc.arm_gains, observer_bandwidth=args.observer))
     return sc, path.read_text()
 
 
@@ -78,6 +84,7 @@ def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None)
         control_rate=args.control_rate,
         nominal=bool(getattr(args, "nominal", False)),
         seed=getattr(args, "seed", None),
+        observer=sc.arm_gains.observer_bandwidth,
         record=record,
         scenario_text=scenario_text(sc, raw),
         quiet=not getattr(args, "verbose", False),
@@ -269,6 +276,14 @@ def build_parser() -> argparse.ArgumentParser:
     g = d.add_mutually_exclusive_group()
     g.add_argument("--nominal", action="store_true", help="plant = the controllers' model (no uncertainty)")
     g.add_argument("--seed", type=int, help="seed of the uncertainty draw")
+    d.add_argument(
+        "--observer",
+        type=float,
+        nargs="?",
+        const=OBSERVER_BANDWIDTH,
+        metavar="RAD_S",
+        help="the arm's disturbance observer (beyond the paper) at this bandwidth [rad/s]; 100 if none given",
+    )
     d.add_argument("--duration", type=float, help="override the duration [s]")
     d.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
     d.add_argument("--embedded", action="store_true", help="run in one process without DDS")
@@ -293,6 +308,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="no unicycle: play BAG's /unicycle/path_state (and its clock) into a live arm controller and plant",
     )
     la.add_argument("--record", help="record the contract topics into this new bag folder")
+    la.add_argument(
+        "--observer",
+        type=float,
+        nargs="?",
+        const=OBSERVER_BANDWIDTH,
+        metavar="RAD_S",
+        help="the arm's disturbance observer (beyond the paper) at this bandwidth [rad/s]; 100 if none given",
+    )
     la.add_argument("--duration", type=float, help="override the duration [s]")
     la.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
     g = la.add_mutually_exclusive_group()

@@ -46,6 +46,7 @@ class LaunchOptions:
     control_rate: float | None = None
     nominal: bool = False
     seed: int | None = None
+    observer: float = 0.0  # [rad/s] the arm's disturbance observer (0: off, the paper's controller)
     record: Path | None = None
     scenario_text: str | None = None
     quiet: bool = True
@@ -75,6 +76,8 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
         p["clock_every"] = str(opts.clock_every)
     if node != "plant_sim" and opts.mode == "realtime":
         p["switch_delay"] = str(10.0 / (opts.control_rate or sc.control_rate))
+    if node == "manipulator_controller" and opts.observer:
+        p["observer_bandwidth"] = str(float(opts.observer))
     if node != "plant_sim" and opts.control_rate:
         p["control_rate"] = str(float(opts.control_rate))
     if node == "plant_sim":

@@ -7,7 +7,8 @@ Outputs (5) augmented with phi(q) = q2 + q3 + q4 (Section III): o = (eta1, xi1^1
     d^2/dt^2 phi        = qddot2 + qddot3 + qddot4,
 
 so A qddot + b = v with A = [C J; 0 1 1 1] and v = (v_b^par, K_b xi^1, K_b xi^2, K_zeta zeta) (11), (7).
-The torque realizing qddot is tau = M qddot + C qdot + G + D qdot (nominal model).
+The torque realizing qddot is tau = M qddot + C qdot + G + D qdot (nominal model); with
+`observer_bandwidth` > 0 (beyond the paper, disturbance_observer.py) the estimated mismatch is subtracted.
 """
 
 from __future__ import annotations
@@ -19,17 +20,20 @@ import numpy as np
 
 from .arm_model import ArmDynamics, ArmKinematics, ArmModel
 from .curve import ClosedCurve, WarmStart
+from .disturbance_observer import DisturbanceObserver
 from .errors import ConfigError, ControlError
 from .implicit import path_output
 
 
 @dataclass(frozen=True)
 class ArmGains:
-    """K_b of (11) (k_xi1 [1/s^2], k_xi2 [1/s]), K_zeta of v_zeta = K_zeta zeta, and phi_ref [rad]."""
+    """K_b of (11) (k_xi1 [1/s^2], k_xi2 [1/s]), K_zeta of v_zeta = K_zeta zeta, phi_ref [rad], and the
+    bandwidth [rad/s] of the disturbance observer (0: the paper's controller, the default)."""
 
     transversal: tuple[float, float] = (-104.0, -20.0)
     zeta: tuple[float, float] = (-100.0, -20.0)
     pitch: float = 0.0
+    observer_bandwidth: float = 0.0
 
 
 class ArmPath(NamedTuple):
@@ -71,12 +75,18 @@ def _solve3(m: list[list[float]], w: list[float]) -> list[float]:
 
 
 class ArmController:
-    """tau = k(q, qdot, v_par, memory); memory is the projection's warm start only."""
+    """tau = k(q, qdot, v_par, memory); memory is the projection's warm start, and the disturbance
+    observer's state where one is enabled (it needs the control period)."""
 
-    def __init__(self, arm: ArmModel, curve: ClosedCurve, gains: ArmGains) -> None:
+    def __init__(self, arm: ArmModel, curve: ClosedCurve, gains: ArmGains, period: float | None = None) -> None:
         self.arm = arm
         self.curve = curve
         self.gains = gains
+        self.observer = None
+        if gains.observer_bandwidth:
+            if period is None:
+                raise ConfigError("manipulator.gains.observer_bandwidth", "the observer needs the control period")
+            self.observer = DisturbanceObserver(arm, gains.observer_bandwidth, period)
         self.kin = ArmKinematics(arm)
         self.dyn = ArmDynamics(arm)
         self.warm = WarmStart()
@@ -106,8 +116,27 @@ class ArmController:
         xi = (po.s[0], po.s[1], po.s_dot[0], po.s_dot[1])
         return ArmPath(po.proj.s, po.pi_dot, xi, zeta, po.proj.distance, cj, b, po.proj.lam, yl)
 
-    def command(self, p: ArmPath, q: np.ndarray, v: np.ndarray, v_par: float) -> np.ndarray:
-        """Joint torques [N m] giving d^2(eta1)/dt^2 = v_par and the linear transversal loops of (7)."""
+    def command(
+        self,
+        p: ArmPath,
+        q: np.ndarray,
+        v: np.ndarray,
+        v_par: float,
+        stamp_ns: int | None = None,
+        applied: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Joint torques [N m] giving d^2(eta1)/dt^2 = v_par and the linear transversal loops of (7).
+        With the observer: minus its estimate, updated by the state's stamp [ns] and the torque the plant
+        reports it applied over the last period (`applied`; None: the one this controller commanded)."""
+        tau = self._command(p, q, v, v_par)
+        obs = self.observer
+        if obs is None or stamp_ns is None:
+            return tau
+        tau = tau - obs.update(stamp_ns, q, v, applied)
+        obs.commanded(tau)
+        return tau
+
+    def _command(self, p: ArmPath, q: np.ndarray, v: np.ndarray, v_par: float) -> np.ndarray:
         k1, k2 = self.gains.transversal
         z1, z2 = self.gains.zeta
         s1, s2, ds1, ds2 = p.xi

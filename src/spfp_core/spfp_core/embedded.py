@@ -84,7 +84,7 @@ class EmbeddedRun:
         self.curve_a, self.curve_b = sc.curves()
         self.x, self.arm_plant, nominal = build_plants(sc)
         self.uc = UnicycleController(self.curve_a, sc.unicycle_gains)
-        self.ac = ArmController(nominal, self.curve_b, sc.arm_gains)
+        self.ac = ArmController(nominal, self.curve_b, sc.arm_gains, sc.dt)
         self.names = list(sc.constraints)
         self.built: dict[str, Constraint] = {
             n: s.build(self.curve_a.length, self.curve_b.length) for n, s in sc.constraints.items()
@@ -94,6 +94,7 @@ class EmbeddedRun:
     def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
         sc = self.sc
         dt, sub = sc.dt, sc.plant_substeps
+        dt_ns = round(dt * 1e9)
         n = int(round(sc.duration * sc.control_rate)) + 1
         log = RunLog(
             np.zeros((n, _COLUMNS)),
@@ -120,7 +121,7 @@ class EmbeddedRun:
                 uc.mode == MODE_STARTUP,
             )  # fmt: skip
             ua = uc.command(pa, so.va)
-            tau = ac.command(pb, q, v, so.vb)
+            tau = ac.command(pb, q, v, so.vb, k * dt_ns)
             taus = tau.tolist()
             if not all(map(math.isfinite, (*ua, *taus))):
                 raise FloatingPointError(f"non-finite command at t = {t:.4f} s: u_a = {ua}, tau = {taus}")

@@ -6,8 +6,11 @@ URDF on /manipulator/robot_description (transient local). The control law is spf
 
 from __future__ import annotations
 
+import math
+from dataclasses import replace
 from typing import Any
 
+from rcl_interfaces.msg import ParameterDescriptor
 from sensor_msgs.msg import JointState
 from spfp_ros.controller_node import SyncedControllerNode, run_node
 from spfp_ros.convert import MalformedMessageError
@@ -23,8 +26,9 @@ from spfp_ros.topics import (
 )
 from std_msgs.msg import String
 
-from spfp_core.arm_control import ArmController, ArmPath
+from spfp_core.arm_control import ArmController
 from spfp_core.arm_model import ArmModel
+from spfp_core.errors import ConfigError
 from spfp_core.sync_control import SyncOutput
 from spfp_msgs.msg import PathState
 from spfp_ros import cdr, cdr_write
@@ -42,7 +46,19 @@ class ManipulatorControllerNode(SyncedControllerNode):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("manipulator_controller", **kwargs)
         self.arm = ArmModel.from_urdf(self.sc.urdf)
-        self.ctrl = ArmController(self.arm, self.curve_b, self.sc.arm_gains)
+        self.declare_parameter(
+            "observer_bandwidth",
+            float(self.sc.arm_gains.observer_bandwidth),
+            ParameterDescriptor(
+                read_only=True,
+                description="[rad/s] the disturbance observer beyond the paper (0: the paper's controller)",
+            ),
+        )
+        bw = self.get_parameter("observer_bandwidth").value
+        if not isinstance(bw, float) or not math.isfinite(bw) or bw < 0:
+            raise ConfigError("observer_bandwidth", f"must be a number >= 0 rad/s, got {bw!r}")
+        gains = replace(self.sc.arm_gains, observer_bandwidth=bw)
+        self.ctrl = ArmController(self.arm, self.curve_b, gains, self.sc.dt)  # ConfigError above 1 / period
         self.names = self.arm.joint_names
         self.cmd_pub = self.create_publisher(JointState, ARM_CMD, STREAM_QOS)
         self.desc_pub = self.create_publisher(String, ROBOT_DESCRIPTION, LATCHED_QOS)
@@ -51,14 +67,14 @@ class ManipulatorControllerNode(SyncedControllerNode):
 
     def _on_joints(self, buf: bytes) -> None:
         try:
-            ns, q, v = cdr.joint_positions(buf, self.names)
+            ns, q, v, applied = cdr.joint_feedback(buf, self.names)
         except MalformedMessageError as err:
             self.dropped += 1
             self.get_logger().warning(f"dropped joint state ({self.dropped} so far): {err}", throttle_duration_sec=1.0)
             return
-        self.handle_state(ns, lambda: (self.ctrl.observe(q, v), q, v))
+        self.handle_state(ns, lambda: (self.ctrl.observe(q, v), q, v, ns, applied))
 
-    def own_eta(self, obs: tuple[ArmPath, Any, Any]) -> tuple[float, float]:
+    def own_eta(self, obs: tuple) -> tuple[float, float]:
         return obs[0].eta1, obs[0].eta2
 
     def unicycle_starting(self, obs: Any, peer: cdr.PeerState | None) -> bool:
@@ -67,13 +83,14 @@ class ManipulatorControllerNode(SyncedControllerNode):
     def pick(self, so: SyncOutput) -> float:
         return so.vb
 
-    def path_values(self, obs: tuple[ArmPath, Any, Any]) -> tuple[float, float, list[float], float, int]:
+    def path_values(self, obs: tuple) -> tuple[float, float, list[float], float, int]:
         p = obs[0]
         return p.eta1, p.eta2, list(p.xi), p.distance, PathState.MODE_NORMAL_FORM
 
-    def make_command(self, obs: tuple[ArmPath, Any, Any], v_par: float, stamp_ns: int) -> bytes:
-        p, q, v = obs
-        tau = self.ctrl.command(p, q, v, v_par)
+    def make_command(self, obs: tuple, v_par: float, stamp_ns: int) -> bytes:
+        """obs = (ArmPath, q, qdot, the state's stamp [ns], the efforts the plant applied before it)."""
+        p, q, v, ns, applied = obs
+        tau = self.ctrl.command(p, q, v, v_par, ns, applied)
         return cdr_write.joint_state(stamp_ns, "manipulator/base_link", self.names, effort=tau.tolist())
 
     def publish_command(self, cmd: bytes) -> None:

@@ -144,12 +144,21 @@ def joint_state(buf: bytes, what: str = "joint state") -> Joints:
 
 def joint_positions(buf: bytes, names: list[str]) -> tuple[int, np.ndarray, np.ndarray]:
     """sensor_msgs/JointState -> (stamp [ns], q, qdot) for exactly the joints `names`, in that order."""
+    return joint_feedback(buf, names)[:3]
+
+
+def joint_feedback(buf: bytes, names: list[str]) -> tuple[int, np.ndarray, np.ndarray, np.ndarray | None]:
+    """joint_positions and the efforts [N m] the plant applied, or None where the message has none usable
+    (absent, another length, not finite): a state without efforts is still a state."""
     js = joint_state(buf)
     if list(js.names) != names or len(js.position) != len(names) or len(js.velocity) != len(names):
         raise MalformedMessageError(f"joint state: expected joints {names} with positions and velocities")
     _bounded("joint state", "position", js.position, MAX_JOINT_ANGLE)
     _bounded("joint state", "velocity", js.velocity, MAX_JOINT_RATE)
-    return js.stamp_ns, np.array(js.position), np.array(js.velocity)
+    effort = None
+    if len(js.effort) == len(names) and all(map(math.isfinite, js.effort)):
+        effort = np.array(js.effort)
+    return js.stamp_ns, np.array(js.position), np.array(js.velocity), effort
 
 
 def joint_efforts(buf: bytes, names: list[str]) -> tuple[int, np.ndarray]:
