@@ -11,29 +11,14 @@ import numpy as np
 import pytest
 
 from spfp_core.embedded import EmbeddedRun
-from spfp_core.metrics import LIMITS, Trace, compute_metrics
+from spfp_core.metrics import LIMITS, Trace, compute_metrics, trace_from_log
 from spfp_core.plants import ArmPlant
 from spfp_core.scenario import Uncertainty, load_scenario
 from spfp_core.unicycle_control import MODE_STARTUP
 
 
 def _trace(log) -> Trace:
-    return Trace(
-        log.t,
-        log.x,
-        log.t,
-        log.q,
-        log.t,
-        log.sync[:, 0],
-        log.sync[:, 3],
-        [log.constraint_names[i] for i in log.constraint],
-        log.t,
-        log.mode_a,
-        log.t,
-        log.u,
-        log.t,
-        log.tau,
-    )
+    return trace_from_log(log)
 
 
 def _run(args):

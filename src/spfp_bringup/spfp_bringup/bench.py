@@ -11,15 +11,26 @@ import os
 import platform
 import statistics
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
+from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.scenario import Scenario, active_constraint, load_scenario
 from spfp_core.sync_control import tangential_commands
 from spfp_core.unicycle import unicycle_step
 from spfp_core.unicycle_control import MODE_STARTUP
+
+from .bench_loops import projection_times, realtime_latency
+
+TARGETS = {  # issue 6
+    "embedded_real_time_factor": 20.0,
+    "unicycle_step_median_us": 40.0,
+    "manipulator_step_median_us": 80.0,
+    "lockstep_step_over_round_trip": 1.5,
+}
 
 
 def controller_step_times(sc: Scenario, seconds: float = 10.0) -> dict[str, np.ndarray]:
@@ -27,6 +38,7 @@ def controller_step_times(sc: Scenario, seconds: float = 10.0) -> dict[str, np.n
     run = EmbeddedRun(sc.with_options(duration=seconds))
     x, plant, uc, ac = run.x, run.arm_plant, run.uc, run.ac
     n = int(round(seconds * sc.control_rate))
+    dt_ns = round(sc.dt * 1e9)
     ta, tb = np.empty(n), np.empty(n)
     pc = time.perf_counter
     for k in range(n):
@@ -43,7 +55,7 @@ def controller_step_times(sc: Scenario, seconds: float = 10.0) -> dict[str, np.n
         t3 = pc()
         ua = uc.command(pa, so.va)
         t4 = pc()
-        tau = ac.command(pb, plant.q, plant.v, so.vb)
+        tau = ac.command(pb, plant.q, plant.v, so.vb, k * dt_ns)  # the observer's update too, where it is on
         t5 = pc()
         ta[k] = (t1 - t0) + (t4 - t3) + (t3 - t2)  # each controller evaluates the tangential law itself
         tb[k] = (t2 - t1) + (t5 - t4) + (t3 - t2)
@@ -103,6 +115,8 @@ def run_bench(args: argparse.Namespace) -> int:
         run.run()
         factors.append(sc.duration / (time.perf_counter() - t0))
     steps = controller_step_times(sc)
+    sc_obs = sc.with_options(arm_gains=replace(sc.arm_gains, observer_bandwidth=DEFAULT_BANDWIDTH))
+    steps["manipulator_with_observer"] = controller_step_times(sc_obs)["manipulator"]
     res = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "processor": platform.processor()},
         "scenario": sc.source,
@@ -118,12 +132,21 @@ def run_bench(args: argparse.Namespace) -> int:
             name: {"median": float(np.median(v) * 1e6), "p99": float(np.percentile(v, 99) * 1e6)}
             for name, v in steps.items()
         },
+        "projection_us": projection_times(sc),
+        "targets": TARGETS,
     }
     print(f"embedded paper scenario, {sc.duration:g} s at {sc.control_rate:g} Hz, {args.runs} runs:")
     rt = res["real_time_factor"]
-    print(f"  real-time factor: median {rt['median']:.1f}x (min {rt['min']:.1f}x, max {rt['max']:.1f}x)")
+    print(
+        f"  real-time factor: median {rt['median']:.1f}x (min {rt['min']:.1f}x, max {rt['max']:.1f}x)"
+        f"   [target >= {TARGETS['embedded_real_time_factor']:g}x]"
+    )
     for name, st in res["step_time_us"].items():
-        print(f"  {name:12s} controller step: median {st['median']:.1f} us, p99 {st['p99']:.1f} us")
+        target = TARGETS.get(f"{name}_step_median_us")
+        tail = f"   [target median <= {target:g} us]" if target else ""
+        print(f"  {name:26s} controller step: median {st['median']:.1f} us, p99 {st['p99']:.1f} us{tail}")
+    for name, st in res["projection_us"].items():
+        print(f"  {name:26s} projection varpi (4): median {st['median_us']:.1f} us, p99 {st['p99_us']:.1f} us per call")
     for every in (1, 10) if args.lockstep else ():
         ls = lockstep_bench(args.lockstep, every)
         res[f"lockstep_clock_every_{every}"] = ls
@@ -134,7 +157,22 @@ def run_bench(args: argparse.Namespace) -> int:
         print(f"  real-time factor {ls['real_time_factor']:.2f}x, {ls['per_step_us']:.0f} us per step")
         rt = ls["raw_round_trip_us"]
         print(f"  raw rclpy round trip (2 processes): median {rt['median_us']:.0f} us, p99 {rt['p99_us']:.0f} us")
-        print(f"  per step / raw round trip: {ls['per_step_over_round_trip']:.1f}")
+        print(
+            f"  per step / raw round trip: {ls['per_step_over_round_trip']:.1f}"
+            f"   [target <= {TARGETS['lockstep_step_over_round_trip']:g}]"
+        )
+    for rate in (200.0, 500.0) if args.realtime else ():
+        rl = realtime_latency(rate, args.realtime)
+        res[f"realtime_{rate:g}hz"] = rl
+        print(f"realtime over DDS at {rate:g} Hz, {args.realtime:g} s (3 processes, no recorder): state -> command")
+        for robot, lat in rl["state_to_command_latency"].items():
+            print(f"  {robot:12s} p50 {lat['p50_us']:.0f} us, p99 {lat['p99_us']:.0f} us ({lat['n']} commands)")
+        print(f"  steps {rl['steps']} in {rl['wall_s']:.2f} s wall ({rl['sim_s'] / rl['wall_s']:.3f}x real time)")
+    if args.peers:
+        from .bench_peers import peer_table, print_peer_table
+
+        res["peers"] = peer_table(args.duration)
+        print_peer_table(res["peers"])
     if args.bag:
         from .bench_bags import bag_bench, print_bag_bench
 

@@ -9,6 +9,7 @@ import sys
 import time
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from spfp_ros.controller_node import make_executor
@@ -27,8 +28,11 @@ def main(argv: list[str]) -> int:
         pub = node.create_publisher(Float64MultiArray, "/spfp_pingpong/pong", QOS)
         node.create_subscription(Float64MultiArray, "/spfp_pingpong/ping", pub.publish, QOS)
         end = time.monotonic() + arg
-        while time.monotonic() < end and rclpy.ok():
-            ex.spin_once(timeout_sec=0.1)
+        try:
+            while time.monotonic() < end and rclpy.ok():
+                ex.spin_once(timeout_sec=0.1)
+        except ExternalShutdownException:  # SIGTERM from the benchmark: its measurement is done
+            return 0
     else:
         pub = node.create_publisher(Float64MultiArray, "/spfp_pingpong/ping", QOS)
         got: list[float] = []

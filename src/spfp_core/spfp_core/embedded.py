@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -76,11 +77,29 @@ def build_plants(sc: Scenario) -> tuple[UnicycleState, ArmPlant, ArmModel]:
     return sc.unicycle_initial, ArmPlant(plant_model, q0, np.asarray(sc.arm_qdot_initial)), nominal
 
 
-class EmbeddedRun:
-    """Builds plants and controllers from a scenario; `run` steps them to the end."""
+class Team(Protocol):
+    """Other controllers on the same plants (peers.py): commands from the states, the paper's path
+    coordinates pa, pb (for their references) and the active constraint's name."""
 
-    def __init__(self, sc: Scenario) -> None:
+    def commands(
+        self, t: float, name: str, x: UnicycleState, q: np.ndarray, v: np.ndarray, pa: Any, pb: Any
+    ) -> tuple[UnicycleInput, np.ndarray]: ...
+
+
+class EmbeddedRun:
+    """Builds plants and controllers from a scenario; `run` steps them to the end. With a `team`, the
+    team's commands drive the plants instead of the paper's controllers, which then only observe (their
+    path coordinates, G and e_v are logged all the same)."""
+
+    def __init__(
+        self,
+        sc: Scenario,
+        team: Callable[[EmbeddedRun], Team] | None = None,
+        disturbance: Callable[[float, UnicycleState, UnicycleInput], UnicycleInput] | None = None,
+    ) -> None:
+        """disturbance(t, x, u) -> the unicycle input actually applied (an obstacle, a push: peers.py)."""
         self.sc = sc
+        self.disturbance = disturbance
         self.curve_a, self.curve_b = sc.curves()
         self.x, self.arm_plant, nominal = build_plants(sc)
         self.uc = UnicycleController(self.curve_a, sc.unicycle_gains)
@@ -90,6 +109,7 @@ class EmbeddedRun:
             n: s.build(self.curve_a.length, self.curve_b.length) for n, s in sc.constraints.items()
         }
         self.joint_names = nominal.joint_names
+        self.team = team(self) if team is not None else None
 
     def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
         sc = self.sc
@@ -120,8 +140,13 @@ class EmbeddedRun:
                 self.built[name], (pa.eta1, pa.eta2), (pb.eta1, pb.eta2), t, sc.profile, sc.sync_gains,
                 uc.mode == MODE_STARTUP,
             )  # fmt: skip
-            ua = uc.command(pa, so.va)
-            tau = ac.command(pb, q, v, so.vb, k * dt_ns)
+            if self.team is None:
+                ua = uc.command(pa, so.va)
+                tau = ac.command(pb, q, v, so.vb, k * dt_ns)
+            else:
+                ua, tau = self.team.commands(t, name, x, q, v, pa, pb)
+            if self.disturbance is not None:
+                ua = self.disturbance(t, x, ua)
             taus = tau.tolist()
             if not all(map(math.isfinite, (*ua, *taus))):
                 raise FloatingPointError(f"non-finite command at t = {t:.4f} s: u_a = {ua}, tau = {taus}")

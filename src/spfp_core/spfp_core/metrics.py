@@ -50,6 +50,13 @@ class Trace:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
+def trace_from_log(log: Any) -> Trace:
+    """The Trace of an embedded run's RunLog (every signal on the control period's time base)."""
+    t = log.t
+    names = [log.constraint_names[i] for i in log.constraint]
+    return Trace(t, log.x, t, log.q, t, log.sync[:, 0], log.sync[:, 3], names, t, log.mode_a, t, log.u, t, log.tau)
+
+
 def distances(trace: Trace, sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """Distance of each recorded unicycle position and wrist position to its path [m]."""
     ca, cb = sc.curves()

@@ -40,6 +40,8 @@ from spfp_ros import cdr, cdr_write, param_service
 
 UNICYCLE_FRAME = "unicycle/base_link"
 ARM_FRAME = "manipulator/base_link"
+LATENCY_RING = 64  # steps whose publication time is kept for the latency figures
+LATENCY_MAX = 1_000_000  # latencies kept per robot (about 17 minutes at 1 kHz)
 MAX_CATCH_UP = 10  # follow_clock: steps taken at once when /clock moved on by several
 
 
@@ -141,6 +143,11 @@ class PlantSimNode(Node):
         self.dropped = 0
         self.cmd_a: UnicycleInput | None = None
         self.cmd_b = None
+        self.applied_b: list[float] = []  # the torque the arm held over the last period (JointState.effort)
+        # state-to-command latency [s, wall] per robot: when step k's state went out (a ring of the last
+        # LATENCY_RING steps) and, for each command of a step in the ring, how long after it arrived
+        self._sent_at: list[tuple[int, float]] = [(-1, 0.0)] * LATENCY_RING
+        self.latency: tuple[list[float], list[float]] = ([], [])
         self.cmd_stamp = [-1, -1]
         self.clock_pub = self.create_publisher(Clock, CLOCK, STREAM_QOS)
         self.odom_pub = self.create_publisher(Odometry, UNICYCLE_ODOM, STREAM_QOS)
@@ -218,9 +225,19 @@ class PlantSimNode(Node):
             import json
 
             with open(summary, "w") as f:
-                json.dump({"steps": steps, "wall_s": wall, "sim_s": sim, "mode": self.mode}, f)
+                json.dump({"steps": steps, "wall_s": wall, "sim_s": sim, "mode": self.mode, **self._latency()}, f)
         if self.failed:
             raise SystemExit(1)
+
+    def _latency(self) -> dict:
+        import numpy as np
+
+        out = {}
+        for name, lat in zip(("unicycle", "manipulator"), self.latency, strict=True):
+            if lat:
+                a = np.array(lat) * 1e6
+                out[name] = {"p50_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)), "n": len(a)}
+        return {"state_to_command_latency": out}
 
     # --- start-up -----------------------------------------------------------------------------------
     def _wait_and_start(self) -> None:
@@ -263,6 +280,7 @@ class PlantSimNode(Node):
         self.clipped += clipped
         self.cmd_a = UnicycleInput(u1, u2)
         self.cmd_stamp[0] = ns
+        self._note_latency(0, ns)
         self._maybe_step()
 
     def _on_clock(self, msg: Clock) -> None:
@@ -281,7 +299,14 @@ class PlantSimNode(Node):
         self.cmd_b, clipped = saturate_efforts(tau, self.effort_limit)
         self.clipped += clipped
         self.cmd_stamp[1] = ns
+        self._note_latency(1, ns)
         self._maybe_step()
+
+    def _note_latency(self, robot: int, ns: int) -> None:
+        k = ns // self.dt_ns
+        sent_k, sent_t = self._sent_at[k % LATENCY_RING]
+        if sent_k == k and len(self.latency[robot]) < LATENCY_MAX:
+            self.latency[robot].append(time.monotonic() - sent_t)
 
     def _maybe_step(self) -> None:
         if self.mode != "lockstep" or not self.started or self.finished or not self.context.ok():
@@ -389,6 +414,7 @@ class PlantSimNode(Node):
                 self.safe_steps[1] += 1
                 tau = self.hold.torque(self.arm.q, self.arm.v)
             self.arm.step(tau, dt, sub)
+            self.applied_b = tau.tolist()
         self.k += 1
         if self.k >= self.k_end:
             self.finished = True
@@ -399,7 +425,7 @@ class PlantSimNode(Node):
         ns = self.k * self.dt_ns
         x1, x2, x3, x4 = self.x
         u2 = float(self.cmd_a.u2) if self.cmd_a is not None else 0.0
-        effort = self.cmd_b.tolist() if self.cmd_b is not None else ()
+        effort = self.applied_b
         try:
             js = cdr_write.joint_state(ns, ARM_FRAME, self.names, self.arm.q.tolist(), self.arm.v.tolist(), effort)
             quat = yaw_to_quaternion(float(x3))
@@ -416,6 +442,7 @@ class PlantSimNode(Node):
         if not self.follow_clock and (self.k % self.clock_every == 0 or self.finished):
             self.clock_pub.publish(cdr_write.clock(ns))
         self._last_publish = time.monotonic()
+        self._sent_at[self.k % LATENCY_RING] = (self.k, self._last_publish)
         if self._published_k != self.k:
             self._published_k, self._waiting_since = self.k, self._last_publish
 
