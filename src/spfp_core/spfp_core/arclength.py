@@ -5,6 +5,10 @@ decay geometrically; integrating the truncated series term by term gives s(lam) 
 The paper needs unit-speed curves (eta1 is arc length, Section VI) but does not give this map.
 Evaluated every control period, the series is tabulated once on a fine grid with its exact derivative g
 and read back by cubic Hermite interpolation (error below 1e-13 m, checked in the tests).
+
+A curve that is only finitely smooth (a spline: its speed's series decays algebraically, not geometrically)
+is tabulated instead by 8-point Gauss-Legendre quadrature on each interval of the grid; read back the same
+way.
 """
 
 from __future__ import annotations
@@ -33,8 +37,8 @@ class ArcLengthMap:
         b = -2.0 * coef[1:].imag
         mag = np.hypot(a, b)
         keep = int(np.max(np.nonzero(mag > tol * a0)[0], initial=-1)) + 1
-        if keep >= samples // 2 - 1:
-            raise ConfigError("curve", "the curve is not smooth enough for its arc-length series")
+        self.series = keep < samples // 2 - 1  # else: only finitely smooth, quadrature below
+        keep = min(keep, samples // 2 - 1)
         k = np.arange(1, keep + 1, dtype=float)
         self._a0 = a0
         self._k = 1j * k
@@ -42,16 +46,26 @@ class ArcLengthMap:
         self._c = (a[:keep] - 1j * b[:keep]) / k
         self._bsum = float(np.sum(b[:keep] / k))
         self._speed = speed
-        self.length = 2.0 * math.pi * a0
         self._h = 2.0 * math.pi / table
         nodes = self._h * np.arange(table + 1)
-        self._s = [self.exact(float(x)) for x in nodes]
+        if self.series:
+            self.length = 2.0 * math.pi * a0
+            self._s = [self.exact(float(x)) for x in nodes]
+        else:
+            self._s = _quadrature_table(speed, self._h, table)
+            self.length = self._s[-1]
         self._m = [speed(float(x)) * self._h for x in nodes]
         self._n = table
 
     def exact(self, lam: float) -> float:
-        """Arc length from lam = 0 to lam (not wrapped) [m], from the series."""
-        return self._a0 * lam + (self._c @ np.exp(lam * self._k)).imag + self._bsum
+        """Arc length from lam = 0 to lam (not wrapped) [m], from the series (or by quadrature from the
+        table's node below lam, for a finitely smooth curve)."""
+        if self.series:
+            return self._a0 * lam + (self._c @ np.exp(lam * self._k)).imag + self._bsum
+        turns = math.floor(lam / (2.0 * math.pi))
+        x = lam - turns * 2.0 * math.pi
+        i = min(int(x / self._h), self._n - 1)
+        return self._s[i] + _gauss(self._speed, i * self._h, x) + turns * self.length
 
     def __call__(self, lam: float) -> float:
         """Arc length from lam = 0 to lam (not wrapped) [m], from the table."""
@@ -73,3 +87,19 @@ class ArcLengthMap:
             if abs(step) < tol:
                 return lam % (2.0 * math.pi)
         raise ArithmeticError(f"arc-length inversion did not converge for s = {s}")
+
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+
+
+def _gauss(speed: Callable[[float], float], a: float, b: float) -> float:
+    """int_a^b speed by 8-point Gauss-Legendre."""
+    half, mid = 0.5 * (b - a), 0.5 * (b + a)
+    return half * sum(w * speed(mid + half * x) for x, w in zip(_GL_X.tolist(), _GL_W.tolist(), strict=True))
+
+
+def _quadrature_table(speed: Callable[[float], float], h: float, n: int) -> list[float]:
+    out = [0.0]
+    for i in range(n):
+        out.append(out[-1] + _gauss(speed, i * h, (i + 1) * h))
+    return out

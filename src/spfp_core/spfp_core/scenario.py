@@ -20,6 +20,7 @@ from .constraints import Circle, Constraint, Line, Periodic, VelocityRatio
 from .curve import ClosedCurve, closed_curve
 from .errors import ConfigError, ProjectionError
 from .parametric import Ellipse, Limacon, ParametricCurve
+from .spline import PeriodicSpline, check_waypoints
 from .sync_control import SyncGains, VelocityProfile
 from .unicycle import UnicycleState
 from .unicycle_control import UnicycleGains
@@ -128,8 +129,10 @@ def parse_curve(f: _Fields, dim: int) -> ParametricCurve:
         c: ParametricCurve = Ellipse(*(f.number(k) for k in ("a1", "a2", "a3", "a4")))
     elif kind == "limacon" and dim == 3:
         c = Limacon(*(f.number(k) for k in ("b1", "b2", "b3", "b4", "b5", "b6", "b7")))
+    elif kind == "spline":
+        c = PeriodicSpline(check_waypoints(f._name("waypoints"), f.raw("waypoints"), dim))
     else:
-        want = "ellipse" if dim == 2 else "limacon"
+        want = ("ellipse" if dim == 2 else "limacon") + ", spline"
         raise ConfigError(f._name("type"), f"unknown {dim}-D curve type {kind!r} (known: {want})")
     f.done()
     return c
@@ -369,8 +372,11 @@ def validate_geometry(sc: Scenario) -> None:
     """Checks that need the curves: constraints fit the path lengths, the arm reaches its whole path
     away from singularities, both robots start inside their projection tubes."""
     from .arm_model import ArmKinematics, ArmModel, inverse_kinematics
+    from .spline_checks import check_spline_geometry, nearest_waypoint
 
     ca, cb = sc.curves()
+    check_spline_geometry(ca, "unicycle.curve")
+    check_spline_geometry(cb, "manipulator.curve")
     for spec in sc.constraints.values():
         spec.build(ca.length, cb.length)
     try:
@@ -384,6 +390,16 @@ def validate_geometry(sc: Scenario) -> None:
     except ProjectionError as err:
         raise ConfigError("manipulator.initial.wrist", str(err)) from None
     pts = cb.sample(96)[:-1]
+    where = "manipulator.curve"
+
+    def near(point: np.ndarray) -> str:  # the waypoint to name, for a spline
+        nonlocal where
+        if isinstance(cb.param, PeriodicSpline):
+            i = nearest_waypoint(cb.param, point)
+            where = f"manipulator.curve.waypoints[{i}]"
+            return f" (near waypoint {i})"
+        return ""
+
     i0 = int(np.argmin(np.linalg.norm(pts - np.asarray(sc.arm_wrist_initial), axis=1)))
     qi = np.asarray(sc.arm_q_guess)
     for k in range(len(pts)):
@@ -391,16 +407,18 @@ def validate_geometry(sc: Scenario) -> None:
         try:
             qi = inverse_kinematics(kin, pts[j], qi)
         except ConfigError:
+            tail = near(pts[j])
             raise ConfigError(
-                "manipulator.curve", f"point {pts[j].round(4).tolist()} of the path is out of the arm's reach"
+                where, f"point {pts[j].round(4).tolist()} of the path is out of the arm's reach{tail}"
             ) from None
         _, jac, _ = kin.output(qi, np.zeros(4))
         smin = float(np.linalg.svd(jac[:, :3], compute_uv=False)[-1])
         if smin < 0.02:
+            tail = near(pts[j])
             raise ConfigError(
-                "manipulator.curve",
+                where,
                 f"point {pts[j].round(4).tolist()} of the path is near a kinematic singularity "
-                f"(sigma_min = {smin:.3g} m)",
+                f"(sigma_min = {smin:.3g} m){tail}",
             )
     try:
         inverse_kinematics(kin, np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))

@@ -74,6 +74,9 @@ class ManipulatorControllerNode(SyncedControllerNode):
             return
         self.handle_state(ns, lambda: (self.ctrl.observe(q, v), q, v, ns, applied))
 
+    def marker_values(self, obs: tuple) -> tuple[list[float], float, float | None]:
+        return obs[0].y, obs[0].eta1, None
+
     def own_eta(self, obs: tuple) -> tuple[float, float]:
         return obs[0].eta1, obs[0].eta2
 

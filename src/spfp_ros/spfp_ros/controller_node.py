@@ -33,6 +33,7 @@ from spfp_msgs.msg import PathState, SyncStatus
 from . import cdr, cdr_write, param_service, sync_params
 from .convert import MalformedMessageError
 from .diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
+from .rviz import RvizPublisher
 from .topics import STREAM_QOS, SYNC_STATUS, loop_qos
 
 RESTART_JUMP_NS = 1_000_000_000  # plant states this far back in time: the plant was restarted
@@ -107,6 +108,7 @@ class SyncedControllerNode(Node):
         self.path_pub = self.create_publisher(PathState, self.OWN_PATH, self._path_qos(offered=True))
         self._own_length = self.la if self.ORIGIN == 0 else self.lb
         self._peer_length = self.lb if self.ORIGIN == 0 else self.la
+        self.rviz = self._make_rviz()
         self.status_pub = (
             self.create_publisher(SyncStatus, SYNC_STATUS, STREAM_QOS)
             if self.get_parameter("publish_status").value
@@ -263,6 +265,25 @@ class SyncedControllerNode(Node):
         self._pending_since = self._last_state_wall
         self._answered = None
         self._try_command()
+        if self.rviz.due(ns):  # after the command: off the loop's critical path
+            self.rviz.publish(ns, *self.marker_values(obs))
+
+    def _make_rviz(self) -> RvizPublisher:
+        rate = self.declare_parameter(
+            "marker_rate",
+            10.0,
+            ParameterDescriptor(
+                read_only=True, description="[Hz, simulated] RViz markers of the robot (0: none; the path is sent once)"
+            ),
+        ).value
+        if not isinstance(rate, float) or not math.isfinite(rate) or rate < 0:
+            raise ConfigError("marker_rate", f"must be a number >= 0 Hz, got {rate!r}")
+        prefix = "/unicycle" if self.ORIGIN == 0 else "/manipulator"
+        return RvizPublisher(self, prefix, self.FRAME, self.curve_a if self.ORIGIN == 0 else self.curve_b, rate)
+
+    @abstractmethod
+    def marker_values(self, obs: Any) -> tuple[list[float], float, float | None]:
+        """(robot position [m], eta1 [m], heading [rad] or None) for the markers."""
 
     def _on_peer(self, buf: bytes) -> None:
         if self.peer_delay > 0.0:  # test only: network delay, on the receiving side

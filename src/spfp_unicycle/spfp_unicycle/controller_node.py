@@ -39,6 +39,7 @@ class UnicycleControllerNode(SyncedControllerNode):
             self.dropped += 1
             self.get_logger().warning(f"dropped odometry ({self.dropped} so far): {err}", throttle_duration_sec=1.0)
             return
+        self._x = x  # for the markers
         self.handle_state(ns, lambda: self.ctrl.observe(x))
 
     def default_degraded_speed(self) -> float:
@@ -47,6 +48,10 @@ class UnicycleControllerNode(SyncedControllerNode):
 
     def reset_robot(self) -> None:
         self.ctrl = UnicycleController(self.curve_a, self.sc.unicycle_gains)  # a restarted plant: start-up law
+
+    def marker_values(self, obs: UnicyclePath) -> tuple[list[float], float, float | None]:
+        x = self._x
+        return [x.x1, x.x2], obs.eta1, x.x3
 
     def own_eta(self, obs: UnicyclePath) -> tuple[float, float]:
         return obs.eta1, obs.eta2
