@@ -88,6 +88,7 @@ def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None)
         record=record,
         scenario_text=scenario_text(sc, raw),
         quiet=not getattr(args, "verbose", False),
+        view_port=getattr(args, "view", None),
     )
 
 
@@ -260,6 +261,12 @@ def cmd_bag_reindex(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_view(args: argparse.Namespace) -> int:
+    from .view import main
+
+    return main(["--port", str(args.port)])
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
@@ -288,6 +295,9 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
     d.add_argument("--embedded", action="store_true", help="run in one process without DDS")
     d.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="distributed mode")
+    d.add_argument(
+        "--view", type=int, nargs="?", const=8765, metavar="PORT", help="serve the live web view (default port 8765)"
+    )
     d.add_argument("--verbose", action="store_true", help="nodes log at info level")
     d.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     d.add_argument("--strict", action="store_true", help="exit 1 if an acceptance check fails")
@@ -321,6 +331,9 @@ def build_parser() -> argparse.ArgumentParser:
     g = la.add_mutually_exclusive_group()
     g.add_argument("--nominal", action="store_true", help="plant = the controllers' model")
     g.add_argument("--seed", type=int, help="seed of the uncertainty draw")
+    la.add_argument(
+        "--view", type=int, nargs="?", const=8765, metavar="PORT", help="serve the live web view (default port 8765)"
+    )
     la.add_argument("--verbose", action="store_true", help="nodes log at info level")
     la.set_defaults(func=cmd_launch)
 
@@ -367,6 +380,10 @@ def build_parser() -> argparse.ArgumentParser:
     bx = bsub.add_parser("reindex", help="make a bag readable after its recorder was killed (SIGKILL)")
     bx.add_argument("bag", help="rosbag2 folder without metadata.yaml")
     bx.set_defaults(func=cmd_bag_reindex)
+
+    vw = sub.add_parser("view", help="live web view of the topics on http://127.0.0.1:PORT/ (live or a bag played)")
+    vw.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (0: any free one; default 8765)")
+    vw.set_defaults(func=cmd_view)
 
     b = sub.add_parser("bench", help="benchmark: embedded speed and per-step controller times")
     b.add_argument("--duration", type=float, default=50.0, help="simulated seconds (default 50)")

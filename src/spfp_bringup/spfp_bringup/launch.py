@@ -57,6 +57,7 @@ class LaunchOptions:
     clock_every: int = 10
     record_extra: tuple[str, ...] = ()  # topics recorded besides the contract's (e.g. /diagnostics)
     record_wall_clock: bool = False  # log times from the middleware's reception (a plant restart resets /clock)
+    view_port: int | None = None  # also serve the live web view (./spfp view) on this port
 
 
 def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
@@ -125,6 +126,9 @@ class Launch:
 
                 cmd[4:4] = [*DEFAULT_TOPICS, *self.opts.record_extra]  # positional, right after the folder
             self.procs["recorder"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
+        if self.opts.view_port is not None:
+            cmd = [sys.executable, "-m", "spfp_bringup.view", "--port", str(self.opts.view_port)]
+            self.procs["view"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
         for node, (pkg, exe) in NODES.items():
             if node == "plant_sim" or (self.opts.replay and node == "unicycle_controller"):
                 continue

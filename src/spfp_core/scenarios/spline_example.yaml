@@ -1,5 +1,5 @@
 # A worked example of user-defined paths (README, "Your own paths"): the unicycle on a rounded rectangle
-# (0.24 m x 0.14 m, corners of radius 0.04 m, 20 waypoints at equal arc length) and the arm's wrist on a
+# (0.24 m x 0.14 m, corners of radius 0.04 m, 20 waypoints) and the arm's wrist on a
 # loop of radius 0.09 m tilted 30 degrees about the x axis (12 waypoints), synchronized as in the paper:
 # the line constraint (17) until 25 s, then the circle (18). Everything else is the paper's scenario.
 # Run: ./spfp demo --scenario src/spfp_core/scenarios/spline_example.yaml   (add --embedded for one process)
@@ -26,27 +26,27 @@ schedule:
 unicycle:
   curve:
     type: spline                   # closed periodic quintic spline through these points [m], in order
-    waypoints:
+    waypoints:                     # the straight sides' ends, corner arcs at 0, 45 and 90 degrees
       - [0.12, 0.5]
-      - [0.1198, 0.5344]
-      - [0.1025, 0.5631]
-      - [0.0696, 0.57]
-      - [0.0352, 0.57]
-      - [0.0008, 0.57]
-      - [-0.0344, 0.57]
-      - [-0.0688, 0.57]
-      - [-0.1022, 0.5633]
-      - [-0.1197, 0.5347]
-      - [-0.12, 0.5003]
-      - [-0.1198, 0.4656]
-      - [-0.1025, 0.4369]
-      - [-0.0696, 0.43]
-      - [-0.0352, 0.43]
-      - [-0.0008, 0.43]
-      - [0.0344, 0.43]
-      - [0.0688, 0.43]
-      - [0.1022, 0.4367]
-      - [0.1197, 0.4653]
+      - [0.12, 0.53]
+      - [0.1083, 0.5583]
+      - [0.08, 0.57]
+      - [0.04, 0.57]
+      - [0.0, 0.57]
+      - [-0.04, 0.57]
+      - [-0.08, 0.57]
+      - [-0.1083, 0.5583]
+      - [-0.12, 0.53]
+      - [-0.12, 0.5]
+      - [-0.12, 0.47]
+      - [-0.1083, 0.4417]
+      - [-0.08, 0.43]
+      - [-0.04, 0.43]
+      - [0.0, 0.43]
+      - [0.04, 0.43]
+      - [0.08, 0.43]
+      - [0.1083, 0.4417]
+      - [0.12, 0.47]
   initial: {x1: 0.14, x2: 0.50, x3: 1.7708, x4: 0.0}     # at rest, 20 mm outside, heading 0.2 rad off
   gains:
     transversal: [-104.0, -20.0]

@@ -1,0 +1,98 @@
+"""Issue 7, the live web view: `./spfp view` beside a running team, driven in headless Chromium (Debian's
+chromium, installed by tools/system_deps.sh from `./spfp test`): the page renders (a screenshot that is
+not blank, with the robots' colours in it) and the robots' positions update while the page is open."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+import yaml
+from conftest import paper_scenario_path
+
+CHROMIUM = shutil.which("chromium")
+pytestmark = pytest.mark.skipif(
+    CHROMIUM is None, reason="Debian's chromium is not installed (./spfp test installs it when run as root)"
+)
+FLAGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync", "--window-size=1000,700",
+]  # fmt: skip
+
+
+def _chromium(tmp_path, *args: str, timeout: float = 60.0) -> subprocess.CompletedProcess:
+    profile = tmp_path / f"profile{time.monotonic_ns()}"
+    return subprocess.run(
+        [CHROMIUM, *FLAGS, f"--user-data-dir={profile}", *args], capture_output=True, text=True, timeout=timeout
+    )
+
+
+def _get(url: str) -> dict:
+    with urllib.request.urlopen(url, timeout=5) as r:  # noqa: S310 - our own server on 127.0.0.1
+        return json.loads(r.read())
+
+
+@pytest.fixture()
+def live(tmp_path):
+    """A 40 s lockstep run of the three nodes and `./spfp view --port 0` beside it; yields the page's URL."""
+    data = yaml.safe_load(paper_scenario_path().read_text())
+    data.update(duration=40.0)
+    sc = tmp_path / "scenario.yaml"
+    sc.write_text(yaml.safe_dump(data))
+    cli = [sys.executable, "-m", "spfp_bringup.cli"]
+    view = subprocess.Popen([*cli, "view", "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    launch = subprocess.Popen([*cli, "launch", "--scenario", str(sc), "--nominal"], stderr=subprocess.PIPE, text=True)
+    try:
+        line = view.stdout.readline()
+        url = re.search(r"http://127\.0\.0\.1:\d+/", line).group(0)
+        end = time.monotonic() + 60.0
+        while time.monotonic() < end:  # until the view has the curves, both robots and a zero set
+            scene, state = _get(url + "scene.json"), _get(url + "state.json")
+            if scene["curve_a"] and scene["curve_b"] and scene["zero_set"] and state["arm"] and state["unicycle"]:
+                break
+            time.sleep(0.5)
+        else:
+            pytest.fail(f"the view never had the whole scene: {scene.keys()}, {state}")
+        yield url
+    finally:
+        for p in (launch, view):
+            p.send_signal(2)
+        for p in (launch, view):
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    assert view.returncode == 0, view.stderr.read()
+
+
+def test_the_page_renders_the_scene_and_the_robots_move(live, tmp_path):
+    import matplotlib.image as mpimg
+
+    # one page load, about 4 s of it: the page draws each state it polls and says so in its attributes
+    dom = _chromium(tmp_path, "--virtual-time-budget=4000", "--dump-dom", live).stdout
+    attrs = dict(re.findall(r'data-([a-z-]+)="([^"]*)"', re.search(r"<body[^>]*>", dom).group(0)))
+    assert int(attrs["frames"]) >= 5, attrs
+    assert float(attrs["t-last"]) > float(attrs["t-first"]), attrs  # simulated time went on under the page
+    assert "constraint line" in dom and "frames" in dom
+    first = _chromium(tmp_path, "--virtual-time-budget=2000", "--dump-dom", live).stdout
+    time.sleep(1.5)
+    second = _chromium(tmp_path, "--virtual-time-budget=2000", "--dump-dom", live).stdout
+    pos = [re.search(r'data-unicycle="([^"]+)"', d).group(1) for d in (first, second)]
+    assert pos[0] != pos[1], pos  # the unicycle moved between two loads
+    shot = tmp_path / "view.png"
+    _chromium(tmp_path, "--virtual-time-budget=3000", f"--screenshot={shot}", live)
+    img = mpimg.imread(shot)[..., :3]
+    assert img.shape[0] > 300 and img.shape[1] > 600
+    not_white = np.any(img < 0.9, axis=2).mean()
+    blue = np.all(np.abs(img - np.array([0x1F, 0x5F, 0xD6]) / 255) < 0.08, axis=2).sum()
+    orange = np.all(np.abs(img - np.array([0xE0, 0x7B, 0x00]) / 255) < 0.08, axis=2).sum()
+    green = np.all(np.abs(img - np.array([0x2A, 0x9D, 0x2A]) / 255) < 0.08, axis=2).sum()
+    assert not_white > 0.01, not_white  # not blank
+    assert blue > 30 and orange > 30 and green > 30, (blue, orange, green)  # unicycle, arm, zero set drawn
