@@ -96,3 +96,37 @@ def test_the_page_renders_the_scene_and_the_robots_move(live, tmp_path):
     green = np.all(np.abs(img - np.array([0x2A, 0x9D, 0x2A]) / 255) < 0.08, axis=2).sum()
     assert not_white > 0.01, not_white  # not blank
     assert blue > 30 and orange > 30 and green > 30, (blue, orange, green)  # unicycle, arm, zero set drawn
+
+
+def test_the_page_shows_a_bag_being_replayed(tmp_path):
+    data = yaml.safe_load(paper_scenario_path().read_text())
+    data.update(duration=6.0)
+    sc = tmp_path / "scenario.yaml"
+    sc.write_text(yaml.safe_dump(data))
+    cli = [sys.executable, "-m", "spfp_bringup.cli"]
+    bag = tmp_path / "bag"
+    rec = subprocess.run([*cli, "launch", "--scenario", str(sc), "--nominal", "--record", str(bag)], timeout=240)
+    assert rec.returncode == 0
+    view = subprocess.Popen(
+        [*cli, "view", "--port", "0", "--bag", str(bag)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    play = subprocess.Popen([*cli, "bag", "play", str(bag)], stderr=subprocess.PIPE, text=True)
+    try:
+        url = re.search(r"http://127\.0\.0\.1:\d+/", view.stdout.readline()).group(0)
+        scene = _get(url + "scene.json")
+        assert len(scene["curve_a"]) == 401 and len(scene["curve_b"]) == 401  # from the bag's scenario
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end and not (_get(url + "state.json")["arm"] and _get(url + "scene.json")["zero_set"]):
+            time.sleep(0.3)
+        dom = _chromium(tmp_path, "--virtual-time-budget=2500", "--dump-dom", url).stdout
+        attrs = dict(re.findall(r'data-([a-z-]+)="([^"]*)"', re.search(r"<body[^>]*>", dom).group(0)))
+        assert int(attrs["frames"]) >= 5 and float(attrs["t-last"]) > float(attrs["t-first"]), attrs
+    finally:
+        play.send_signal(2)
+        view.send_signal(2)
+        for p in (play, view):
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    assert view.returncode == 0, view.stderr.read()

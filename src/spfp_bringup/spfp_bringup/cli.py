@@ -264,7 +264,7 @@ def cmd_bag_reindex(args: argparse.Namespace) -> int:
 def cmd_view(args: argparse.Namespace) -> int:
     from .view import main
 
-    return main(["--port", str(args.port)])
+    return main(["--port", str(args.port), *(["--bag", args.bag] if args.bag else [])])
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
@@ -383,6 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     vw = sub.add_parser("view", help="live web view of the topics on http://127.0.0.1:PORT/ (live or a bag played)")
     vw.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (0: any free one; default 8765)")
+    vw.add_argument("--bag", help="take the curves from this bag's stored scenario (to watch it played)")
     vw.set_defaults(func=cmd_view)
 
     b = sub.add_parser("bench", help="benchmark: embedded speed and per-step controller times")

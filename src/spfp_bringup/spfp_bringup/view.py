@@ -74,6 +74,7 @@ def make_node(snap: Snapshot):  # noqa: ANN201
     )  # fmt: skip
     from std_msgs.msg import String
 
+    from spfp_core.scenario import default_urdf
     from spfp_core.sync_config import build_constraint
     from spfp_msgs.msg import PathState, SyncStatus
     from spfp_ros import cdr
@@ -84,6 +85,7 @@ def make_node(snap: Snapshot):  # noqa: ANN201
         def __init__(self) -> None:
             super().__init__("spfp_view")
             self.arm = None
+            self._load_arm(default_urdf().read_text())  # until a robot_description says otherwise (a bag has none)
             self.cfg = None
             self.eta: list[float | None] = [None, None]
             self.lengths: list[float | None] = [None, None]  # L_a, L_b as the path states carry them
@@ -103,11 +105,14 @@ def make_node(snap: Snapshot):  # noqa: ANN201
                 snap.scene[key] = pts
 
         def _on_urdf(self, msg: String) -> None:
+            self._load_arm(msg.data)
+
+        def _load_arm(self, urdf: str) -> None:
             import pinocchio as pin
 
             try:
-                model = pin.buildModelFromXML(msg.data)
-            except Exception as err:  # noqa: BLE001 - any parse error: no arm drawn, say why
+                model = pin.buildModelFromXML(urdf)
+            except Exception as err:  # noqa: BLE001 - any parse error: keep the arm we have, say why
                 self.get_logger().warning(f"robot_description not usable: {err}")
                 return
             self.arm = (model, model.createData(), model.getFrameId("wrist"))
@@ -174,6 +179,24 @@ def make_node(snap: Snapshot):  # noqa: ANN201
     return ViewNode()
 
 
+def curves_of_bag(bag: str) -> dict:
+    """The scene's curves from the scenario a bag of ours stores (`launch --record`, `demo`)."""
+    from pathlib import Path
+
+    import yaml
+
+    from spfp_core.scenario import parse_scenario
+
+    from .bag_read import bag_scenario_text
+
+    text = bag_scenario_text(Path(bag))
+    if text is None:
+        raise ValueError("no scenario stored in it (not a bag of ./spfp launch --record or ./spfp demo)")
+    ca, cb = parse_scenario(yaml.safe_load(text)).curves()
+    pts = [[[*p, 0.0][:3] for p in c.sample(400).tolist()] for c in (ca, cb)]
+    return {"curve_a": pts[0], "curve_b": pts[1]}
+
+
 def make_server(snap: Snapshot, port: int) -> ThreadingHTTPServer:
     from .view_page import PAGE
 
@@ -203,14 +226,21 @@ def make_server(snap: Snapshot, port: int) -> ThreadingHTTPServer:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="spfp view", description=__doc__.split("\n\n")[0])
     ap.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (0: any free one; default 8765)")
+    ap.add_argument("--bag", help="the curves from this bag's stored scenario (a bag being played has no /*/path)")
     args = ap.parse_args(argv)
     if not 0 <= args.port <= 65535:
         print(f"spfp view: --port must be in 0..65535, got {args.port}", file=sys.stderr)
         return 2
+    snap = Snapshot()
+    if args.bag:
+        try:
+            snap.scene.update(curves_of_bag(args.bag))
+        except Exception as err:  # noqa: BLE001 - any reason the bag's scenario is unusable: say it, exit 2
+            print(f"spfp view: --bag {args.bag}: {err}", file=sys.stderr)
+            return 2
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    snap = Snapshot()
     try:
         server = make_server(snap, args.port)
     except OSError as err:
