@@ -19,6 +19,24 @@ from spfp_core.parametric import Ellipse, Limacon
 from spfp_core.scenario import Scenario, default_scenario_path, default_urdf, load_scenario
 
 
+def check_normal_frame(curve: ClosedCurve, points: int, atol1: float, second: bool = False, h: float = 1e-5) -> None:
+    """A 3-D curve's normal frame at `points` arc lengths: orthonormal with the tangent, its arc-length
+    derivative (and with `second` its second derivative) equal to central differences, closed at s = L."""
+    for s in np.linspace(0.0, curve.length, points, endpoint=False):
+        jet = curve.jet(s)
+        n, n1, n2 = (np.array(v) for v in curve.normal_frame(jet))
+        frame = np.vstack([jet[1], n])
+        assert np.allclose(frame @ frame.T, np.eye(3), atol=1e-12)
+        lo, hi = (curve.normal_frame(curve.jet(s + d)) for d in (-h, h))
+        assert np.allclose((np.array(hi[0]) - np.array(lo[0])) / (2 * h), n1, atol=atol1)
+        if second:
+            fd2 = (np.array(hi[1]) - np.array(lo[1])) / (2 * h)
+            assert np.allclose(fd2, n2, atol=1e-5 * max(1, np.abs(n2).max()))
+    start = np.array(curve.normal_frame(curve.jet(0.0))[0])
+    end = np.array(curve.normal_frame(curve.jet(curve.length - 1e-9))[0])
+    assert np.allclose(start, end, atol=1e-7)
+
+
 def paper_scenario_path() -> Path:
     return default_scenario_path()
 

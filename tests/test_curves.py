@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from conftest import check_normal_frame
 
 from spfp_core.errors import ProjectionError
 
@@ -99,21 +100,7 @@ def test_signed_curvature_is_the_derivative_of_the_tangent_angle(curve_a):
 
 
 def test_normal_frame_is_orthonormal_smooth_and_periodic(curve_b):
-    h = 1e-5
-    for s in np.linspace(0.0, curve_b.length, 17, endpoint=False):
-        jet = curve_b.jet(s)
-        n, n1, n2 = (np.array(v) for v in curve_b.normal_frame(jet))
-        frame = np.vstack([jet[1], n])
-        assert np.allclose(frame @ frame.T, np.eye(3), atol=1e-12)
-        lo = np.array(curve_b.normal_frame(curve_b.jet(s - h))[0])
-        hi = np.array(curve_b.normal_frame(curve_b.jet(s + h))[0])
-        assert np.allclose((hi - lo) / (2 * h), n1, atol=1e-6)
-        lo1 = np.array(curve_b.normal_frame(curve_b.jet(s - h))[1])
-        hi1 = np.array(curve_b.normal_frame(curve_b.jet(s + h))[1])
-        assert np.allclose((hi1 - lo1) / (2 * h), n2, atol=1e-5 * max(1, np.abs(n2).max()))
-    start = np.array(curve_b.normal_frame(curve_b.jet(0.0))[0])
-    end = np.array(curve_b.normal_frame(curve_b.jet(curve_b.length - 1e-9))[0])
-    assert np.allclose(start, end, atol=1e-7)
+    check_normal_frame(curve_b, 17, atol1=1e-6, second=True)
 
 
 def test_arc_length_inverse_round_trips(curve_b):

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import check_normal_frame
 
 from spfp_core.curve import ClosedCurve
 from spfp_core.errors import ConfigError
@@ -57,18 +58,7 @@ def test_derivatives_match_finite_differences_and_are_continuous_across_knots(lo
 
 def test_behind_the_curve_interface_the_normal_frame_is_smooth_and_closed(loop):
     curve = ClosedCurve(loop, "loop")
-    h = 1e-5
-    for s in np.linspace(0.0, curve.length, 13, endpoint=False):
-        jet = curve.jet(s)
-        n, n1, _ = (np.array(v) for v in curve.normal_frame(jet))
-        frame = np.vstack([jet[1], n])
-        assert np.allclose(frame @ frame.T, np.eye(3), atol=1e-12)
-        lo = np.array(curve.normal_frame(curve.jet(s - h))[0])
-        hi = np.array(curve.normal_frame(curve.jet(s + h))[0])
-        assert np.allclose((hi - lo) / (2 * h), n1, atol=1e-5)
-    start = np.array(curve.normal_frame(curve.jet(0.0))[0])
-    end = np.array(curve.normal_frame(curve.jet(curve.length - 1e-9))[0])
-    assert np.allclose(start, end, atol=1e-7)
+    check_normal_frame(curve, 13, atol1=1e-5)
     # a tilted circle of radius 0.09 m: its length and curvature are close to the circle's
     assert curve.length == pytest.approx(2 * math.pi * 0.09, rel=2e-3)
     assert curve.max_curvature == pytest.approx(1 / 0.09, rel=0.05)

@@ -34,6 +34,28 @@ def _chromium(tmp_path, *args: str, timeout: float = 60.0) -> subprocess.Complet
     )
 
 
+CLI = [sys.executable, "-m", "spfp_bringup.cli"]
+
+
+def _short_scenario(tmp_path, duration: float):  # noqa: ANN202
+    data = yaml.safe_load(paper_scenario_path().read_text())
+    data.update(duration=duration)
+    sc = tmp_path / "scenario.yaml"
+    sc.write_text(yaml.safe_dump(data))
+    return sc
+
+
+def _interrupt(*procs: subprocess.Popen) -> None:
+    """Ctrl-C to each, then a bounded wait (killed past it)."""
+    for p in procs:
+        p.send_signal(2)
+    for p in procs:
+        try:
+            p.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
 def _get(url: str) -> dict:
     with urllib.request.urlopen(url, timeout=5) as r:  # noqa: S310 - our own server on 127.0.0.1
         return json.loads(r.read())
@@ -42,13 +64,9 @@ def _get(url: str) -> dict:
 @pytest.fixture()
 def live(tmp_path):
     """A 40 s lockstep run of the three nodes and `./spfp view --port 0` beside it; yields the page's URL."""
-    data = yaml.safe_load(paper_scenario_path().read_text())
-    data.update(duration=40.0)
-    sc = tmp_path / "scenario.yaml"
-    sc.write_text(yaml.safe_dump(data))
-    cli = [sys.executable, "-m", "spfp_bringup.cli"]
-    view = subprocess.Popen([*cli, "view", "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    launch = subprocess.Popen([*cli, "launch", "--scenario", str(sc), "--nominal"], stderr=subprocess.PIPE, text=True)
+    sc = _short_scenario(tmp_path, 40.0)
+    view = subprocess.Popen([*CLI, "view", "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    launch = subprocess.Popen([*CLI, "launch", "--scenario", str(sc), "--nominal"], stderr=subprocess.PIPE, text=True)
     try:
         line = view.stdout.readline()
         url = re.search(r"http://127\.0\.0\.1:\d+/", line).group(0)
@@ -62,13 +80,7 @@ def live(tmp_path):
             pytest.fail(f"the view never had the whole scene: {scene.keys()}, {state}")
         yield url
     finally:
-        for p in (launch, view):
-            p.send_signal(2)
-        for p in (launch, view):
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        _interrupt(launch, view)
     assert view.returncode == 0, view.stderr.read()
 
 
@@ -99,18 +111,14 @@ def test_the_page_renders_the_scene_and_the_robots_move(live, tmp_path):
 
 
 def test_the_page_shows_a_bag_being_replayed(tmp_path):
-    data = yaml.safe_load(paper_scenario_path().read_text())
-    data.update(duration=6.0)
-    sc = tmp_path / "scenario.yaml"
-    sc.write_text(yaml.safe_dump(data))
-    cli = [sys.executable, "-m", "spfp_bringup.cli"]
+    sc = _short_scenario(tmp_path, 6.0)
     bag = tmp_path / "bag"
-    rec = subprocess.run([*cli, "launch", "--scenario", str(sc), "--nominal", "--record", str(bag)], timeout=240)
+    rec = subprocess.run([*CLI, "launch", "--scenario", str(sc), "--nominal", "--record", str(bag)], timeout=240)
     assert rec.returncode == 0
     view = subprocess.Popen(
-        [*cli, "view", "--port", "0", "--bag", str(bag)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [*CLI, "view", "--port", "0", "--bag", str(bag)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
-    play = subprocess.Popen([*cli, "bag", "play", str(bag)], stderr=subprocess.PIPE, text=True)
+    play = subprocess.Popen([*CLI, "bag", "play", str(bag)], stderr=subprocess.PIPE, text=True)
     try:
         url = re.search(r"http://127\.0\.0\.1:\d+/", view.stdout.readline()).group(0)
         scene = _get(url + "scene.json")
@@ -122,11 +130,5 @@ def test_the_page_shows_a_bag_being_replayed(tmp_path):
         attrs = dict(re.findall(r'data-([a-z-]+)="([^"]*)"', re.search(r"<body[^>]*>", dom).group(0)))
         assert int(attrs["frames"]) >= 5 and float(attrs["t-last"]) > float(attrs["t-first"]), attrs
     finally:
-        play.send_signal(2)
-        view.send_signal(2)
-        for p in (play, view):
-            try:
-                p.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        _interrupt(play, view)
     assert view.returncode == 0, view.stderr.read()

@@ -273,6 +273,21 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return run_bench(args)
 
 
+def _run_extras(p: argparse.ArgumentParser) -> None:
+    """Options of demo and launch beyond the paper's run: the observer (issue 6) and the web view (issue 7)."""
+    p.add_argument(
+        "--observer",
+        type=float,
+        nargs="?",
+        const=OBSERVER_BANDWIDTH,
+        metavar="RAD_S",
+        help="the arm's disturbance observer (beyond the paper) at this bandwidth [rad/s]; 100 if none given",
+    )
+    p.add_argument(
+        "--view", type=int, nargs="?", const=8765, metavar="PORT", help="serve the live web view (default port 8765)"
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="spfp", description="Synchronized closed path following (ROS 2 Jazzy).")
     sub = p.add_subparsers(dest="command", required=True)
@@ -283,21 +298,11 @@ def build_parser() -> argparse.ArgumentParser:
     g = d.add_mutually_exclusive_group()
     g.add_argument("--nominal", action="store_true", help="plant = the controllers' model (no uncertainty)")
     g.add_argument("--seed", type=int, help="seed of the uncertainty draw")
-    d.add_argument(
-        "--observer",
-        type=float,
-        nargs="?",
-        const=OBSERVER_BANDWIDTH,
-        metavar="RAD_S",
-        help="the arm's disturbance observer (beyond the paper) at this bandwidth [rad/s]; 100 if none given",
-    )
+    _run_extras(d)
     d.add_argument("--duration", type=float, help="override the duration [s]")
     d.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
     d.add_argument("--embedded", action="store_true", help="run in one process without DDS")
     d.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="distributed mode")
-    d.add_argument(
-        "--view", type=int, nargs="?", const=8765, metavar="PORT", help="serve the live web view (default port 8765)"
-    )
     d.add_argument("--verbose", action="store_true", help="nodes log at info level")
     d.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     d.add_argument("--strict", action="store_true", help="exit 1 if an acceptance check fails")
@@ -318,22 +323,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="no unicycle: play BAG's /unicycle/path_state (and its clock) into a live arm controller and plant",
     )
     la.add_argument("--record", help="record the contract topics into this new bag folder")
-    la.add_argument(
-        "--observer",
-        type=float,
-        nargs="?",
-        const=OBSERVER_BANDWIDTH,
-        metavar="RAD_S",
-        help="the arm's disturbance observer (beyond the paper) at this bandwidth [rad/s]; 100 if none given",
-    )
+    _run_extras(la)
     la.add_argument("--duration", type=float, help="override the duration [s]")
     la.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
     g = la.add_mutually_exclusive_group()
     g.add_argument("--nominal", action="store_true", help="plant = the controllers' model")
     g.add_argument("--seed", type=int, help="seed of the uncertainty draw")
-    la.add_argument(
-        "--view", type=int, nargs="?", const=8765, metavar="PORT", help="serve the live web view (default port 8765)"
-    )
     la.add_argument("--verbose", action="store_true", help="nodes log at info level")
     la.set_defaults(func=cmd_launch)
 
