@@ -250,6 +250,13 @@ def test_replay_in_the_loop_synchronizes_a_live_arm_to_the_recorded_unicycle(liv
     assert line.sum() > 300 and circle.sum() > 150
     assert all(n == "line" for n, w in zip(names, line, strict=True) if w)
     assert all(n == "circle" for n, w in zip(names, circle, strict=True) if w)  # the recorded switch, followed
+    team = np.array([s[1].team for s in status])
+    age = np.array([s[1].peer_age for s in status])
+    print(
+        f"g line {np.abs(g[line]).max():.3g}, circle {np.abs(g[circle]).max():.3g}; steps not synchronized: "
+        f"{int(np.count_nonzero(team))} (first at t = {t[np.argmax(team != 0)] if team.any() else None}), "
+        f"peer age max {age.max():.3f} s"
+    )
     assert np.abs(g[line]).max() <= 1e-3
     assert np.abs(g[circle]).max() <= 5e-3 * 0.1**2  # G3 (18) is in m^2: the nominal limit 5e-3 r^2
     dist = np.array([m.distance for tt, m in rows["/manipulator/path_state"] if tt >= 5.0])

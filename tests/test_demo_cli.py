@@ -76,6 +76,14 @@ def test_bad_scenario_and_bad_bag_give_exit_code_2(tmp_path):
     assert not (tmp_path / "o").exists()
     res = spfp("plot", str(tmp_path / "nothing"), "--out", str(tmp_path / "f"))
     assert res.returncode == 2 and "metadata.yaml" in res.stderr
+    for args, why in (
+        (("--observer", "nan"), "--observer must be in"),
+        (("--observer", "5000"), "--observer must be in"),  # above 1 / control period
+        (("--embedded", "--view"), "publishes none"),
+    ):
+        res = spfp("demo", *args, "--out", str(tmp_path / "o"), "--duration", "1")
+        assert res.returncode == 2 and why in res.stderr, (args, res.stderr)
+        assert not (tmp_path / "o").exists()
 
 
 def test_bag_info_reports_like_ros2_bag_info(demo_out, tmp_path):

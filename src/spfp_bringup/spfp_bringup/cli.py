@@ -96,6 +96,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from .run_embedded import analyse, run_embedded
 
     sc, raw = _load(args)
+    if args.embedded and args.view is not None:
+        raise UsageError("--view shows the nodes' topics: the --embedded run publishes none (use ./spfp view --bag)")
     out = _fresh_dir(Path(args.out) if args.out else Path("runs") / time.strftime("demo-%Y%m%d-%H%M%S"))
     kind = "nominal plant" if sc.uncertainty.nominal else f"uncertain plant, seed {sc.uncertainty.seed}"
     how = "embedded" if args.embedded else f"3 nodes over DDS, {args.mode}"

@@ -73,6 +73,9 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
     if opts.replay and node == "manipulator_controller":
         p["publish_status"] = "true"  # no unicycle controller to report the synchronization
         p["peer_deadline"] = "false"  # the player offers no QoS deadline
+        # a bag player is no real-time peer: a stall of the player's process (seen: 0.1-0.3 s on two busy cores)
+        # is not a lost robot, so the arm degrades only after 0.5 s without a recorded path state
+        p["peer_timeout"] = "0.5"
     if node == "plant_sim":
         p["clock_every"] = str(opts.clock_every)
     if node != "plant_sim" and opts.mode == "realtime":
