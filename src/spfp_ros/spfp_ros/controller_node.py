@@ -190,7 +190,11 @@ class SyncedControllerNode(Node):
         """No peer path state within peer_timeout (wall): degraded now, without waiting for the next step's
         age check (which brings the team back once fresh states arrive)."""
         self.deadline_misses = event.total_count
-        own_fresh = time.monotonic() - self._last_state_wall < self.peer_timeout_ns * 1e-9  # else: the plant
+        # the peer is lost only while our own plant's states still come: fresher than half the timeout (at least
+        # 2 periods), so that a plant that stopped (the end of a run, a crash) does not read as a lost peer
+        timeout = self.peer_timeout_ns * 1e-9
+        fresh = min(timeout, max(0.5 * timeout, 2.0 / self.sc.control_rate))
+        own_fresh = time.monotonic() - self._last_state_wall < fresh
         if not self.peer_lost and own_fresh and self._first_stamp_ns is not None:
             self.get_logger().warning("QoS deadline: no peer path state within peer_timeout", throttle_duration_sec=1.0)
             self._set_peer_lost(True, self._last_stamp_ns)
