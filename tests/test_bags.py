@@ -124,6 +124,8 @@ def test_the_mcap_library_decodes_the_live_bag(live):
 
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
 def test_play_while_recording_again_gives_the_same_messages_and_timing(wall, wall_watch, tmp_path, storage):
+    # wall_watch: how far the wall clock moved during the original recording (reported, not corrected: the
+    # player replays the stored stamps)
     again = tmp_path / "again"
     with ClockWatch() as watch:
         rec = start("bag", "record", "-o", str(again), "--storage", storage)
@@ -136,10 +138,11 @@ def test_play_while_recording_again_gives_the_same_messages_and_timing(wall, wal
             rec.send_signal(signal.SIGTERM)  # a clean close by SIGTERM, as a service manager would stop it
             assert rec.wait(timeout=60) == 0, rec.stderr.read()
     assert (again / ("again.mcap" if storage == "mcap" else "again.db3")).is_file()
-    # both recordings are stamped on the wall clock, the player keeps the monotonic clock: compare on that one
-    # (a CI run once failed here with a steady 90 ms ramp over the 10 s, the same in both replays: the shape a
-    # wall clock being set during the first recording gives; the figures below say how far it moved)
-    a, b = wall_watch.on_monotonic(messages(wall)), watch.on_monotonic(messages(again))
+    # the player follows the original's stored stamps on the monotonic clock, whatever they meant; the new
+    # recording stamps on the wall clock: put it on the monotonic clock before comparing (a CI run once failed
+    # here with a steady 90 ms ramp over the 10 s, the same in both replays: the shape of a wall clock that
+    # runs fast against the monotonic one while being set; the figures below say how far it moved)
+    a, b = messages(wall), watch.on_monotonic(messages(again))
     differ, dt = compare(a, b)
     assert differ == [], f"count or payloads differ on {differ}"
     assert len(dt) == sum(map(len, a.values()))

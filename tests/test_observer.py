@@ -57,14 +57,18 @@ def test_the_observer_converges_to_a_constant_torque_disturbance(arm, rng):
     assert np.allclose(d[-1], dist, rtol=1e-3, atol=1e-4)
 
 
-def test_a_gap_in_the_stamps_restarts_the_estimate_without_a_jump(arm):
+def test_a_gap_keeps_the_estimate_and_time_going_back_resets_it(arm, rng):
+    dist = np.array([0.05, -0.08, 0.03, 0.01])
     obs = DisturbanceObserver(arm, DEFAULT_BANDWIDTH, DT)
+    _drive(arm, obs, 100, dist, rng)  # d_hat is now most of dist
+    learnt = obs.d_hat.copy()
+    assert np.allclose(learnt, dist, rtol=0.01, atol=1e-3)
     q, v = np.array([1.29, -0.99, 1.5, -0.51]), np.zeros(4)
-    obs.update(0, q, v, None)
-    obs.update(5 * DT_NS, q, v + 1.0, None)  # 5 periods later: a lost state, not an acceleration
-    assert obs.restarts == 1 and np.all(obs.d_hat == 0.0)
-    obs.update(6 * DT_NS, q, v + 1.0, np.full(4, np.nan))  # a non-finite applied torque is not used
-    assert np.all(np.isfinite(obs.d_hat))
+    obs.update(200 * DT_NS, q, v, None)  # 100 periods after the last state: no measurement across the gap
+    obs.update(201 * DT_NS, q, v + 1.0, np.full(4, np.nan))  # a non-finite applied torque is not used
+    assert obs.restarts == 1 and np.all(obs.d_hat == learnt)
+    obs.update(0, q, v, None)  # time went back: a restarted plant
+    assert obs.restarts == 2 and np.all(obs.d_hat == 0.0)
 
 
 @pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf"), 2000.0])

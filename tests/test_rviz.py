@@ -25,7 +25,7 @@ def test_paths_and_markers_of_both_robots_are_published(tmp_path):
     sc = load_scenario(sc_path)
     bag = tmp_path / "bag"
     assert run_launch(LaunchOptions(sc_path, nominal=True, record=bag, record_extra=EXTRA), sc) == 0
-    got: dict[str, list] = {t: [] for t in (*EXTRA, "/unicycle/odom")}
+    got: dict[str, list] = {t: [] for t in (*EXTRA, "/unicycle/odom", "/manipulator/joint_states")}
     with AnyReader([bag], default_typestore=typestore()) as r:
         conns = [c for c in r.connections if c.topic in got]
         durability = {c.topic: c.ext.offered_qos_profiles[0].durability.name for c in conns}
@@ -49,6 +49,15 @@ def test_paths_and_markers_of_both_robots_are_published(tmp_path):
         arrays = got[topic]
         assert 19 <= len(arrays) <= 21, len(arrays)
         assert all(len(a.markers) == 3 for a in arrays)
+    from spfp_core.arm_model import ArmKinematics, ArmModel
+
+    kin = ArmKinematics(ArmModel.from_urdf(sc.urdf))
+    joints = {(m.header.stamp.sec, m.header.stamp.nanosec): m for m in got["/manipulator/joint_states"]}
+    for arr in got["/manipulator/markers"]:  # the wrist sphere is the wrist of the recorded joint positions
+        body = arr.markers[0]
+        q = np.array(joints[(body.header.stamp.sec, body.header.stamp.nanosec)].position)
+        p = body.pose.position
+        assert np.allclose([p.x, p.y, p.z], kin.position(q), atol=1e-12)
     for arr in got["/unicycle/markers"]:
         body = arr.markers[0]
         o = odom[(body.header.stamp.sec, body.header.stamp.nanosec)]

@@ -45,6 +45,15 @@ def _short_scenario(tmp_path, duration: float):  # noqa: ANN202
     return sc
 
 
+def _url_of(view: subprocess.Popen, timeout: float = 60.0) -> str:
+    """The URL `./spfp view` prints first (bounded wait)."""
+    import select
+
+    ready, _, _ = select.select([view.stdout], [], [], timeout)
+    assert ready, f"./spfp view printed nothing in {timeout} s"
+    return re.search(r"http://127\.0\.0\.1:\d+/", view.stdout.readline()).group(0)
+
+
 def _interrupt(*procs: subprocess.Popen) -> None:
     """Ctrl-C to each, then a bounded wait (killed past it)."""
     for p in procs:
@@ -68,8 +77,7 @@ def live(tmp_path):
     view = subprocess.Popen([*CLI, "view", "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     launch = subprocess.Popen([*CLI, "launch", "--scenario", str(sc), "--nominal"], stderr=subprocess.PIPE, text=True)
     try:
-        line = view.stdout.readline()
-        url = re.search(r"http://127\.0\.0\.1:\d+/", line).group(0)
+        url = _url_of(view)
         end = time.monotonic() + 60.0
         while time.monotonic() < end:  # until the view has the curves, both robots and a zero set
             scene, state = _get(url + "scene.json"), _get(url + "state.json")
@@ -92,7 +100,16 @@ def test_the_page_renders_the_scene_and_the_robots_move(live, tmp_path):
     attrs = dict(re.findall(r'data-([a-z-]+)="([^"]*)"', re.search(r"<body[^>]*>", dom).group(0)))
     assert int(attrs["frames"]) >= 5, attrs
     assert float(attrs["t-last"]) > float(attrs["t-first"]), attrs  # simulated time went on under the page
-    assert "constraint line" in dom and "frames" in dom
+    assert "constraint line" in dom and "frames" in dom and 'data-zero-set="line"' in dom
+    # a switch by parameter: the page draws the new constraint's zero set
+    rev = _get(live + "state.json")["scene_rev"]
+    res = subprocess.run([*CLI, "constraint", "set", "circle"], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stdout + res.stderr
+    end = time.monotonic() + 30.0
+    while _get(live + "state.json")["scene_rev"] == rev and time.monotonic() < end:
+        time.sleep(0.2)
+    dom = _chromium(tmp_path, "--virtual-time-budget=1500", "--dump-dom", live).stdout
+    assert 'data-zero-set="circle"' in dom
     first = _chromium(tmp_path, "--virtual-time-budget=2000", "--dump-dom", live).stdout
     time.sleep(1.5)
     second = _chromium(tmp_path, "--virtual-time-budget=2000", "--dump-dom", live).stdout
@@ -111,7 +128,7 @@ def test_the_page_renders_the_scene_and_the_robots_move(live, tmp_path):
 
 
 def test_the_page_shows_a_bag_being_replayed(tmp_path):
-    sc = _short_scenario(tmp_path, 6.0)
+    sc = _short_scenario(tmp_path, 10.0)
     bag = tmp_path / "bag"
     rec = subprocess.run([*CLI, "launch", "--scenario", str(sc), "--nominal", "--record", str(bag)], timeout=240)
     assert rec.returncode == 0
@@ -120,7 +137,7 @@ def test_the_page_shows_a_bag_being_replayed(tmp_path):
     )
     play = subprocess.Popen([*CLI, "bag", "play", str(bag)], stderr=subprocess.PIPE, text=True)
     try:
-        url = re.search(r"http://127\.0\.0\.1:\d+/", view.stdout.readline()).group(0)
+        url = _url_of(view)
         scene = _get(url + "scene.json")
         assert len(scene["curve_a"]) == 401 and len(scene["curve_b"]) == 401  # from the bag's scenario
         end = time.monotonic() + 30.0

@@ -56,6 +56,11 @@ def _load(args: argparse.Namespace):  # noqa: ANN202
         if not (args.observer > 0 and args.observer * sc.dt <= 1.0):  # math.isfinite implied by the second
             raise UsageError(f"--observer must be in (0, {sc.control_rate:g}] rad/s, got {args.observer}")
         sc = sc.with_options(arm_gains=replace(sc.arm_gains, observer_bandwidth=args.observer))
+    elif sc.arm_gains.observer_bandwidth * sc.dt > 1.0:  # the scenario's, against an overridden control rate
+        raise UsageError(
+            f"the scenario's observer_bandwidth {sc.arm_gains.observer_bandwidth:g} rad/s is above the control "
+            f"rate {sc.control_rate:g} Hz"
+        )
     return sc, path.read_text()
 
 

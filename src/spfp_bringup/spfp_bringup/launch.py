@@ -169,8 +169,8 @@ class Launch:
 
     def failed(self) -> str | None:
         for name, p in self.procs.items():
-            if name == "player" and p.poll() == 0:
-                continue  # the bag ended: run_launch stops the run
+            if (name == "player" and p.poll() == 0) or name == "view":
+                continue  # the bag ended: run_launch stops the run; a viewer that exits does not end it
             if name != "plant_sim" and p.poll() is not None:
                 return f"{name} exited with code {p.returncode}"
         return None

@@ -46,7 +46,9 @@ class Snapshot:
     def __init__(self) -> None:
         self.lock = threading.Lock()
         self.scene: dict = {"curve_a": [], "curve_b": [], "la": None, "lb": None, "zero_set": [], "constraint": ""}
-        self.state: dict = {"t": None, "unicycle": None, "arm": None, "eta": [None, None], "status": None}
+        self.state: dict = {
+            "t": None, "unicycle": None, "arm": None, "eta": [None, None], "status": None, "scene_rev": 0,
+        }  # fmt: skip
         self.history: deque = deque(maxlen=int(HISTORY_S / HISTORY_DT))
         self.updates = 0
 
@@ -103,6 +105,7 @@ def make_node(snap: Snapshot):  # noqa: ANN201
             pts = [[p.pose.position.x, p.pose.position.y, p.pose.position.z] for p in msg.poses]
             with snap.lock:
                 snap.scene[key] = pts
+                snap.state["scene_rev"] += 1
 
         def _on_urdf(self, msg: String) -> None:
             self._load_arm(msg.data)
@@ -114,6 +117,9 @@ def make_node(snap: Snapshot):  # noqa: ANN201
                 model = pin.buildModelFromXML(urdf)
             except Exception as err:  # noqa: BLE001 - any parse error: keep the arm we have, say why
                 self.get_logger().warning(f"robot_description not usable: {err}")
+                return
+            if not model.existFrame("wrist"):
+                self.get_logger().warning("robot_description has no frame 'wrist': keeping the arm drawn so far")
                 return
             self.arm = (model, model.createData(), model.getFrameId("wrist"))
 
@@ -161,6 +167,7 @@ def make_node(snap: Snapshot):  # noqa: ANN201
                     zs = []
                 with snap.lock:
                     snap.scene.update(zero_set=zs, constraint=cfg.name, kind=cfg.kind, la=la, lb=lb)
+                snap.state["scene_rev"] += 1  # the page fetches the scene again
             with snap.lock:
                 snap.state["eta"] = list(self.eta)
 

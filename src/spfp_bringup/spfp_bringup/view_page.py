@@ -24,7 +24,7 @@ PAGE = r"""<!doctype html>
 <pre id="status">waiting for the robots' topics ...</pre>
 <script>
 "use strict";
-let scene = null, state = null, az = 0.6, el = 0.55, drag = null, trail = [], frames = 0;
+let scene = null, sceneRev = -1, state = null, az = 0.6, el = 0.55, drag = null, trail = [], frames = 0;
 const $ = id => document.getElementById(id);
 async function getJSON(u) { const r = await fetch(u, {cache: "no-store"}); return r.json(); }
 function project(p, c, w, h, scale) {
@@ -92,8 +92,9 @@ function drawSeries(id, k, label) {
 }
 async function tick() {
   try {
-    if (!scene || !scene.curve_a.length || !scene.zero_set.length) scene = await getJSON("scene.json");
     state = await getJSON("state.json");
+    if (!scene || state.scene_rev !== sceneRev) { scene = await getJSON("scene.json"); sceneRev = state.scene_rev;
+      document.body.dataset.zeroSet = scene.constraint || ""; }
     if (state.t !== null && state.unicycle) {
       frames += 1;
       const b = document.body.dataset;

@@ -19,8 +19,9 @@ the nominal model up to the filter's lag, and the paper's analysis (path invaria
 (19)) applies unchanged. Nothing is assumed about the structure of the mismatch (unlike adaptive terms),
 and no integrator winds up along the path (unlike integral action on e_v, which would act on one channel).
 
-The estimate is clamped to a fraction of the actuators' effort limits, restarts whenever the states are not
-one control period apart (a restart, a lost message, a paused plant), and uses the torque the plant
+The estimate is clamped to a fraction of the actuators' effort limits. Two states that are not one control
+period apart (a lost message, a paused plant) give no measurement, and the estimate is kept (the mismatch
+changes slowly); time going back (a restarted plant) resets it to zero. It uses the torque the plant
 reports it applied (JointState.effort) where there is one, so that a late or saturated command is not
 mistaken for a disturbance.
 """
@@ -70,8 +71,11 @@ class DisturbanceObserver:
         if prev is not None:
             t0, q0, v0, tau0 = prev
             h = (stamp_ns - t0) * 1e-9
-            if abs(h - self.period) > 1e-3 * self.period:
-                self.restarts += 1  # not one period apart: start again from this state
+            if h < 0.0:  # time went back: another run of the plant, another mismatch
+                self.restarts += 1
+                self.d_hat = np.zeros(4)
+            elif abs(h - self.period) > 1e-3 * self.period:
+                self.restarts += 1  # not one period apart: no measurement, start again from this state
             else:
                 tau = tau0 if applied is None else applied
                 qm, vm = 0.5 * (q + q0), 0.5 * (v + v0)

@@ -9,6 +9,8 @@ References come from peer_reference.IdealTeam. Each peer also runs with a stall:
 by an obstacle for STALL_S from STALL_AT (its input replaced by a hard brake, no turning), then released,
 which is where following a path and following a clock part ways. Every figure is computed the same way for all of them
 (metrics.compute_metrics, from the states: distance to the path, G and e_v of the robots' projections).
+A peer's metrics carry no meaningful unicycle mode figures (start-up hand-over, steps in M_delta): the paper's
+unicycle controller only observes in those runs, so its mode stays at start-up.
 """
 
 from __future__ import annotations

@@ -315,6 +315,11 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
     qdot = mi.vector("qdot", 4, (0.0, 0.0, 0.0, 0.0))
     mi.done()
     agains = _dataclass_fields(mf.sub("gains", required=False), ArmGains())
+    bw = agains.observer_bandwidth
+    if not (math.isfinite(bw) and 0.0 <= bw <= rate):
+        raise ConfigError(
+            "manipulator.gains.observer_bandwidth", f"must be in [0, control_rate = {rate:g}] rad/s, got {bw}"
+        )
     mf.done()
 
     cf = f.sub("constraints")

@@ -74,6 +74,10 @@ class ManipulatorControllerNode(SyncedControllerNode):
             return
         self.handle_state(ns, lambda: (self.ctrl.observe(q, v), q, v, ns, applied))
 
+    def reset_robot(self) -> None:
+        if self.ctrl.observer is not None:  # a restarted plant: its mismatch is learnt again
+            self.ctrl.observer.reset()
+
     def marker_values(self, obs: tuple) -> tuple[list[float], float, float | None]:
         return obs[0].y, obs[0].eta1, None
 

@@ -96,6 +96,8 @@ class RvizPublisher:
         self._next_ns = 0
 
     def due(self, stamp_ns: int) -> bool:
+        if stamp_ns < self._next_ns - self.period_ns:  # time went back (a restarted plant): start over
+            self._next_ns = 0
         if self.marker_pub is None or stamp_ns < self._next_ns:
             return False
         self._next_ns = stamp_ns + self.period_ns
