@@ -165,16 +165,20 @@ def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
         time.sleep(4.0)
         args = run.kill("plant_sim")
         kill_ns = time.time_ns()
-        time.sleep(2.0)
+        time.sleep(3.0)  # the controllers' plant timeout is 0.5 s, their diagnostics 1 Hz
         restart_ns = time.time_ns()
         run.restart("plant_sim", [a.replace("duration:=6.0", "duration:=3.0") for a in args])
         assert run.wait_plant(timeout=60) == 0
     # both controllers reported the plant lost (their timeout: 0.5 s of wall time; diagnostics at 1 Hz)
     diag = _messages(run.bag, "/diagnostics")
+    before = [log for log, _, _ in _messages(run.bag, "/unicycle/odom") if log < kill_ns]
+    assert before, "the plant had sent no state before it was killed (a slow start-up): nothing to lose"
     for node in ("unicycle_controller", "manipulator_controller"):
         lost = [log for log, _, m in diag for st in m.status if st.name.startswith(node) and st.level == 2]
-        assert lost, f"{node} did not report the plant lost"
-        assert kill_ns < lost[0] < kill_ns + 2.0e9
+        seen = [((log - kill_ns) * 1e-9, st.level, st.message) for log, _, m in diag for st in m.status
+                if st.name.startswith(node) and kill_ns - 2e9 < log < restart_ns + 2e9]  # fmt: skip
+        assert lost, f"{node} did not report the plant lost; its statuses around the kill: {seen}"
+        assert kill_ns < lost[0] < kill_ns + 2.0e9, seen
         _report(f"plant killed: {node}", reported_after_s=(lost[0] - kill_ns) * 1e-9)
     # no commands while the plant was gone (a grace of 0.1 s for the last ones in flight), then they follow
     # the restarted plant, whose time starts again at 0

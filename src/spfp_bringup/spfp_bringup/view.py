@@ -261,6 +261,10 @@ def main(argv: list[str] | None = None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        if rclpy.ok():
+            raise
+        # Ctrl-C shut the context down while a message was being taken (seen in CI): a clean stop all the same
     finally:
         server.shutdown()
         node.destroy_node()
