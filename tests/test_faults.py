@@ -114,8 +114,9 @@ def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the
     assert np.max(da[on]) < 1e-3, f"unicycle left its path by {np.max(da[on]) * 1e3:.2f} mm"
     speed = tr.odom[:, 3]
     before = speed[np.searchsorted(tr.odom_t, t_kill)]
-    after = speed[np.searchsorted(tr.odom_t, t_kill + 2.0)]  # 2 s degraded (rate 1/s): near the creep
-    assert abs(after - 0.01) < 1e-3 and abs(after - 0.01) < abs(before - 0.01) + 1e-4, (before, after)
+    after = speed[np.searchsorted(tr.odom_t, t_kill + 2.0)]  # 2 s degraded at degraded_gain 1/s
+    expected = 0.01 + (before - 0.01) * np.exp(-2.0)  # first order to the creep, from the speed at the kill
+    assert abs(after - expected) < 1e-3 and abs(after - 0.01) < abs(before - 0.01) + 1e-4, (before, after, expected)
     # the orphaned arm: held in place by the plant's brake (gravity compensation and damping)
     dead = (tr.joint_t > t_kill + 0.5) & (tr.joint_t < t_back)
     q = tr.joint_q[dead]
