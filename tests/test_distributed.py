@@ -46,6 +46,7 @@ def test_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path)
     sc = load_scenario(sc_path).with_options(uncertainty=Uncertainty())
     log = EmbeddedRun(sc).run()
     assert len(tr.odom_t) == len(log.t) == 2001 and len(tr.joint_t) == 2001
+    assert len(tr.status_g) == 2001, "the last step's status is in the bag (the plant ends once it is answered)"
     assert np.allclose(tr.odom_t, log.t, atol=1e-12)
     assert np.max(np.abs(tr.odom[:, :2] - log.x[:, :2])) <= 1e-9
     assert np.max(np.abs(tr.odom[:, 3] - log.x[:, 3])) <= 1e-9

@@ -12,7 +12,8 @@ republishes with it). Subscriptions are raw: nothing is deserialized on the way 
 - Durability on the disk: the open MCAP chunk is closed and the file flushed (sqlite3: committed) every
   `flush_period` seconds of wall time, so a recorder killed with SIGKILL loses at most that much;
   `./spfp bag reindex` then makes the folder readable (metadata.yaml is only written by a clean close).
-- Ctrl-C or SIGTERM closes the bag cleanly (rclpy turns both into a shutdown).
+- Ctrl-C or SIGTERM closes the bag cleanly, after taking what is already in flight (until nothing has come
+  for DRAIN_QUIET_S, at most DRAIN_MAX_S).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import importlib
 import json
 import re
 import resource
+import signal
 import sys
 import time
 from pathlib import Path
@@ -30,6 +32,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile
+from rclpy.signals import SignalHandlerOptions
 from rosbags.rosbag2 import StoragePlugin, Writer
 from spfp_ros.topics import LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, TYPES
 
@@ -171,6 +174,22 @@ def default_output() -> Path:
     return Path(time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+DRAIN_QUIET_S = 0.2  # on a stop signal: record on until nothing has come for this long ...
+DRAIN_MAX_S = 2.0  # ... and at most this long
+
+
+def _drain(ex, node: BagRecorder) -> None:  # noqa: ANN001
+    """Take the messages already sent to us (bounded in time)."""
+    start = last = time.monotonic()
+    seen = sum(node.counts.values())
+    while rclpy.ok() and time.monotonic() - start < DRAIN_MAX_S and time.monotonic() - last < DRAIN_QUIET_S:
+        ex.spin_once(timeout_sec=0.02)
+        n = sum(node.counts.values())
+        if n != seen:
+            seen, last = n, time.monotonic()
+
+
 def record(
     out: Path,
     topics: list[str] | None,
@@ -185,22 +204,27 @@ def record(
     """Record until Ctrl-C or SIGTERM; print (and write to `summary` as JSON) the counts and CPU used."""
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
-    rclpy.init()
+    # SIGINT/SIGTERM end the recording, but only after what is already in flight has been taken (rclpy's
+    # own handlers would shut the context down at once and lose the messages still queued for us)
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = BagRecorder(out, topics, storage, use_sim_time, custom_data, exclude=exclude, node_name=node_name)
     ex = SingleThreadedExecutor()
     ex.add_node(node)
+    stop: list[int] = []
+    old = {sig: signal.signal(sig, lambda signum, _frame: stop.append(signum)) for sig in STOP_SIGNALS}
     t0, next_scan = time.monotonic(), 0.0
     gc.disable()  # no collector pause while messages wait (the loop creates no reference cycles)
     if not quiet:
         print(f"spfp bag record: recording to {out} ({storage}); Ctrl-C stops", file=sys.stderr)
     try:
-        while rclpy.ok():
+        while rclpy.ok() and not stop:
             ex.spin_once(timeout_sec=0.05)
             node.maybe_flush()
             now = time.monotonic()
             if now >= next_scan:
                 next_scan = now + 0.25
                 node.discover()
+        _drain(ex, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
@@ -217,6 +241,8 @@ def record(
         }
         node.destroy_node()
         rclpy.try_shutdown()
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
     if summary is not None:
         summary.write_text(json.dumps(res, indent=1) + "\n")
     if not quiet:

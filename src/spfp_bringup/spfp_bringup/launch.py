@@ -153,16 +153,22 @@ class Launch:
             self.procs["player"] = subprocess.Popen(cmd, preexec_fn=_die_with_parent)
 
     def stop(self, timeout: float = 10.0) -> dict[str, int | None]:
-        for name, p in self.procs.items():
-            if p.poll() is None:  # the nodes: SIGTERM (rclpy's handler ends their loop between callbacks)
-                p.send_signal(signal.SIGTERM if name in NODES else signal.SIGINT)
-        deadline = time.monotonic() + timeout
-        for p in self.procs.values():
-            try:
-                p.wait(timeout=max(0.1, deadline - time.monotonic()))
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        """The nodes (and a player) first, then the recorder and the viewer: whatever the nodes published
+        before they stopped reaches the bag (the recorder also takes what is in flight when signalled)."""
+        last = ("recorder", "view")
+        for group in ([n for n in self.procs if n not in last], [n for n in self.procs if n in last]):
+            deadline = time.monotonic() + timeout
+            for name in group:
+                p = self.procs[name]
+                if p.poll() is None:  # the nodes: SIGTERM (rclpy's handler ends their loop between callbacks)
+                    p.send_signal(signal.SIGTERM if name in NODES else signal.SIGINT)
+            for name in group:
+                p = self.procs[name]
+                try:
+                    p.wait(timeout=max(0.1, deadline - time.monotonic()))
+                except subprocess.TimeoutExpired:
+                    p.kill()
+                    p.wait()
         if self.opts.record and self.opts.scenario_text is not None:
             (self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml").unlink(missing_ok=True)
         return {k: p.returncode for k, p in self.procs.items()}

@@ -6,7 +6,8 @@ Publishes /clock, /unicycle/odom, /manipulator/joint_states stamped in simulated
   both commands stamped with step k have arrived, so the run is deterministic and equals the embedded
   simulator. Until they arrive, the states are republished every `republish_period` seconds (wall).
 - realtime: a wall-clock timer at the control rate advances the plants with the latest commands.
-It waits for the contract topics to have subscribers before step 0, and exits after `duration`.
+It waits for the contract topics to have subscribers before step 0, and exits after `duration` (lockstep:
+once both commands of the last step are in, so that the last step's path states and statuses are out).
 
 Replaying a recorded robot into the loop (README, "Replay in the loop"): `robots:=manipulator` simulates
 the arm alone (the unicycle's path states come from a bag), and `follow_clock:=true` (realtime only)
@@ -317,6 +318,9 @@ class PlantSimNode(Node):
                 self._set_safe(r, False)  # its controller is back
         if any(on and self.cmd_stamp[r] != now and not self.safe[r] for r, on in self._robots()):
             return
+        if self.k >= self.k_end:  # the last step answered: its path states and statuses are out, the run ends
+            self.finished = True
+            return
         self._advance()
         self._publish_state()
 
@@ -416,7 +420,7 @@ class PlantSimNode(Node):
             self.arm.step(tau, dt, sub)
             self.applied_b = tau.tolist()
         self.k += 1
-        if self.k >= self.k_end:
+        if self.k >= self.k_end and self.mode != "lockstep":  # lockstep ends once the last step is answered
             self.finished = True
 
     # --- states -------------------------------------------------------------------------------------
@@ -439,7 +443,7 @@ class PlantSimNode(Node):
             self.js_pub.publish(js)
         if self.sim_a:
             self.odom_pub.publish(odom)
-        if not self.follow_clock and (self.k % self.clock_every == 0 or self.finished):
+        if not self.follow_clock and (self.k % self.clock_every == 0 or self.k >= self.k_end):
             self.clock_pub.publish(cdr_write.clock(ns))
         self._last_publish = time.monotonic()
         self._sent_at[self.k % LATENCY_RING] = (self.k, self._last_publish)
