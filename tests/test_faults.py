@@ -174,18 +174,27 @@ def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
     diag = _messages(run.bag, "/diagnostics")
     before = [log for log, _, _ in _messages(run.bag, "/unicycle/odom") if log < kill_ns]
     assert before, "the plant had sent no state before it was killed (a slow start-up): nothing to lose"
+    reported = {}
     for node in ("unicycle_controller", "manipulator_controller"):
         lost = [log for log, _, m in diag for st in m.status if st.name.startswith(node) and st.level == 2]
         seen = [((log - kill_ns) * 1e-9, st.level, st.message) for log, _, m in diag for st in m.status
                 if st.name.startswith(node) and kill_ns - 2e9 < log < restart_ns + 2e9]  # fmt: skip
         assert lost, f"{node} did not report the plant lost; its statuses around the kill: {seen}"
         assert kill_ns < lost[0] < kill_ns + 2.0e9, seen
+        reported[node] = lost[0]
         _report(f"plant killed: {node}", reported_after_s=(lost[0] - kill_ns) * 1e-9)
-    # no commands while the plant was gone (a grace of 0.1 s for the last ones in flight), then they follow
-    # the restarted plant, whose time starts again at 0
-    for topic in ("/unicycle/cmd", "/manipulator/cmd"):
+    # with the plant gone, a command only answers a state the plant sent before it died (one taken late on a
+    # stalled host is answered late: CI once logged one 0.1 s after the kill), and once a controller has
+    # reported the plant lost it sends none; then they follow the restarted plant, whose time starts at 0
+    for topic, node, state in (
+        ("/unicycle/cmd", "unicycle_controller", "/unicycle/odom"),
+        ("/manipulator/cmd", "manipulator_controller", "/manipulator/joint_states"),
+    ):
         msgs = _messages(run.bag, topic)
-        assert not [s for log, s, _ in msgs if kill_ns + 1e8 < log < restart_ns]
+        sent = {round(s * 1e9) for log, s, _ in _messages(run.bag, state) if log < restart_ns}
+        gone = [s for log, s, _ in msgs if kill_ns < log < restart_ns]
+        assert all(round(s * 1e9) in sent for s in gone), (topic, gone)
+        assert not [s for log, s, _ in msgs if reported[node] < log < restart_ns], topic
         after = [s for log, s, _ in msgs if log > restart_ns]
         assert len(after) > 300 and min(after) < 0.1
     status = _messages(run.bag, "/sync/status")

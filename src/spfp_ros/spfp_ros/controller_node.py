@@ -560,6 +560,18 @@ def make_executor():  # noqa: ANN201
     return EventsExecutor()
 
 
+def _profiler():  # noqa: ANN202
+    """SPFP_PROFILE_DIR=DIR (a developer's tool, README "Performance"): cProfile the node's loop into
+    DIR/<node name>.prof (read with `python -m pstats`); it slows the node down."""
+    if not os.environ.get("SPFP_PROFILE_DIR"):
+        return None
+    import cProfile
+
+    profile = cProfile.Profile()
+    profile.enable()
+    return profile
+
+
 def run_node(factory) -> None:  # noqa: ANN001
     """main() of a node in the distro's form (Jazzy)."""
     import rclpy
@@ -571,12 +583,18 @@ def run_node(factory) -> None:  # noqa: ANN001
         node = factory()
         executor = make_executor()
         executor.add_node(node)
-        if hasattr(node, "run"):
-            node.run(executor)
-        else:
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.02)
-                node.poll()
+        profile = _profiler()
+        try:
+            if hasattr(node, "run"):
+                node.run(executor)
+            else:
+                while rclpy.ok():
+                    executor.spin_once(timeout_sec=0.02)
+                    node.poll()
+        finally:
+            if profile is not None:
+                profile.disable()
+                profile.dump_stats(os.path.join(os.environ["SPFP_PROFILE_DIR"], f"{node.get_name()}.prof"))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SpfpError as err:
