@@ -1,21 +1,41 @@
+import os
+import sys
 from glob import glob
 
 from setuptools import setup
 
 package_name = "spfp_core"
 
+# The modules on the per-step path, compiled to C by mypyc when SPFP_COMPILE=1 (./spfp sets it; README
+# "Performance"). The compiled modules compute bit for bit what the Python sources do (tests/test_compiled.py);
+# without SPFP_COMPILE (a plain ROS 2 workspace) the package is pure Python.
+COMPILED = [
+    "vec", "parametric", "arclength", "curve", "implicit", "bump", "constraints", "sync_control",
+    "unicycle", "unicycle_control", "arm_model", "arm_control", "disturbance_observer", "plants", "embedded",
+]  # fmt: skip
+
+ext_modules = []
+# (not for colcon's metadata query, a --dry-run: its stdout must stay the setup data alone)
+if os.environ.get("SPFP_COMPILE") == "1" and "--dry-run" not in sys.argv:
+    from mypyc.build import mypycify
+
+    # the other modules (and numpy, pinocchio, yaml) are type-checked silently, not compiled
+    flags = ["--ignore-missing-imports", "--follow-imports=silent"]
+    ext_modules = mypycify([*flags, *(f"{package_name}/{m}.py" for m in COMPILED)], opt_level="3")
+
 setup(
     name=package_name,
     version="0.1.0",
     packages=[package_name],
     package_data={package_name: ["py.typed"]},
+    ext_modules=ext_modules,
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/scenarios", glob("scenarios/*.yaml")),
     ],
     install_requires=["setuptools"],
-    zip_safe=True,
+    zip_safe=False,
     maintainer="spfp developers",
     maintainer_email="dev@spfp.invalid",
     description="ROS-free core library of spfp (synchronized path following).",

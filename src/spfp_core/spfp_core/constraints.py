@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar, NamedTuple, Protocol
+from typing import NamedTuple, Protocol
 
 from .errors import ConfigError
 
@@ -29,8 +29,11 @@ class Jet2(NamedTuple):
 class Constraint(Protocol):
     """A synchronization constraint; `kind` is "position" or "velocity" in `domain`."""
 
-    kind: ClassVar[str]
-    domain: ClassVar[str]
+    @property
+    def kind(self) -> str: ...
+
+    @property
+    def domain(self) -> str: ...
 
     def evaluate(self, a: float, b: float) -> Jet2:
         """G and its derivatives at (a, b) = (eta1_a, eta1_b) or (eta2_a, eta2_b)."""
@@ -48,8 +51,14 @@ class Periodic:
     lb: float
     c1: float
     c2: float
-    kind: ClassVar[str] = "periodic"
-    domain: ClassVar[str] = "position"
+
+    @property
+    def kind(self) -> str:
+        return "periodic"
+
+    @property
+    def domain(self) -> str:
+        return "position"
 
     def evaluate(self, a: float, b: float) -> Jet2:
         wa, wb = _TWO_PI / self.la, _TWO_PI / self.lb
@@ -69,8 +78,14 @@ class Line:
     lb: float
     c1: float
     c2: float
-    kind: ClassVar[str] = "line"
-    domain: ClassVar[str] = "position"
+
+    @property
+    def kind(self) -> str:
+        return "line"
+
+    @property
+    def domain(self) -> str:
+        return "position"
 
     def evaluate(self, a: float, b: float) -> Jet2:
         ka, kb = _TWO_PI * self.c1 / self.la, -_TWO_PI * self.c2 / self.lb
@@ -91,8 +106,14 @@ class Circle:
     c1: float
     c2: float
     r: float
-    kind: ClassVar[str] = "circle"
-    domain: ClassVar[str] = "position"
+
+    @property
+    def kind(self) -> str:
+        return "circle"
+
+    @property
+    def domain(self) -> str:
+        return "position"
 
     def __post_init__(self) -> None:
         if not self.r > 0.0:
@@ -122,8 +143,14 @@ class VelocityRatio:
 
     ga: float
     gb: float
-    kind: ClassVar[str] = "velocity"
-    domain: ClassVar[str] = "velocity"
+
+    @property
+    def kind(self) -> str:
+        return "velocity"
+
+    @property
+    def domain(self) -> str:
+        return "velocity"
 
     def __post_init__(self) -> None:
         if self.ga == 0.0 or self.gb == 0.0:

@@ -198,6 +198,7 @@ class ClosedCurve:
         if self.dim == 2:
             return [[-t[1], t[0]]], [[-t1[1], t1[0]]], [[-t2[1], t2[0]]]
         a = self._axis
+        assert a is not None  # 3-D: chosen at construction
         at, at1, at2 = dot(a, t), dot(a, t1), dot(a, t2)
         u = axpy(-at, t, a)
         u1 = comb2(-at1, t, -at, t1)

@@ -25,7 +25,7 @@ from .unicycle import UnicycleInput, UnicycleState, unicycle_step
 from .unicycle_control import MODE_STARTUP, UnicycleController
 
 # Columns of RunLog.data: name -> (first column, width).
-_LAYOUT = {}
+_LAYOUT: dict[str, tuple[int, int]] = {}
 for _name, _width in (
     ("t", 1), ("x", 4), ("u", 2), ("eta_a", 2), ("xi_a", 2), ("dist_a", 1), ("mode_a", 1),
     ("q", 4), ("qdot", 4), ("tau", 4), ("eta_b", 2), ("xi_b", 4), ("zeta_b", 2), ("dist_b", 1), ("y_b", 3),
@@ -59,7 +59,7 @@ class RunLog:
         if name not in _LAYOUT:
             raise AttributeError(name)
         col, width = _LAYOUT[name]
-        view = self.__dict__["data"][:, col : col + width]
+        view = self.data[:, col : col + width]
         if name in ("mode_a", "constraint"):
             return view[:, 0].astype(np.uint8)
         return view[:, 0] if width == 1 else view

@@ -76,7 +76,7 @@ def path_output(curve: ClosedCurve, y: list[float], ydot: list[float], warm_lam:
 
 def output_hessians(curve: ClosedCurve, pr: Projection) -> tuple[np.ndarray, np.ndarray]:
     """(Hess varpi (p, p), Hess s (p-1, p, p)) at a projection, as numpy matrices."""
-    t, t1, t2 = (np.array(v) for v in pr.jet[1:])
+    t, t1, t2 = [np.array(v) for v in pr.jet[1:]]
     r = np.array(pr.r)
     d = _denominator(curve, pr)
     g = t / d

@@ -1,0 +1,75 @@
+"""The mypyc-compiled core (src/spfp_core/setup.py, SPFP_COMPILE=1 by ./spfp) is in use and computes bit for
+bit what the Python sources compute."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import textwrap
+from importlib.machinery import EXTENSION_SUFFIXES
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SOURCES = ROOT / "src" / "spfp_core" / "spfp_core"
+
+
+def compiled_modules() -> list[str]:
+    """The COMPILED list of spfp_core's setup.py (read, not imported: setup.py runs setup())."""
+    text = (SOURCES.parent / "setup.py").read_text()
+    block = text[text.index("COMPILED = [") : text.index("]", text.index("COMPILED = ["))]
+    return [w.strip(' "\n,') for w in block.split("[", 1)[1].split(",") if w.strip(' "\n,')]
+
+
+RUN = textwrap.dedent(
+    """
+    import json, sys
+    import numpy as np
+    import spfp_core.curve
+    from spfp_core.embedded import EmbeddedRun
+    from spfp_core.scenario import load_scenario
+    sc = load_scenario(sys.argv[1]).with_options(duration=2.0)
+    log = EmbeddedRun(sc).run()
+    np.save(sys.argv[2], log.data)
+    print(json.dumps({"curve": spfp_core.curve.__file__}))
+    """
+)
+
+
+@pytest.mark.skipif(os.environ.get("SPFP_COMPILE") != "1", reason="built without SPFP_COMPILE=1 (pure Python)")
+def test_the_per_step_modules_are_the_compiled_ones():
+    names = compiled_modules()
+    assert len(names) >= 10 and "curve" in names and "embedded" in names
+    for name in names:
+        mod = importlib.import_module(f"spfp_core.{name}")
+        assert mod.__file__.endswith(tuple(EXTENSION_SUFFIXES)), f"spfp_core.{name} is {mod.__file__}"
+
+
+def test_compiled_and_pure_python_runs_are_identical(tmp_path):
+    from conftest import paper_scenario_path
+
+    # the pure-Python package: the sources alone (no extension module beside them)
+    pure = tmp_path / "pure"
+    shutil.copytree(SOURCES, pure / "spfp_core", ignore=shutil.ignore_patterns("*.so", "__pycache__"))
+    script = tmp_path / "run.py"
+    script.write_text(RUN)
+    out = {}
+    for label, extra in (("installed", []), ("pure", [str(pure)])):
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join([*extra, env.get("PYTHONPATH", "")])
+        res = subprocess.run(
+            [sys.executable, str(script), str(paper_scenario_path()), str(tmp_path / f"{label}.npy")],
+            capture_output=True, text=True, timeout=300, env=env,
+        )  # fmt: skip
+        assert res.returncode == 0, res.stderr
+        out[label] = json.loads(res.stdout.strip().splitlines()[-1])["curve"]
+    assert out["pure"].startswith(str(pure)) and out["pure"].endswith(".py")
+    a, b = np.load(tmp_path / "installed.npy"), np.load(tmp_path / "pure.npy")
+    assert a.shape == b.shape == (2001, a.shape[1])
+    assert np.array_equal(a, b), f"max difference {np.max(np.abs(a - b))}"
