@@ -34,7 +34,14 @@ RUN = textwrap.dedent(
     import spfp_core.curve
     from spfp_core.embedded import EmbeddedRun
     from spfp_core.scenario import load_scenario
+    from dataclasses import replace
     sc = load_scenario(sys.argv[1]).with_options(duration=2.0)
+    if sys.argv[3] == "all":  # every constraint of the scenario in turn, the disturbance observer on
+        names = list(sc.constraints)
+        sched = tuple((0.75 * i, n) for i, n in enumerate(names))
+        sc = sc.with_options(
+            duration=0.75 * len(names), schedule=sched, arm_gains=replace(sc.arm_gains, observer_bandwidth=100.0)
+        )
     log = EmbeddedRun(sc).run()
     np.save(sys.argv[2], log.data)
     print(json.dumps({"curve": spfp_core.curve.__file__}))
@@ -51,7 +58,9 @@ def test_the_per_step_modules_are_the_compiled_ones():
         assert mod.__file__.endswith(tuple(EXTENSION_SUFFIXES)), f"spfp_core.{name} is {mod.__file__}"
 
 
-def test_compiled_and_pure_python_runs_are_identical(tmp_path):
+@pytest.mark.parametrize("variant", ["paper", "all"])
+def test_compiled_and_pure_python_runs_are_identical(tmp_path, variant):
+    """The paper's first 2 s, and 0.75 s of each constraint in turn with the disturbance observer on."""
     from conftest import paper_scenario_path
 
     # the pure-Python package: the sources alone (no extension module beside them)
@@ -64,12 +73,12 @@ def test_compiled_and_pure_python_runs_are_identical(tmp_path):
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([*extra, env.get("PYTHONPATH", "")])
         res = subprocess.run(
-            [sys.executable, str(script), str(paper_scenario_path()), str(tmp_path / f"{label}.npy")],
+            [sys.executable, str(script), str(paper_scenario_path()), str(tmp_path / f"{label}.npy"), variant],
             capture_output=True, text=True, timeout=300, env=env,
         )  # fmt: skip
         assert res.returncode == 0, res.stderr
         out[label] = json.loads(res.stdout.strip().splitlines()[-1])["curve"]
     assert out["pure"].startswith(str(pure)) and out["pure"].endswith(".py")
     a, b = np.load(tmp_path / "installed.npy"), np.load(tmp_path / "pure.npy")
-    assert a.shape == b.shape == (2001, a.shape[1])
+    assert a.shape == b.shape and a.shape[0] >= 2001
     assert np.array_equal(a, b), f"max difference {np.max(np.abs(a - b))}"

@@ -14,9 +14,20 @@ COMPILED = [
     "unicycle", "unicycle_control", "arm_model", "arm_control", "disturbance_observer", "plants", "embedded",
 ]  # fmt: skip
 
+
+def remove_compiled() -> None:
+    """Every compiled module of an earlier build, beside the sources (colcon's --symlink-install builds in
+    place) and beside setup.py (mypyc's shared library): none may shadow a source it was not built from."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    for path in glob(os.path.join(here, package_name, "*.so")) + glob(os.path.join(here, "*__mypyc*.so")):
+        os.remove(path)
+
+
 ext_modules = []
-# (not for colcon's metadata query, a --dry-run: its stdout must stay the setup data alone)
-if os.environ.get("SPFP_COMPILE") == "1" and "--dry-run" not in sys.argv:
+building = "--dry-run" not in sys.argv  # colcon's metadata query is a --dry-run: its stdout must stay the data
+if building:
+    remove_compiled()
+if building and os.environ.get("SPFP_COMPILE") == "1":
     from mypyc.build import mypycify
 
     # the other modules (and numpy, pinocchio, yaml) are type-checked silently, not compiled

@@ -202,21 +202,44 @@ def record(
     node_name: str = "spfp_recorder",
 ) -> int:
     """Record until Ctrl-C or SIGTERM; print (and write to `summary` as JSON) the counts and CPU used."""
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
-
     # SIGINT/SIGTERM end the recording, but only after what is already in flight has been taken (rclpy's
-    # own handlers would shut the context down at once and lose the messages still queued for us)
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-    node = BagRecorder(out, topics, storage, use_sim_time, custom_data, exclude=exclude, node_name=node_name)
-    ex = SingleThreadedExecutor()
-    ex.add_node(node)
+    # own handlers would shut the context down at once and lose the messages still queued for us). Ours are
+    # in place from before the bag is opened until the summary is out: a signal at any moment, a second one
+    # included, only asks for the stop.
     stop: list[int] = []
     old = {sig: signal.signal(sig, lambda signum, _frame: stop.append(signum)) for sig in STOP_SIGNALS}
-    t0, next_scan = time.monotonic(), 0.0
-    gc.disable()  # no collector pause while messages wait (the loop creates no reference cycles)
-    if not quiet:
-        print(f"spfp bag record: recording to {out} ({storage}); Ctrl-C stops", file=sys.stderr)
     try:
+        return _record(out, topics, storage, use_sim_time, custom_data, summary, exclude, quiet, node_name, stop)
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
+
+
+def _record(  # noqa: PLR0913
+    out: Path,
+    topics: list[str] | None,
+    storage: str,
+    use_sim_time: bool,
+    custom_data: dict[str, str] | None,
+    summary: Path | None,
+    exclude: str | None,
+    quiet: bool,
+    node_name: str,
+    stop: list[int],
+) -> int:
+    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    node = None
+    t0 = time.monotonic()
+    try:
+        node = BagRecorder(out, topics, storage, use_sim_time, custom_data, exclude=exclude, node_name=node_name)
+        ex = SingleThreadedExecutor()
+        ex.add_node(node)
+        next_scan = 0.0
+        gc.disable()  # no collector pause while messages wait (the loop creates no reference cycles)
+        if not quiet:
+            print(f"spfp bag record: recording to {out} ({storage}); Ctrl-C stops", file=sys.stderr)
         while rclpy.ok() and not stop:
             ex.spin_once(timeout_sec=0.05)
             node.maybe_flush()
@@ -229,24 +252,26 @@ def record(
         pass
     finally:
         gc.enable()
-        node.close()
-        wall = time.monotonic() - t0
-        ru = resource.getrusage(resource.RUSAGE_SELF)
-        res = {
-            "bag": str(out),
-            "messages": dict(node.counts),
-            "not_recorded": dict(node.skipped),
-            "wall_s": wall,
-            "cpu_s": ru.ru_utime + ru.ru_stime,
-        }
-        node.destroy_node()
+        res = None
+        if node is not None:
+            node.close()
+            ru = resource.getrusage(resource.RUSAGE_SELF)
+            res = {
+                "bag": str(out),
+                "messages": dict(node.counts),
+                "not_recorded": dict(node.skipped),
+                "wall_s": time.monotonic() - t0,
+                "cpu_s": ru.ru_utime + ru.ru_stime,
+            }
+            node.destroy_node()
         rclpy.try_shutdown()
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
+    if res is None:
+        return 0
     if summary is not None:
         summary.write_text(json.dumps(res, indent=1) + "\n")
     if not quiet:
         total = sum(res["messages"].values())
+        wall = res["wall_s"]
         print(
             f"spfp bag record: {total} messages on {len(res['messages'])} topics in {out}; "
             f"CPU {res['cpu_s']:.1f} s over {wall:.1f} s ({100 * res['cpu_s'] / max(wall, 1e-9):.0f} %)",
