@@ -107,7 +107,9 @@ def _kill_and_restart(tmp_path: Path, node: str, duration: float, after: float):
 
 
 def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the_team_resyncs(tmp_path):
-    run, tr, da, db, (t_kill, t_back) = _kill_and_restart(tmp_path, "manipulator_controller", 16.0, after=7.0)
+    # 20 s: the restarted controller takes a few seconds of wall time to start (CI: back after t = 12 s), and
+    # the re-synchronized team is checked over 4 s after that
+    run, tr, da, db, (t_kill, t_back) = _kill_and_restart(tmp_path, "manipulator_controller", 20.0, after=7.0)
     assert t_kill > 1.0 and t_back - t_kill > 2.5
     # the survivor: on its path all along, slowing to the degraded creep while its peer is gone
     on = tr.odom_t > 4.0  # the unicycle is on its path from t = 3.6 s
@@ -132,7 +134,8 @@ def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the
     assert max(misses) > 0, "the QoS deadline (the watchdog's second signal) never fired"
     # re-synchronized: the restarted arm reports the team synchronized and G back near zero
     late = [(s, m) for _, s, m in _messages(run.bag, "/sync/status") if s > t_back + 4.0]
-    assert late and all(m.team == 0 for _, m in late)
+    assert late, f"no status 4 s after the return at t = {t_back:.2f} s (the run ends at {run.sc.duration} s)"
+    assert all(m.team == 0 for _, m in late)
     assert max(abs(m.g) for _, m in late) < 5e-3
     _report("manipulator_controller killed", t_kill=t_kill, t_back=t_back, unicycle_max_mm=np.max(da[on]) * 1e3,
             unicycle_speed=(before, after), arm_held_max_dq=np.max(np.abs(q - q[0])),
