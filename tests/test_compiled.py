@@ -1,5 +1,6 @@
 """The mypyc-compiled core (src/spfp_core/setup.py, SPFP_COMPILE=1 by ./spfp) is in use and computes bit for
-bit what the Python sources compute."""
+bit what the Python sources compute. Both runs integrate the arm with Pinocchio (SPFP_PLANT=pinocchio): the
+C plant beside the compiled modules is compared with Pinocchio in tests/test_serial_aba.py."""
 
 from __future__ import annotations
 
@@ -72,6 +73,7 @@ def test_compiled_and_pure_python_runs_are_identical(tmp_path, variant):
     for label, extra in (("installed", []), ("pure", [str(pure)])):
         env = dict(os.environ)
         env["PYTHONPATH"] = os.pathsep.join([*extra, env.get("PYTHONPATH", "")])
+        env["SPFP_PLANT"] = "pinocchio"
         res = subprocess.run(
             [sys.executable, str(script), str(paper_scenario_path()), str(tmp_path / f"{label}.npy"), variant],
             capture_output=True, text=True, timeout=300, env=env,

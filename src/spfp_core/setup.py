@@ -2,7 +2,7 @@ import os
 import sys
 from glob import glob
 
-from setuptools import setup
+from setuptools import Extension, setup
 
 package_name = "spfp_core"
 
@@ -33,6 +33,10 @@ if building and os.environ.get("SPFP_COMPILE") == "1":
     # the other modules (and numpy, pinocchio, yaml) are type-checked silently, not compiled
     flags = ["--ignore-missing-imports", "--follow-imports=silent"]
     ext_modules = mypycify([*flags, *(f"{package_name}/{m}.py" for m in COMPILED)], opt_level="3")
+    # the arm plant's ABA and RK4 in C (serial_chain.py); no -ffast-math: IEEE arithmetic as in Python
+    ext_modules.append(
+        Extension(f"{package_name}._serial_aba", [f"{package_name}/_serial_aba.c"], extra_compile_args=["-O2"])
+    )
 
 setup(
     name=package_name,

@@ -1,6 +1,8 @@
 """Plants for simulation: the arm (2) integrated with classical RK4 at a step finer than the control
 period, input held constant over the period (zero-order hold). The unicycle's integrator is in unicycle.py.
-The plant's model may differ from the controller's (uncertainty, arm_model.ArmModel.with_uncertainty)."""
+The plant's model may differ from the controller's (uncertainty, arm_model.ArmModel.with_uncertainty).
+With the C extension built (SPFP_COMPILE=1), the same RK4 runs in C on the same model (serial_chain.py,
+_serial_aba.c); otherwise, and for models it does not cover, Pinocchio evaluates the dynamics."""
 
 from __future__ import annotations
 
@@ -8,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from .arm_model import ArmModel
+from .serial_chain import serial_chain
 
 
 class ArmPlant:
@@ -28,6 +31,7 @@ class ArmPlant:
         self.data = arm.model.createData()
         self.q = np.array(q, dtype=float)
         self.v = np.array(v, dtype=float)
+        self.chain = serial_chain(arm)  # None: Pinocchio's aba below
 
     def acceleration(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """qddot = M^-1 (tau - C v - G - D v) of the plant's own model [rad/s^2]."""
@@ -35,6 +39,12 @@ class ArmPlant:
 
     def step(self, tau: np.ndarray, dt: float, substeps: int) -> None:
         """Advance by dt [s] with `substeps` RK4 steps."""
+        if self.chain is not None:
+            x = self.chain.rk4(self.q.tolist(), self.v.tolist(), tau.tolist(), dt, substeps)
+            n = len(x) // 2
+            self.q = np.array(x[:n])
+            self.v = np.array(x[n:])
+            return
         model, data, aba, arr = self.arm.model, self.data, pin.aba, np.array
         d0, d1, d2, d3 = self.arm.damping.tolist()
         t0, t1, t2, t3 = tau.tolist()

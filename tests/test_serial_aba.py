@@ -1,0 +1,118 @@
+"""The arm plant's C dynamics (spfp_core/_serial_aba.c, built with SPFP_COMPILE=1) against Pinocchio: the
+same accelerations as pin.aba, the same RK4 steps as plants.py's Pinocchio path, the same embedded run."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from spfp_core.arm_model import ArmModel
+from spfp_core.embedded import EmbeddedRun
+from spfp_core.plants import ArmPlant
+from spfp_core.serial_chain import chain_params, serial_chain
+
+built = pytest.mark.skipif(os.environ.get("SPFP_COMPILE") != "1", reason="built without SPFP_COMPILE=1 (no C plant)")
+
+
+@pytest.fixture
+def models(arm: ArmModel) -> list[ArmModel]:
+    rng = np.random.default_rng(3)
+    return [arm, arm.with_uncertainty(rng, 0.01, 0.01, 0.005), arm.perturbed(np.full(4, 2.0), np.ones(4), np.ones(4))]
+
+
+@built
+def test_the_plant_uses_the_c_dynamics_when_built(arm):
+    chain = serial_chain(arm)
+    assert chain is not None and chain.joints == 4
+    assert ArmPlant(arm, np.zeros(4), np.zeros(4)).chain is not None
+
+
+@built
+def test_accelerations_equal_pinocchio_aba(models):
+    rng = np.random.default_rng(0)
+    for m in models:
+        chain, data = serial_chain(m), m.model.createData()
+        for _ in range(300):
+            q, v, tau = rng.uniform(-3, 3, 4), rng.uniform(-4, 4, 4), rng.uniform(-20, 20, 4)
+            want = pin.aba(m.model, data, q, v, tau)
+            got = np.array(chain.aba(q.tolist(), v.tolist(), tau.tolist()))
+            assert np.allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max()), (q, v, tau)
+
+
+@built
+def test_an_unaligned_revolute_joint_equals_pinocchio():
+    """A chain built by hand: random placements, inertias and an unaligned axis, as pin.aba sees it."""
+    rng = np.random.default_rng(7)
+    model = pin.Model()
+    parent = 0
+    axes = [pin.JointModelRZ(), pin.JointModelRevoluteUnaligned(*(np.array([1.0, 2.0, -0.5]) / np.sqrt(5.25)))]
+    for i, joint in enumerate([*axes, pin.JointModelRX()]):
+        placement = pin.SE3(pin.utils.rotate("y", rng.uniform(-1, 1)), rng.uniform(-0.3, 0.3, 3))
+        parent = model.addJoint(parent, joint, placement, f"j{i}")
+        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Identity())
+    model.armature = rng.uniform(0.0, 0.5, 3)
+    arm = ArmModel(model, rng.uniform(0.0, 1.0, 3), ["j0", "j1", "j2"], np.full(3, 10.0), 0, "")
+    chain, data = serial_chain(arm), model.createData()
+    assert chain is not None and chain.joints == 3
+    for _ in range(100):
+        q, v, tau = rng.uniform(-3, 3, 3), rng.uniform(-4, 4, 3), rng.uniform(-20, 20, 3)
+        want = pin.aba(model, data, q, v, tau)
+        assert np.allclose(chain.aba(q.tolist(), v.tolist(), tau.tolist()), want, rtol=1e-12, atol=1e-11)
+
+
+@built
+def test_rk4_steps_equal_the_pinocchio_plant(models, monkeypatch):
+    rng = np.random.default_rng(1)
+    for m in models:
+        q0, v0 = rng.uniform(-1, 1, 4), rng.uniform(-1, 1, 4)
+        fast = ArmPlant(m, q0, v0)
+        monkeypatch.setenv("SPFP_PLANT", "pinocchio")
+        slow = ArmPlant(m, q0, v0)
+        monkeypatch.delenv("SPFP_PLANT")
+        assert fast.chain is not None and slow.chain is None
+        for _ in range(500):
+            tau = rng.uniform(-5, 5, 4)
+            fast.step(tau, 1e-3, 2)
+            slow.step(tau, 1e-3, 2)
+        assert np.allclose(fast.q, slow.q, rtol=0, atol=1e-12) and np.allclose(fast.v, slow.v, rtol=0, atol=1e-11)
+        assert not np.allclose(fast.q, q0, atol=1e-3)  # the arm moved: the comparison is not of two rests
+
+
+@built
+def test_the_embedded_paper_run_equals_the_pinocchio_plant_run(paper, monkeypatch):
+    sc = paper.with_options(duration=2.0)
+    fast = EmbeddedRun(sc)
+    monkeypatch.setenv("SPFP_PLANT", "pinocchio")
+    slow = EmbeddedRun(sc)
+    assert fast.arm_plant.chain is not None and slow.arm_plant.chain is None
+    a, b = fast.run().data, slow.run().data
+    assert a.shape == b.shape and a.shape[0] == 2001
+    assert np.max(np.abs(a - b)) < 1e-9
+
+
+@built
+def test_wrong_inputs_are_named(arm):
+    chain = serial_chain(arm)
+    with pytest.raises(ValueError, match="q: expected 4 values, got 3"):
+        chain.aba([0.0] * 3, [0.0] * 4, [0.0] * 4)
+    with pytest.raises(TypeError):
+        chain.rk4([0.0] * 4, ["x"] * 4, [0.0] * 4, 1e-3, 2)
+    with pytest.raises(ValueError, match="substeps"):
+        chain.rk4([0.0] * 4, [0.0] * 4, [0.0] * 4, 1e-3, 0)
+    from spfp_core._serial_aba import SerialChain
+
+    with pytest.raises(ValueError, match="params: 28 values"):
+        SerialChain([0.0] * 28, [0.0, 0.0, -9.81], [0.0])
+
+
+def test_models_the_c_plant_does_not_cover_fall_back_to_pinocchio(arm, monkeypatch):
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelPZ(), pin.SE3.Identity(), "slide")
+    model.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
+    prismatic = ArmModel(model, np.zeros(1), ["slide"], np.ones(1), 0, "")
+    assert chain_params(prismatic) is None and serial_chain(prismatic) is None
+    monkeypatch.setenv("SPFP_PLANT", "pinocchio")
+    assert serial_chain(arm) is None and ArmPlant(arm, np.zeros(4), np.zeros(4)).chain is None
