@@ -101,6 +101,7 @@ def lockstep_bench(seconds: float, clock_every: int = 1) -> dict:
         "raw_round_trip_us": rtt,
         "per_step_over_round_trip": per_step * 1e6 / rtt["median_us"],
         "clock_every": clock_every,
+        "republished": run.get("republished", 0),
     }
 
 

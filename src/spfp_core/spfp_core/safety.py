@@ -31,9 +31,11 @@ def saturate_unicycle(u1: float, u2: float) -> tuple[float, float, bool]:
 
 
 def saturate_efforts(tau: np.ndarray, limits: np.ndarray) -> tuple[np.ndarray, bool]:
-    """Efforts clipped to +-limits [N m], and whether anything was clipped."""
-    out = np.clip(tau, -limits, limits)
-    return out, bool(np.any(out != tau))
+    """Efforts clipped to +-limits [N m], and whether anything was clipped (on floats: numpy's clip costs
+    several microseconds for 4 values, on the lockstep critical path)."""
+    raw = tau.tolist()
+    out = [min(max(t, -m), m) for t, m in zip(raw, limits.tolist(), strict=True)]
+    return np.array(out), out != raw
 
 
 def brake_unicycle(x4: float) -> tuple[float, float]:

@@ -199,7 +199,7 @@ def path_state(buf: bytes) -> tuple[PeerState, SyncConfig]:
     mode = r.u8()
     name, kind = r.string(), r.string()
     params = r.f64_seq()
-    profile = r.f64s(3)
+    mean, amplitude, period = r.f64s(3)
     version = r.u32()
     origin = r.u8()
     effective = r.i64()
@@ -209,5 +209,5 @@ def path_state(buf: bytes) -> tuple[PeerState, SyncConfig]:
         raise MalformedMessageError(f"path state: eta1 {eta1:g} outside [0, path_length = {length:g}]")
     _bounded("path state", "eta2", (eta2,), MAX_SPEED)
     return PeerState(ns, eta1, eta2, length, xi, distance, mode), SyncConfig(
-        name, kind, params, profile, version, effective, origin
+        name, kind, params, (mean, amplitude, period), version, effective, origin
     )

@@ -131,6 +131,7 @@ class PlantSimNode(Node):
         self.safe = [False, False]  # robot driven by its safe input (no recent command)
         self.safe_steps = [0, 0]
         self.clipped = 0
+        self.republished = 0  # lockstep: states sent again for a step whose commands were late or lost
         self._waiting_since = 0.0  # lockstep: wall time step k's state went out
         self.dt_ns = int(round(1e9 / sc.control_rate))
         self.steps = int(round(sc.duration * sc.control_rate))
@@ -226,7 +227,13 @@ class PlantSimNode(Node):
             import json
 
             with open(summary, "w") as f:
-                json.dump({"steps": steps, "wall_s": wall, "sim_s": sim, "mode": self.mode, **self._latency()}, f)
+                json.dump(
+                    {
+                        "steps": steps, "wall_s": wall, "sim_s": sim, "mode": self.mode,
+                        "republished": self.republished, **self._latency(),
+                    },
+                    f,
+                )  # fmt: skip
         if self.failed:
             raise SystemExit(1)
 
@@ -341,6 +348,7 @@ class PlantSimNode(Node):
                 "t [s]": f"{self.k * self.dt_ns * 1e-9:.3f}", "mode": self.mode, "safe_input": self.safe[r],
                 "safe_steps": self.safe_steps[r], "command_timeout [s]": self.command_timeout,
                 "dropped_commands": self.dropped, "clipped_commands": self.clipped,
+                "republished_states": self.republished,
             }  # fmt: skip
             out.append((name, level, msg, values))
         return out
@@ -449,6 +457,8 @@ class PlantSimNode(Node):
         self._sent_at[self.k % LATENCY_RING] = (self.k, self._last_publish)
         if self._published_k != self.k:
             self._published_k, self._waiting_since = self.k, self._last_publish
+        else:
+            self.republished += 1
 
 
 def main() -> None:
