@@ -21,9 +21,9 @@ ROOT = Path(__file__).resolve().parents[1]
 SOURCES = ROOT / "src" / "spfp_core" / "spfp_core"
 
 
-def compiled_modules() -> list[str]:
-    """The COMPILED list of spfp_core's setup.py (read, not imported: setup.py runs setup())."""
-    text = (SOURCES.parent / "setup.py").read_text()
+def compiled_modules(package: str = "spfp_core") -> list[str]:
+    """The COMPILED list of a package's setup.py (read, not imported: setup.py runs setup())."""
+    text = (ROOT / "src" / package / "setup.py").read_text()
     block = text[text.index("COMPILED = [") : text.index("]", text.index("COMPILED = ["))]
     return [w.strip(' "\n,') for w in block.split("[", 1)[1].split(",") if w.strip(' "\n,')]
 
@@ -54,9 +54,11 @@ RUN = textwrap.dedent(
 def test_the_per_step_modules_are_the_compiled_ones():
     names = compiled_modules()
     assert len(names) >= 10 and "curve" in names and "embedded" in names
-    for name in names:
-        mod = importlib.import_module(f"spfp_core.{name}")
-        assert mod.__file__.endswith(tuple(EXTENSION_SUFFIXES)), f"spfp_core.{name} is {mod.__file__}"
+    codecs = compiled_modules("spfp_ros")
+    assert codecs == ["cdr", "cdr_write"]
+    for name in [f"spfp_core.{n}" for n in names] + [f"spfp_ros.{n}" for n in codecs] + ["spfp_core._serial_aba"]:
+        mod = importlib.import_module(name)
+        assert mod.__file__.endswith(tuple(EXTENSION_SUFFIXES)), f"{name} is {mod.__file__}"
 
 
 @pytest.mark.parametrize("variant", ["paper", "all"])
