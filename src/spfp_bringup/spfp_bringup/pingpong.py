@@ -12,7 +12,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from spfp_ros.controller_node import make_executor
+from spfp_ros.node_main import make_executor
 from std_msgs.msg import Float64MultiArray
 
 QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)

@@ -12,8 +12,9 @@ from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor
 from sensor_msgs.msg import JointState
-from spfp_ros.controller_node import SyncedControllerNode, run_node
+from spfp_ros.controller_node import SyncedControllerNode
 from spfp_ros.convert import MalformedMessageError
+from spfp_ros.node_main import run_node
 from spfp_ros.topics import (
     ARM_CMD,
     ARM_JOINTS,

@@ -11,7 +11,6 @@ so a message lost at start-up does not stall the loop and nothing is computed tw
 from __future__ import annotations
 
 import math
-import os
 import time
 from abc import abstractmethod
 from collections import deque
@@ -544,63 +543,3 @@ class SyncedControllerNode(Node):
             effective = now + int(round(self.get_parameter("switch_delay").value * 1e9))
         base = newest(self.latest, self.peer_latest)
         self.latest = cfg._replace(version=base.version + 1, effective_ns=effective, origin=self.ORIGIN)
-
-
-def make_executor():  # noqa: ANN201
-    """rclpy's EventsExecutor (experimental in Jazzy): a ping-pong round trip between two processes here
-    takes a median 130 us with it against 540 us with the SingleThreadedExecutor. Our nodes use no ROS
-    timers (with this wheel, timers under the EventsExecutor never fired in a test). SPFP_EXECUTOR=single
-    selects the classic executor."""
-    from rclpy.executors import SingleThreadedExecutor
-
-    if os.environ.get("SPFP_EXECUTOR", "events") == "single":
-        return SingleThreadedExecutor()
-    from rclpy.experimental import EventsExecutor
-
-    return EventsExecutor()
-
-
-def _profiler():  # noqa: ANN202
-    """SPFP_PROFILE_DIR=DIR (a developer's tool, README "Performance"): cProfile the node's loop into
-    DIR/<node name>.prof (read with `python -m pstats`); it slows the node down."""
-    if not os.environ.get("SPFP_PROFILE_DIR"):
-        return None
-    import cProfile
-
-    profile = cProfile.Profile()
-    profile.enable()
-    return profile
-
-
-def run_node(factory) -> None:  # noqa: ANN001
-    """main() of a node in the distro's form (Jazzy)."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-
-    rclpy.init()
-    node = None
-    try:
-        node = factory()
-        executor = make_executor()
-        executor.add_node(node)
-        profile = _profiler()
-        try:
-            if hasattr(node, "run"):
-                node.run(executor)
-            else:
-                while rclpy.ok():
-                    executor.spin_once(timeout_sec=0.02)
-                    node.poll()
-        finally:
-            if profile is not None:
-                profile.disable()
-                profile.dump_stats(os.path.join(os.environ["SPFP_PROFILE_DIR"], f"{node.get_name()}.prof"))
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except SpfpError as err:
-        print(f"{os.path.basename(__file__)}: error: {err}", flush=True)
-        raise SystemExit(2) from None
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()

@@ -26,9 +26,9 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from spfp_ros.controller_node import run_node
 from spfp_ros.convert import MalformedMessageError, stamp_ns, yaw_to_quaternion
 from spfp_ros.diagnostics import OK, WARN, DiagnosticsPublisher
+from spfp_ros.node_main import run_node
 from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, loop_qos
 
 from spfp_core.embedded import build_plants

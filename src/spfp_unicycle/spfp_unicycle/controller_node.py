@@ -8,8 +8,9 @@ from __future__ import annotations
 from typing import Any
 
 from nav_msgs.msg import Odometry
-from spfp_ros.controller_node import SyncedControllerNode, run_node
+from spfp_ros.controller_node import SyncedControllerNode
 from spfp_ros.convert import MalformedMessageError
+from spfp_ros.node_main import run_node
 from spfp_ros.topics import ARM_PATH, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, UNICYCLE_PATH, loop_qos
 
 from spfp_core.sync_control import SyncOutput
