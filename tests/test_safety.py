@@ -17,6 +17,9 @@ def test_efforts_are_clipped_per_joint_and_reported():
     assert not clipped and out.tolist() == [1.0, -2.0, 3.0, -4.0] and out.dtype == float
     out, clipped = saturate_efforts(np.array([25.0, -31.0, 40.0, -1e9]), limits)
     assert clipped and out.tolist() == [20.0, -30.0, 40.0, -60.0]
+    out, clipped = saturate_efforts(np.array([1.0, math.nan, 3.0, 4.0]), limits)
+    assert clipped and math.isnan(out[1])  # not a number: reported (the decoders drop such commands before)
+    assert saturate_efforts(np.array([1, 2, 3, 4]), limits)[0].dtype == float
     rng = np.random.default_rng(4)
     for _ in range(200):  # the same as numpy's clip
         tau = rng.uniform(-80, 80, 4)

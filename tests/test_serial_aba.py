@@ -50,9 +50,9 @@ def test_an_unaligned_revolute_joint_equals_pinocchio():
     parent = 0
     axes = [pin.JointModelRZ(), pin.JointModelRevoluteUnaligned(*(np.array([1.0, 2.0, -0.5]) / np.sqrt(5.25)))]
     for i, joint in enumerate([*axes, pin.JointModelRX()]):
-        placement = pin.SE3(pin.utils.rotate("y", rng.uniform(-1, 1)), rng.uniform(-0.3, 0.3, 3))
+        placement = pin.SE3.Random()
         parent = model.addJoint(parent, joint, placement, f"j{i}")
-        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Identity())
+        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Random())  # the body off the joint
     model.armature = rng.uniform(0.0, 0.5, 3)
     arm = ArmModel(model, rng.uniform(0.0, 1.0, 3), ["j0", "j1", "j2"], np.full(3, 10.0), 0, "")
     chain, data = serial_chain(arm), model.createData()
@@ -106,13 +106,37 @@ def test_wrong_inputs_are_named(arm):
 
     with pytest.raises(ValueError, match="params: 28 values"):
         SerialChain([0.0] * 28, [0.0, 0.0, -9.81], [0.0])
+    with pytest.raises(RuntimeError, match="not initialised"):
+        SerialChain.__new__(SerialChain).aba([], [], [])
+    # a failed re-initialisation changes nothing
+    q, v, tau = [0.1, -0.2, 0.3, 0.4], [0.5, 0.1, -0.3, 0.2], [1.0, 2.0, 3.0, 4.0]
+    before = chain.rk4(q, v, tau, 1e-3, 2)
+    with pytest.raises(ValueError, match="damping: expected 4 values"):
+        chain.__init__(chain_params(arm), [0.0, 0.0, 9.81], [0.0])
+    assert chain.rk4(q, v, tau, 1e-3, 2) == before and chain.joints == 4
+
+
+def _chain_of(joints: list, parents: list[int] | None = None) -> ArmModel:
+    model = pin.Model()
+    ids = [0]
+    for i, joint in enumerate(joints):
+        parent = ids[-1] if parents is None else parents[i]
+        ids.append(model.addJoint(parent, joint, pin.SE3.Random(), f"j{i}"))
+        model.appendBodyToJoint(ids[-1], pin.Inertia.Random(), pin.SE3.Identity())
+    n = model.nv
+    return ArmModel(model, np.zeros(n), [f"j{i}" for i in range(len(joints))], np.ones(n), 0, "")
 
 
 def test_models_the_c_plant_does_not_cover_fall_back_to_pinocchio(arm, monkeypatch):
-    model = pin.Model()
-    joint = model.addJoint(0, pin.JointModelPZ(), pin.SE3.Identity(), "slide")
-    model.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
-    prismatic = ArmModel(model, np.zeros(1), ["slide"], np.ones(1), 0, "")
-    assert chain_params(prismatic) is None and serial_chain(prismatic) is None
+    prismatic = _chain_of([pin.JointModelPZ()])
+    unbounded = _chain_of([pin.JointModelRZ(), pin.JointModelRUBZ()])  # nq = 2
+    branching = _chain_of([pin.JointModelRZ(), pin.JointModelRY(), pin.JointModelRY()], parents=[0, 1, 1])
+    for model in (prismatic, unbounded, branching):
+        assert chain_params(model) is None and serial_chain(model) is None
+    if os.environ.get("SPFP_COMPILE") == "1":  # the extension's own limit: 16 joints
+        assert serial_chain(_chain_of([pin.JointModelRZ()] * 16)) is not None
+    long_arm = _chain_of([pin.JointModelRZ()] * 17)
+    assert chain_params(long_arm) is not None and serial_chain(long_arm) is None
+    assert ArmPlant(long_arm, np.zeros(17), np.zeros(17)).chain is None
     monkeypatch.setenv("SPFP_PLANT", "pinocchio")
     assert serial_chain(arm) is None and ArmPlant(arm, np.zeros(4), np.zeros(4)).chain is None

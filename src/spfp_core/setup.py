@@ -33,9 +33,14 @@ if building and os.environ.get("SPFP_COMPILE") == "1":
     # the other modules (and numpy, pinocchio, yaml) are type-checked silently, not compiled
     flags = ["--ignore-missing-imports", "--follow-imports=silent"]
     ext_modules = mypycify([*flags, *(f"{package_name}/{m}.py" for m in COMPILED)], opt_level="3")
-    # the arm plant's ABA and RK4 in C (serial_chain.py); no -ffast-math: IEEE arithmetic as in Python
+    # the arm plant's ABA and RK4 in C (serial_chain.py); IEEE arithmetic as in Python: no -ffast-math, no
+    # fused multiply-adds (GCC contracts a*b+c where the target has them)
     ext_modules.append(
-        Extension(f"{package_name}._serial_aba", [f"{package_name}/_serial_aba.c"], extra_compile_args=["-O2"])
+        Extension(
+            f"{package_name}._serial_aba",
+            [f"{package_name}/_serial_aba.c"],
+            extra_compile_args=["-O2", "-ffp-contract=off"],
+        )  # fmt: skip
     )
 
 setup(

@@ -238,19 +238,19 @@ static void rk4(const Chain *ch, double *q, double *w, const double *tau, double
     }
 }
 
-/* a sequence of exactly n floats into out; on failure a Python error naming `what` */
+/* a sequence of exactly n floats into out; on failure a Python error naming `what`. The sequence is copied
+ * to a tuple first, so that a __float__ of an item cannot change it under us. */
 static int read_vector(PyObject *obj, int n, const char *what, double *out)
 {
-    PyObject *seq = PySequence_Fast(obj, what);
+    PyObject *seq = PySequence_Tuple(obj);
     if (!seq) return -1;
-    if (PySequence_Fast_GET_SIZE(seq) != n) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %d values, got %zd", what, n, PySequence_Fast_GET_SIZE(seq));
+    if (PyTuple_GET_SIZE(seq) != n) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %d values, got %zd", what, n, PyTuple_GET_SIZE(seq));
         Py_DECREF(seq);
         return -1;
     }
-    PyObject **items = PySequence_Fast_ITEMS(seq);
     for (int i = 0; i < n; i++) {
-        out[i] = PyFloat_AsDouble(items[i]);
+        out[i] = PyFloat_AsDouble(PyTuple_GET_ITEM(seq, i));
         if (out[i] == -1.0 && PyErr_Occurred()) {
             Py_DECREF(seq);
             return -1;
@@ -288,10 +288,12 @@ static int Chain_init(Chain *self, PyObject *args, PyObject *kwds)
         return -1;
     }
     int n = (int)(len / PARAMS_PER_JOINT);
-    double flat[PARAMS_PER_JOINT * MAX_JOINTS];
-    if (read_vector(params, (int)len, "params", flat) || read_vector(gravity, 3, "gravity", self->gravity) ||
-        read_vector(damping, n, "damping", self->damping))
-        return -1;
+    double flat[PARAMS_PER_JOINT * MAX_JOINTS], g[3], d[MAX_JOINTS];
+    if (read_vector(params, (int)len, "params", flat) || read_vector(gravity, 3, "gravity", g) ||
+        read_vector(damping, n, "damping", d))
+        return -1; /* nothing of self changed */
+    memcpy(self->gravity, g, sizeof(g));
+    memcpy(self->damping, d, n * sizeof(double));
     self->n = n;
     for (int i = 0; i < n; i++) {
         const double *x = flat + PARAMS_PER_JOINT * i;
@@ -319,11 +321,18 @@ static int Chain_init(Chain *self, PyObject *args, PyObject *kwds)
     return 0;
 }
 
+static int initialised(const Chain *self)
+{
+    if (self->n > 0) return 1;
+    PyErr_SetString(PyExc_RuntimeError, "SerialChain: not initialised (call SerialChain(params, gravity, damping))");
+    return 0;
+}
+
 static PyObject *Chain_aba(Chain *self, PyObject *args)
 {
     PyObject *oq, *ov, *ot;
     double q[MAX_JOINTS], v[MAX_JOINTS], tau[MAX_JOINTS], qdd[MAX_JOINTS];
-    if (!PyArg_ParseTuple(args, "OOO", &oq, &ov, &ot)) return NULL;
+    if (!initialised(self) || !PyArg_ParseTuple(args, "OOO", &oq, &ov, &ot)) return NULL;
     if (read_vector(oq, self->n, "q", q) || read_vector(ov, self->n, "v", v) || read_vector(ot, self->n, "tau", tau))
         return NULL;
     aba(self, q, v, tau, qdd);
@@ -336,7 +345,7 @@ static PyObject *Chain_rk4(Chain *self, PyObject *args)
     double dt;
     long substeps;
     double x[2 * MAX_JOINTS], tau[MAX_JOINTS];
-    if (!PyArg_ParseTuple(args, "OOOdl", &oq, &ov, &ot, &dt, &substeps)) return NULL;
+    if (!initialised(self) || !PyArg_ParseTuple(args, "OOOdl", &oq, &ov, &ot, &dt, &substeps)) return NULL;
     if (substeps < 1) {
         PyErr_Format(PyExc_ValueError, "substeps: %ld is not a positive count", substeps);
         return NULL;
@@ -394,7 +403,10 @@ PyMODINIT_FUNC PyInit__serial_aba(void)
         Py_DECREF(m);
         return NULL;
     }
-    PyModule_AddIntConstant(m, "PARAMS_PER_JOINT", PARAMS_PER_JOINT);
-    PyModule_AddIntConstant(m, "MAX_JOINTS", MAX_JOINTS);
+    if (PyModule_AddIntConstant(m, "PARAMS_PER_JOINT", PARAMS_PER_JOINT) < 0 ||
+        PyModule_AddIntConstant(m, "MAX_JOINTS", MAX_JOINTS) < 0) {
+        Py_DECREF(m);
+        return NULL;
+    }
     return m;
 }

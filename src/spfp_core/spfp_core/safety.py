@@ -35,7 +35,7 @@ def saturate_efforts(tau: np.ndarray, limits: np.ndarray) -> tuple[np.ndarray, b
     several microseconds for 4 values, on the lockstep critical path)."""
     raw = tau.tolist()
     out = [min(max(t, -m), m) for t, m in zip(raw, limits.tolist(), strict=True)]
-    return np.array(out), out != raw
+    return np.array(out, dtype=float), any(o != t for o, t in zip(out, raw))  # a NaN counts as clipped
 
 
 def brake_unicycle(x4: float) -> tuple[float, float]:

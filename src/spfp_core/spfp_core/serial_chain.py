@@ -2,7 +2,9 @@
 
 `serial_chain(arm)` gives a `SerialChain` evaluating the plant's dynamics (2) as pin.aba does, or None
 when the extension is not built (SPFP_COMPILE unset: a plain ROS 2 workspace) or the model is not a serial
-chain of 1-DoF revolute joints; ArmPlant then integrates with Pinocchio itself. SPFP_PLANT=pinocchio in
+chain of at most MAX_JOINTS 1-DoF revolute joints under a purely linear gravity; ArmPlant then integrates
+with Pinocchio itself. The chain is a snapshot of the model and damping at its construction (nothing
+changes them afterwards: a perturbed arm is a new ArmModel, ArmModel.perturbed). SPFP_PLANT=pinocchio in
 the environment forces Pinocchio (tests compare the two)."""
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ def chain_params(arm: ArmModel) -> list[float] | None:
     inertia about it (row-major), armature; None if the model is not a serial revolute chain."""
     model = arm.model
     if model.nq != model.nv or model.nv != model.njoints - 1:
+        return None
+    if np.any(np.asarray(model.gravity.angular) != 0.0):
         return None
     out: list[float] = []
     for i in range(1, model.njoints):
@@ -54,7 +58,9 @@ def serial_chain(arm: ArmModel) -> Any:
         from ._serial_aba import SerialChain  # type: ignore[import-not-found]
     except ImportError:
         return None
+    from ._serial_aba import MAX_JOINTS  # type: ignore[import-not-found]
+
     params = chain_params(arm)
-    if params is None:
+    if params is None or arm.model.nv > MAX_JOINTS:
         return None
     return SerialChain(params, np.asarray(arm.model.gravity.linear, dtype=float).tolist(), arm.damping.tolist())

@@ -131,7 +131,7 @@ class PlantSimNode(Node):
         self.safe = [False, False]  # robot driven by its safe input (no recent command)
         self.safe_steps = [0, 0]
         self.clipped = 0
-        self.republished = 0  # lockstep: states sent again for a step whose commands were late or lost
+        self.republished = 0  # lockstep: states sent again while a step's commands are awaited (start-up, a loss)
         self._waiting_since = 0.0  # lockstep: wall time step k's state went out
         self.dt_ns = int(round(1e9 / sc.control_rate))
         self.steps = int(round(sc.duration * sc.control_rate))
@@ -457,7 +457,7 @@ class PlantSimNode(Node):
         self._sent_at[self.k % LATENCY_RING] = (self.k, self._last_publish)
         if self._published_k != self.k:
             self._published_k, self._waiting_since = self.k, self._last_publish
-        else:
+        elif self.mode == "lockstep":
             self.republished += 1
 
 
