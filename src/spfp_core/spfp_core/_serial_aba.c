@@ -202,6 +202,18 @@ static void aba(const Chain *ch, const double *q, const double *v, const double 
     }
 }
 
+/* the next RK4 stage's point from the last one's (velocity v_last, acceleration a_last), a step hs ahead:
+ * velocity v = w + hs a_last, position qs = q + hs v_last, torque ts = tau - D v */
+static void next_stage(int n, const double *q, const double *w, const double *tau, const double *d, double hs,
+                       const double *v_last, const double *a_last, double *v, double *qs, double *ts)
+{
+    for (int i = 0; i < n; i++) {
+        v[i] = w[i] + hs * a_last[i];
+        qs[i] = q[i] + hs * v_last[i];
+        ts[i] = tau[i] - d[i] * v[i];
+    }
+}
+
 /* the plant's RK4 (plants.py's ArmPlant.step): a(q, v) = ABA(q, v, tau - D v), `substeps` steps over dt */
 static void rk4(const Chain *ch, double *q, double *w, const double *tau, double dt, long substeps)
 {
@@ -213,23 +225,11 @@ static void rk4(const Chain *ch, double *q, double *w, const double *tau, double
     for (long s = 0; s < substeps; s++) {
         for (int i = 0; i < n; i++) ts[i] = tau[i] - d[i] * w[i];
         aba(ch, q, w, ts, a);
-        for (int i = 0; i < n; i++) {
-            vb[i] = w[i] + hh * a[i];
-            qs[i] = q[i] + hh * w[i];
-            ts[i] = tau[i] - d[i] * vb[i];
-        }
+        next_stage(n, q, w, tau, d, hh, w, a, vb, qs, ts);
         aba(ch, qs, vb, ts, b);
-        for (int i = 0; i < n; i++) {
-            vc[i] = w[i] + hh * b[i];
-            qs[i] = q[i] + hh * vb[i];
-            ts[i] = tau[i] - d[i] * vc[i];
-        }
+        next_stage(n, q, w, tau, d, hh, vb, b, vc, qs, ts);
         aba(ch, qs, vc, ts, c);
-        for (int i = 0; i < n; i++) {
-            ve[i] = w[i] + h * c[i];
-            qs[i] = q[i] + h * vc[i];
-            ts[i] = tau[i] - d[i] * ve[i];
-        }
+        next_stage(n, q, w, tau, d, h, vc, c, ve, qs, ts);
         aba(ch, qs, ve, ts, f);
         for (int i = 0; i < n; i++) {
             q[i] += h6 * (w[i] + 2.0 * (vb[i] + vc[i]) + ve[i]);
