@@ -90,8 +90,9 @@ def test_a_live_10s_lockstep_recording_holds_every_message(live):
     info = yaml.safe_load((live / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert info["storage_identifier"] == "mcap"
     counts = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
-    # every step's message is there: the states of steps 0..N, the answers to steps 0..N-1
-    assert missing_steps(live, STEPS, 1_000_000) == dict.fromkeys(STREAMS, 0)
+    # every step's message is there: the states of steps 0..N and their answers (the run ends once step N
+    # is answered)
+    assert missing_steps(live, STEPS, 1_000_000, last_answered=True) == dict.fromkeys(STREAMS, 0)
     assert all(counts[topic] >= STEPS for topic in STREAMS)
     steps = np.arange(0, STEPS + 1, dtype=np.int64) * 1_000_000
     clock = np.unique(header_stamps(live, "/clock"))

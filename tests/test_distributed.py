@@ -59,9 +59,13 @@ def test_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path)
 class Nodes:
     """The three nodes running in the background for a test."""
 
-    def __init__(self, tmp_path: Path, duration: float, mode: str = "lockstep", record: bool = True):
+    def __init__(
+        self, tmp_path: Path, duration: float, mode: str = "lockstep", record: bool = True, scenario: Path | None = None
+    ):
         self.bag = tmp_path / "bag"
         args = ["launch", "--nominal", "--duration", str(duration), "--mode", mode]
+        if scenario is not None:
+            args += ["--scenario", str(scenario)]
         if record:
             args += ["--record", str(self.bag)]
         self.proc = subprocess.Popen(
@@ -112,8 +116,16 @@ def _wait_for_service(node: str, timeout: float = 30.0) -> None:
 
 
 def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_switch_takes_both(tmp_path):
-    # a long run, stopped by Ctrl-C some seconds after the switch: nothing depends on how fast it runs
-    nodes = Nodes(tmp_path, duration=120.0)
+    # a long run, stopped by Ctrl-C some seconds after the switch: nothing depends on how fast it runs, so
+    # the paper's schedule without its switch at 25 s (a fast host reaches it, and the launcher sends it 1 s
+    # ahead: the last path states would announce it)
+    text = paper_scenario_path().read_text()
+    scheduled = "  - {time: 25.0, constraint: circle}\n"
+    assert scheduled in text
+    unscheduled = tmp_path / "no_switch.yaml"
+    unscheduled.write_text(text.replace(scheduled, ""))
+    assert load_scenario(unscheduled).schedule == ((0.0, "line"),)
+    nodes = Nodes(tmp_path, duration=120.0, scenario=unscheduled)
     try:
         _wait_for_service("/manipulator_controller")
         _wait_for_service("/unicycle_controller")

@@ -36,13 +36,14 @@ def header_stamps(bag: Path, topic: str) -> np.ndarray:
     return np.array(out, dtype=np.int64)
 
 
-def missing_steps(bag: Path, steps: int, dt_ns: int) -> dict[str, int]:
-    """Per contract topic, how many control steps of a lockstep run of `steps` steps have no message: the
-    states of steps 0..steps, the answers (path states, commands, status) to steps 0..steps-1."""
+def missing_steps(bag: Path, steps: int, dt_ns: int, last_answered: bool = False) -> dict[str, int]:
+    """Per contract topic, how many control steps of a run of `steps` steps have no message: the states of
+    steps 0..steps, the answers (path states, commands, status) to steps 0..steps-1, and with
+    `last_answered` (a lockstep run: it ends once its last state is answered) to step `steps` too."""
     want = np.arange(steps + 1, dtype=np.int64) * dt_ns
     out = {}
     for topic in STATE_TOPICS + ANSWER_TOPICS:
-        need = want if topic in STATE_TOPICS else want[:-1]
+        need = want if topic in STATE_TOPICS or last_answered else want[:-1]
         out[topic] = int(np.count_nonzero(~np.isin(need, header_stamps(bag, topic))))
     return out
 

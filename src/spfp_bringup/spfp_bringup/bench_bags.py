@@ -48,7 +48,7 @@ def bag_bench(seconds: float) -> dict:
         if code != 0:
             raise RuntimeError("the lockstep run failed")
         plant, rec = json.loads((t / "plant.json").read_text()), json.loads((t / "recorder.json").read_text())
-        lost = missing_steps(t / "live", plant["steps"], int(round(1e9 / sc.control_rate)))
+        lost = missing_steps(t / "live", plant["steps"], int(round(1e9 / sc.control_rate)), last_answered=True)
         again = _cli("bag", "record", "-o", str(t / "again"))
         try:
             time.sleep(3.0)

@@ -88,7 +88,7 @@ def make_node(snap: Snapshot):  # noqa: ANN201
             super().__init__("spfp_view")
             self.arm = None
             self._load_arm(default_urdf().read_text())  # until a robot_description says otherwise (a bag has none)
-            self.cfg = None
+            self.drawn = None  # what the zero set on the page was computed for
             self.eta: list[float | None] = [None, None]
             self.lengths: list[float | None] = [None, None]  # L_a, L_b as the path states carry them
             self.next_hist, self.last_t = -math.inf, -math.inf
@@ -159,8 +159,11 @@ def make_node(snap: Snapshot):  # noqa: ANN201
             self.eta[robot] = peer.eta1
             self.lengths[robot] = peer.path_length
             la, lb = self.lengths
-            if cfg != self.cfg and la and lb:
-                self.cfg = cfg
+            # only what the zero set depends on: while a switch propagates, the two robots' configs differ
+            # in version and origin, and recomputing the grid for every message would load the viewer
+            drawn = (cfg.name, cfg.kind, tuple(cfg.params), la, lb)
+            if drawn != self.drawn and la and lb:
+                self.drawn = drawn
                 try:
                     zs = zero_set(build_constraint(cfg, la, lb), la, lb)
                 except Exception:  # noqa: BLE001 - a config the viewer cannot draw

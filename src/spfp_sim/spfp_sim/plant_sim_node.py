@@ -392,6 +392,8 @@ class PlantSimNode(Node):
                 self.get_logger().warning(f"/clock jumped {behind} steps ahead: re-anchored", throttle_duration_sec=1.0)
             self.k = min(self._clock_ns // self.dt_ns, self.k_end)
             self._publish_state()
+            if self.k >= self.k_end:  # re-anchored onto the last step: its state is out, the run is over
+                self.finished = True
             return
         for _ in range(behind):
             self._tick()
