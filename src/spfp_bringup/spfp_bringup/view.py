@@ -159,8 +159,8 @@ def make_node(snap: Snapshot):  # noqa: ANN201
             self.eta[robot] = peer.eta1
             self.lengths[robot] = peer.path_length
             la, lb = self.lengths
-            # only what the zero set depends on: while a switch propagates, the two robots' configs differ
-            # in version and origin, and recomputing the grid for every message would load the viewer
+            # only what the zero set depends on, not the config's version, origin or switch time (a grid
+            # of ZERO_GRID^2 evaluations is not redone for a change the page would not show)
             drawn = (cfg.name, cfg.kind, tuple(cfg.params), la, lb)
             if drawn != self.drawn and la and lb:
                 self.drawn = drawn
