@@ -193,6 +193,7 @@ def test_bad_input_is_refused_with_exit_code_2_and_nothing_is_overwritten(live, 
     cases = [
         (("bag", "play", str(live), "--remap", "/unicycle/odom:=not a topic"), "invalid topic name"),
         (("launch", "--replay", str(wall)), "not its simulated stamps"),  # a wall-clock bag cannot drive nodes
+        (("launch", "--replay", str(live), "--composed"), "--composed is for the team"),
         (("bag", "play", str(tmp_path / "missing")), "no such bag folder"),
         (("bag", "play", str(live), "--rate", "0"), "--rate"),
         (("bag", "play", str(live), "--rate", "-2"), "--rate"),

@@ -80,6 +80,7 @@ def test_bad_scenario_and_bad_bag_give_exit_code_2(tmp_path):
         (("--observer", "nan"), "--observer must be in"),
         (("--observer", "5000"), "--observer must be in"),  # above 1 / control period
         (("--embedded", "--view"), "publishes none"),
+        (("--embedded", "--composed"), "--embedded runs none"),
     ):
         res = spfp("demo", *args, "--out", str(tmp_path / "o"), "--duration", "1")
         assert res.returncode == 2 and why in res.stderr, (args, res.stderr)

@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from conftest import paper_scenario_path
 
@@ -36,11 +37,13 @@ def _scenario(tmp_path, **changes) -> Path:
     return path
 
 
-def test_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path):
+@pytest.mark.parametrize("composed", [False, True], ids=["three_processes", "composed"])
+def test_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path, composed):
     sc_path = _scenario(
         tmp_path, duration=2.0, schedule=[{"time": 0.0, "constraint": "line"}, {"time": 1.5, "constraint": "periodic"}]
     )
-    res = spfp("launch", "--scenario", str(sc_path), "--nominal", "--record", str(tmp_path / "bag"))
+    extra = ["--composed"] if composed else []
+    res = spfp("launch", "--scenario", str(sc_path), "--nominal", "--record", str(tmp_path / "bag"), *extra)
     assert res.returncode == 0, res.stderr
     tr = read_trace(tmp_path / "bag")
     sc = load_scenario(sc_path).with_options(uncertainty=Uncertainty())

@@ -64,8 +64,9 @@ def controller_step_times(sc: Scenario, seconds: float = 10.0) -> dict[str, np.n
     return {"unicycle": ta, "manipulator": tb}
 
 
-def lockstep_bench(seconds: float, clock_every: int = 1) -> dict:
-    """Lockstep over DDS (three processes, no recorder) and the raw rclpy round trip, in the same run."""
+def lockstep_bench(seconds: float, clock_every: int = 1, composed: bool = False) -> dict:
+    """Lockstep over DDS (three processes, or with `composed` the three nodes in one; no recorder) and the
+    raw rclpy round trip between two processes, in the same run."""
     import subprocess
     import sys
     import tempfile
@@ -77,8 +78,9 @@ def lockstep_bench(seconds: float, clock_every: int = 1) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         summary = Path(tmp) / "summary.json"
         opts = LaunchOptions(
-            default_scenario(), duration=seconds, nominal=True, summary_file=summary, clock_every=clock_every
-        )
+            default_scenario(), duration=seconds, nominal=True, summary_file=summary, clock_every=clock_every,
+            composed=composed,
+        )  # fmt: skip
         code = run_launch(opts, sc)
         if code != 0 or not summary.is_file():
             raise RuntimeError("the lockstep run failed")
@@ -101,6 +103,7 @@ def lockstep_bench(seconds: float, clock_every: int = 1) -> dict:
         "raw_round_trip_us": rtt,
         "per_step_over_round_trip": per_step * 1e6 / rtt["median_us"],
         "clock_every": clock_every,
+        "composed": composed,
         "republished": run.get("republished", 0),
     }
 
@@ -148,11 +151,12 @@ def run_bench(args: argparse.Namespace) -> int:
         print(f"  {name:26s} controller step: median {st['median']:.1f} us, p99 {st['p99']:.1f} us{tail}")
     for name, st in res["projection_us"].items():
         print(f"  {name:26s} projection varpi (4): median {st['median_us']:.1f} us, p99 {st['p99_us']:.1f} us per call")
-    for every in (1, 10) if args.lockstep else ():
-        ls = lockstep_bench(args.lockstep, every)
-        res[f"lockstep_clock_every_{every}"] = ls
+    for every, composed in ((1, False), (10, False), (10, True)) if args.lockstep else ():
+        ls = lockstep_bench(args.lockstep, every, composed)
+        res[f"lockstep_clock_every_{every}" + ("_composed" if composed else "")] = ls
+        where = "the 3 nodes in one process (--composed)" if composed else "3 processes"
         print(
-            f"lockstep over DDS, {ls['simulated_seconds']:g} s at 1000 Hz (3 processes, no recorder, "
+            f"lockstep over DDS, {ls['simulated_seconds']:g} s at 1000 Hz ({where}, no recorder, "
             f"/clock every {every} step{'s' if every > 1 else ''}):"
         )
         print(f"  real-time factor {ls['real_time_factor']:.2f}x, {ls['per_step_us']:.0f} us per step")

@@ -94,6 +94,7 @@ def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None)
         scenario_text=scenario_text(sc, raw),
         quiet=not getattr(args, "verbose", False),
         view_port=getattr(args, "view", None),
+        composed=bool(getattr(args, "composed", False)),
     )
 
 
@@ -103,6 +104,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     sc, raw = _load(args)
     if args.embedded and args.view is not None:
         raise UsageError("--view shows the nodes' topics: the --embedded run publishes none (use ./spfp view --bag)")
+    if args.embedded and args.composed:
+        raise UsageError("--composed runs the three nodes over DDS in one process: --embedded runs none")
     out = _fresh_dir(Path(args.out) if args.out else Path("runs") / time.strftime("demo-%Y%m%d-%H%M%S"))
     kind = "nominal plant" if sc.uncertainty.nominal else f"uncertain plant, seed {sc.uncertainty.seed}"
     how = "embedded" if args.embedded else f"3 nodes over DDS, {args.mode}"
@@ -160,6 +163,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
         if args.mode == "lockstep":
             raise UsageError("--replay runs in realtime: the recorded robot does not wait for the live one")
+        if args.composed:
+            raise UsageError("--replay runs the arm's nodes only: --composed is for the team of three")
         plan = Plan(Path(args.replay), PlayOptions(topics=["/unicycle/path_state"], clock_hz=1000.0))
         try:
             plan.check_simulated_timeline("/unicycle/path_state")  # before anything starts
@@ -292,6 +297,11 @@ def _run_extras(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--view", type=int, nargs="?", const=8765, metavar="PORT", help="serve the live web view (default port 8765)"
+    )
+    p.add_argument(
+        "--composed",
+        action="store_true",
+        help="the three nodes in one process (one executor, the same topics): a lockstep step about 3x faster",
     )
 
 

@@ -58,6 +58,7 @@ class LaunchOptions:
     record_extra: tuple[str, ...] = ()  # topics recorded besides the contract's (e.g. /diagnostics)
     record_wall_clock: bool = False  # log times from the middleware's reception (a plant restart resets /clock)
     view_port: int | None = None  # also serve the live web view (./spfp view) on this port
+    composed: bool = False  # the three nodes in one process (composed.py) instead of three
 
 
 def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
@@ -102,6 +103,17 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
     return out + ["--log-level", "warn" if opts.quiet else "info"]
 
 
+def _composed_params(opts: LaunchOptions, sc: Scenario) -> list[str]:
+    """The three nodes' parameters in one argument list, each addressed to its node (`-p node:name:=value`)."""
+    out = ["--ros-args"]
+    for node in NODES:
+        args = _params(opts, sc, node)
+        for flag, value in zip(args, args[1:]):
+            if flag == "-p":
+                out += ["-p", f"{node}:{value}"]
+    return out + ["--log-level", "warn" if opts.quiet else "info"]
+
+
 class Launch:
     """Start, supervise and stop the processes of one run."""
 
@@ -133,19 +145,18 @@ class Launch:
             cmd = [sys.executable, "-m", "spfp_bringup.view", "--port", str(self.opts.view_port)]
             self.procs["view"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
         for node, (pkg, exe) in NODES.items():
-            if node == "plant_sim" or (self.opts.replay and node == "unicycle_controller"):
-                continue
+            if node == "plant_sim" or self.opts.composed or (self.opts.replay and node == "unicycle_controller"):
+                continue  # the plant (and with --composed all three) comes with start_plant()
             self.procs[node] = subprocess.Popen(
                 [executable(pkg, exe), *_params(self.opts, self.sc, node)], env=env, preexec_fn=_die_with_parent
             )
 
     def start_plant(self) -> None:
         pkg, exe = NODES["plant_sim"]
-        self.procs["plant_sim"] = subprocess.Popen(
-            [executable(pkg, exe), *_params(self.opts, self.sc, "plant_sim")],
-            env=dict(os.environ),
-            preexec_fn=_die_with_parent,
-        )
+        cmd = [executable(pkg, exe), *_params(self.opts, self.sc, "plant_sim")]
+        if self.opts.composed:  # one process for the three nodes: supervised as the plant (its end is the run's)
+            cmd = [sys.executable, "-m", "spfp_bringup.composed", *_composed_params(self.opts, self.sc)]
+        self.procs["plant_sim"] = subprocess.Popen(cmd, env=dict(os.environ), preexec_fn=_die_with_parent)
         if self.opts.replay:
             # the recorded mobile robot: its path states, on the player's clock (which the plant follows)
             cmd = [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(self.opts.replay)]

@@ -1,0 +1,72 @@
+"""The three nodes composed into one process (`./spfp launch --composed`), as a ROS 2 component container
+would hold them: the same node classes, topics and parameters, one executor. Parameters come as ROS
+arguments addressed to each node (`--ros-args -p plant_sim:duration:=10.0 -p unicycle_controller:...`).
+
+Why: in lockstep a step is three hops (states, path states, commands). Between processes each hop wakes a
+DDS thread and then the receiver's executor; within one process Fast DDS hands a sample to its reader in
+the publishing call, so a step costs a fraction of the three-process one (README, "Performance"). The
+controllers still exchange path states over their topics (Assumption 2), and other processes (a
+recorder, RViz, `ros2 param set`) see the same graph. The price: one process for all three, so a crash
+of one node ends the others.
+
+The plant's loop drives the executor; the controllers' watchdogs (poll) run every POLL_PERIOD between
+callbacks, as their own loops would."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+POLL_PERIOD = 0.01  # [s, wall] the controllers' watchdogs and diagnostics
+
+
+class _PollingExecutor:
+    """The executor, with the controllers' poll() called at most every POLL_PERIOD between callbacks."""
+
+    def __init__(self, executor, controllers: list) -> None:  # noqa: ANN001
+        self.executor, self.controllers = executor, controllers
+        self.next_poll = 0.0
+
+    def spin_once(self, timeout_sec: float | None = None) -> None:
+        self.executor.spin_once(timeout_sec=timeout_sec)
+        now = time.monotonic()
+        if now >= self.next_poll:
+            self.next_poll = now + POLL_PERIOD
+            for node in self.controllers:
+                node.poll()
+
+
+def main(argv: list[str] | None = None) -> int:
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+    from spfp_ros.node_main import make_executor
+    from spfp_sim.plant_sim_node import PlantSimNode
+    from spfp_unicycle.controller_node import UnicycleControllerNode
+
+    from spfp_core.errors import SpfpError
+    from spfp_manipulator.controller_node import ManipulatorControllerNode
+
+    rclpy.init(args=sys.argv if argv is None else argv)
+    nodes: list = []
+    try:
+        for factory in (UnicycleControllerNode, ManipulatorControllerNode, PlantSimNode):
+            nodes.append(factory())
+        executor = make_executor()
+        for node in nodes:
+            executor.add_node(node)
+        nodes[2].run(_PollingExecutor(executor, nodes[:2]))
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SpfpError as err:
+        print(f"{os.path.basename(sys.argv[0])}: error: {err}", flush=True)
+        return 2
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
