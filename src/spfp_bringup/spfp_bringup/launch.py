@@ -97,6 +97,12 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
             p["wait_for_node"] = RECORDER_NODE
         if opts.summary_file:
             p["summary_file"] = str(opts.summary_file)
+        if opts.composed and not opts.replay and any(t > 0.0 for t, _ in sc.schedule):
+            # the controllers start with the plant: the run waits for the launcher's schedule client instead
+            # of the launcher waiting for the controllers' service (as it does for three processes)
+            from .schedule import TARGET
+
+            p["wait_for_client"] = f"{TARGET}/set_parameters_atomically"
     out = ["--ros-args"]
     for k, v in p.items():
         out += ["-p", f"{k}:={v}"]
@@ -122,7 +128,8 @@ class Launch:
         self.procs: dict[str, subprocess.Popen] = {}
 
     def start(self) -> None:
-        """The recorder and the controllers; the plant (which starts the run) comes with start_plant()."""
+        """The recorder and the controllers; the plant (which starts the run) comes with start_plant(). With
+        --composed, the one process of all three nodes starts here."""
         env = dict(os.environ)
         if self.opts.record:
             # the recorder of `./spfp bag record`, on simulated time (the bag's timeline is the run's)
@@ -144,18 +151,22 @@ class Launch:
         if self.opts.view_port is not None:
             cmd = [sys.executable, "-m", "spfp_bringup.view", "--port", str(self.opts.view_port)]
             self.procs["view"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
+        if self.opts.composed:  # one process for the three nodes, supervised as the plant (its end is the run's)
+            cmd = [sys.executable, "-m", "spfp_bringup.composed", *_composed_params(self.opts, self.sc)]
+            self.procs["plant_sim"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
+            return
         for node, (pkg, exe) in NODES.items():
-            if node == "plant_sim" or self.opts.composed or (self.opts.replay and node == "unicycle_controller"):
-                continue  # the plant (and with --composed all three) comes with start_plant()
+            if node == "plant_sim" or (self.opts.replay and node == "unicycle_controller"):
+                continue
             self.procs[node] = subprocess.Popen(
                 [executable(pkg, exe), *_params(self.opts, self.sc, node)], env=env, preexec_fn=_die_with_parent
             )
 
     def start_plant(self) -> None:
+        if self.opts.composed:
+            return  # started with the controllers by start()
         pkg, exe = NODES["plant_sim"]
         cmd = [executable(pkg, exe), *_params(self.opts, self.sc, "plant_sim")]
-        if self.opts.composed:  # one process for the three nodes: supervised as the plant (its end is the run's)
-            cmd = [sys.executable, "-m", "spfp_bringup.composed", *_composed_params(self.opts, self.sc)]
         self.procs["plant_sim"] = subprocess.Popen(cmd, env=dict(os.environ), preexec_fn=_die_with_parent)
         if self.opts.replay:
             # the recorded mobile robot: its path states, on the player's clock (which the plant follows)

@@ -169,6 +169,15 @@ class PlantSimNode(Node):
         )
         self.wait_for_node = g("wait_for_node").value
         self.declare_parameter(
+            "wait_for_client",
+            "",
+            ParameterDescriptor(
+                read_only=True,
+                description="also wait until this service has a client (a launcher's schedule, with --composed)",
+            ),
+        )
+        self.wait_for_client = g("wait_for_client").value
+        self.declare_parameter(
             "summary_file",
             "",
             ParameterDescriptor(read_only=True, description="write {steps, wall_s, sim_s} as JSON here at the end"),
@@ -261,6 +270,8 @@ class PlantSimNode(Node):
         if min(counts) < self.need or min(peers, default=self.need) < self.need or min(cmd_pubs) < 1:
             return
         if self.wait_for_node and not self._subscribed_everywhere(self.wait_for_node):
+            return
+        if self.wait_for_client and self.count_clients(self.wait_for_client) < 1:
             return
         if self.follow_clock:
             if self._clock_ns is None:
