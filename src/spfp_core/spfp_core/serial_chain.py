@@ -55,11 +55,9 @@ def serial_chain(arm: ArmModel) -> Any:
     if os.environ.get("SPFP_PLANT", "") == "pinocchio":
         return None
     try:
-        from ._serial_aba import SerialChain  # type: ignore[import-not-found]
+        from ._serial_aba import MAX_JOINTS, SerialChain  # type: ignore[import-not-found]
     except ImportError:
         return None
-    from ._serial_aba import MAX_JOINTS  # type: ignore[import-not-found]
-
     params = chain_params(arm)
     if params is None or arm.model.nv > MAX_JOINTS:
         return None
