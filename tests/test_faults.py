@@ -150,18 +150,25 @@ def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_
     gap = (tr.odom_t > t_kill) & (tr.odom_t < t_back)
     rest = float(np.min(np.abs(tr.odom[gap, 3])))
     assert rest < 1e-3, f"unicycle never below {rest:.4f} m/s"
-    # the arm slowed down along its path while its peer was gone (degraded: to rest)
+    # the arm slowed down along its path while its peer was gone (degraded: to rest), from just after the kill
+    # until it synchronized again. That moment is read off the arm's own status: the recorder may discover the
+    # restarted controller's publisher well after the arm hears from it (a CI run: more than 0.5 s), so the
+    # bag's t_back can be late
     status = _messages(run.bag, "/sync/status")
-    degraded = [m for _, s, m in status if t_kill + 0.1 < s < t_back - 0.5]  # (the recorder sees t_back late)
-    assert degraded and all(m.team == 1 for m in degraded)
-    arm = [m for _, s, m in _messages(run.bag, "/manipulator/path_state") if t_back - 0.5 < s < t_back]
+    after_kill = [(s, m) for _, s, m in status if s > t_kill + 0.1]
+    t_sync = next((s for s, m in after_kill if m.team == 0), None)
+    assert t_sync is not None and t_sync - t_kill > 2.0, (t_kill, t_sync)  # the restart comes 3 s after the kill
+    assert t_sync < t_back + 1.0, (t_back, t_sync)
+    degraded = [m for s, m in after_kill if s < t_sync]
+    assert degraded and all(m.team == 1 for m in degraded), sorted({m.team for m in degraded})
+    arm = [m for _, s, m in _messages(run.bag, "/manipulator/path_state") if t_sync - 0.5 < s < t_sync]
     assert max(abs(m.eta2) for m in arm) < 0.01
     # back: the restarted unicycle controller takes its robot again, the status says synchronized
     assert any(m.team == 0 for _, s, m in status if s > t_back + 1.0)
     cmds = np.array([s for _, s, _ in _messages(run.bag, "/unicycle/cmd")])
     assert np.sum(cmds > t_back) > 100
     _report("unicycle_controller killed", t_kill=t_kill, t_back=t_back, arm_max_mm=np.max(db[tr.joint_t > 1.0]) * 1e3,
-            unicycle_min_speed=rest, arm_eta2_max=max(abs(m.eta2) for m in arm))  # fmt: skip
+            t_sync=t_sync, unicycle_min_speed=rest, arm_eta2_max=max(abs(m.eta2) for m in arm))  # fmt: skip
 
 
 def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
