@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from clock_wait import wait_for_clock
 from conftest import paper_scenario_path
 
 from spfp_bringup.bag_read import read_trace
@@ -63,10 +64,16 @@ class Nodes:
     """The three nodes running in the background for a test."""
 
     def __init__(
-        self, tmp_path: Path, duration: float, mode: str = "lockstep", record: bool = True, scenario: Path | None = None
+        self,
+        tmp_path: Path,
+        duration: float,
+        mode: str = "lockstep",
+        record: bool = True,
+        scenario: Path | None = None,
+        composed: bool = False,
     ):
         self.bag = tmp_path / "bag"
-        args = ["launch", "--nominal", "--duration", str(duration), "--mode", mode]
+        args = ["launch", "--nominal", "--duration", str(duration), "--mode", mode] + ["--composed"] * composed
         if scenario is not None:
             args += ["--scenario", str(scenario)]
         if record:
@@ -89,6 +96,34 @@ class Nodes:
             self.proc.kill()
             raise
         return self.proc.returncode
+
+
+def _left_over() -> str:
+    """Our processes still running (pgrep's output)."""
+    pattern = "lib/spfp_(sim|unicycle|manipulator)/|spfp_bringup.(bag_record|composed)"
+    return subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout
+
+
+def test_ctrl_c_stops_a_composed_lockstep_launch_cleanly(tmp_path):
+    """The one process of --composed is busy in callbacks nearly all the time in lockstep, so the launcher's
+    SIGTERM usually lands in one: still exit 0, no traceback, nothing left running, the bag closed. Three
+    stops at different moments of the run (the bag into a new nested folder)."""
+    for i, (t, after) in enumerate(((0.5, 0.0), (2.0, 0.37), (3.0, 0.71))):
+        nodes = Nodes(tmp_path / str(i), duration=120.0, composed=True)
+        try:
+            wait_for_clock(t)
+            time.sleep(after)
+            code = nodes.stop()
+            err = nodes.proc.stderr.read()
+        finally:
+            if nodes.proc.poll() is None:
+                nodes.proc.kill()
+        assert code == 0, err
+        assert not any(w in err for w in ("Traceback", "RCLError", "FATAL", "context is invalid")), err
+        assert _left_over() == "", f"processes left after Ctrl-C: {_left_over()}"
+        assert (nodes.bag / "metadata.yaml").exists()
+        tr = read_trace(nodes.bag)
+        assert tr.odom_t[-1] >= t and np.all(np.diff(tr.odom_t) > 0), (t, tr.odom_t[-1])
 
 
 def _get(node: str, names: list[str]) -> list:
@@ -160,12 +195,11 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
             time.sleep(0.5)
         time.sleep(9.0)  # down to 0.35x real time
         assert nodes.stop() == 0
-        left = subprocess.run(
-            ["pgrep", "-f", "lib/spfp_(sim|unicycle|manipulator)/|spfp_bringup.bag_record"],
-            capture_output=True,
-            text=True,
-        )
-        assert left.stdout == "", f"processes left after Ctrl-C: {left.stdout}"
+        err = nodes.proc.stderr.read()
+        assert "Traceback" not in err, err  # a Ctrl-C in the middle of a callback is a normal stop too
+        warnings = [line for line in err.splitlines() if "WARN" in line or "ERROR" in line]
+        left = _left_over()
+        assert left == "", f"processes left after Ctrl-C: {left}"
     finally:
         if nodes.proc.poll() is None:
             nodes.proc.kill()
@@ -187,7 +221,9 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
 
     da, db = distances(tr, sc)
     after = tr.odom_t > t_switch
-    assert np.max(da[after]) < 1e-3 and np.max(db[tr.joint_t > t_switch]) < 1e-3
+    assert np.max(da[after]) < 1e-3 and np.max(db[tr.joint_t > t_switch]) < 1e-3, (
+        t_switch, np.max(da[after]), np.max(db[tr.joint_t > t_switch]), warnings
+    )  # fmt: skip
 
 
 def _last_constraints(bag: Path) -> dict[str, str]:

@@ -1,9 +1,11 @@
 """Faults (README, "Faults"): a controller or the plant SIGKILLed in the middle of a realtime run at 200 Hz,
-then restarted. Real processes; what happened is read back from the bag of the run."""
+then restarted; a controller stalled (SIGSTOP) in the middle of a lockstep run. Real processes; what
+happened is read back from the bag of the run."""
 
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import time
@@ -11,11 +13,13 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from clock_wait import wait_for_clock
 from conftest import paper_scenario_path
 from rosbags.highlevel import AnyReader
 
 from spfp_bringup.bag_read import read_trace
 from spfp_bringup.launch import Launch, LaunchOptions, _die_with_parent
+from spfp_core.embedded import EmbeddedRun
 from spfp_core.metrics import distances
 from spfp_core.scenario import Uncertainty, load_scenario
 
@@ -25,6 +29,14 @@ RATE = 200.0
 def _scenario(tmp_path: Path, duration: float) -> Path:
     data = yaml.safe_load(paper_scenario_path().read_text())
     data.update(duration=duration, control_rate=RATE, record_rate=RATE)
+    path = tmp_path / "scenario.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def _lockstep_scenario(tmp_path: Path, duration: float) -> Path:
+    data = yaml.safe_load(paper_scenario_path().read_text())
+    data.update(duration=duration)
     path = tmp_path / "scenario.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
@@ -56,15 +68,16 @@ def _gap(stamps: np.ndarray, min_gap: float = 0.2) -> tuple[float, float]:
 
 
 class FaultRun:
-    """A realtime launch with a recorder (also of /diagnostics) whose nodes the test can kill and restart."""
+    """A launch (realtime unless told) with a recorder (also of /diagnostics) whose nodes the test can kill,
+    stall and restart."""
 
-    def __init__(self, tmp_path: Path, duration: float) -> None:
-        self.sc_path = _scenario(tmp_path, duration)
+    def __init__(self, tmp_path: Path, duration: float, mode: str = "realtime", **options: object) -> None:
+        self.sc_path = _scenario(tmp_path, duration) if mode == "realtime" else _lockstep_scenario(tmp_path, duration)
         self.sc = load_scenario(self.sc_path)
         self.bag = tmp_path / "bag"
         opts = LaunchOptions(
-            self.sc_path, mode="realtime", nominal=True, record=self.bag, record_extra=("/diagnostics",),
-            record_wall_clock=True,
+            self.sc_path, mode=mode, nominal=True, record=self.bag, record_extra=("/diagnostics",),
+            record_wall_clock=True, **options,
         )  # fmt: skip
         self.launch = Launch(opts, self.sc)
 
@@ -210,3 +223,56 @@ def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
     status = _messages(run.bag, "/sync/status")
     assert any(m.team == 2 for log, _, m in status if kill_ns < log < restart_ns)
     assert status[-1][2].team == 0
+
+
+def _stall(
+    tmp_path: Path, node: str, seconds: float, duration: float, **options: object
+) -> tuple[FaultRun, dict, float]:
+    """A lockstep run of `duration` in which `node` is stopped (SIGSTOP) for `seconds` of wall time once simulated time
+    passes 1 s. Returns the run, the plant's summary and the longest gap between two of the arm's commands in
+    the bag [s, wall]."""
+    summary = tmp_path / "summary.json"
+    with FaultRun(tmp_path, duration=duration, mode="lockstep", summary_file=summary, **options) as run:
+        wait_for_clock(1.0)
+        pid = run.launch.procs[node].pid
+        os.kill(pid, signal.SIGSTOP)
+        try:
+            time.sleep(seconds)
+        finally:
+            os.kill(pid, signal.SIGCONT)
+        assert run.wait_plant(timeout=120) == 0
+    log_ns = np.array([ns for ns, _, _ in _messages(run.bag, "/manipulator/cmd")])
+    return run, json.loads(summary.read_text()), float(np.max(np.diff(log_ns))) * 1e-9
+
+
+def test_lockstep_waits_for_a_stalled_controller_and_stays_equal_to_the_embedded_run(tmp_path):
+    """A controller that does not answer for 2 s of wall time (a loaded host; CI saw over 1 s) is waited
+    for: no safe input, no step forced without its path state, the run equals the embedded one."""
+    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=3.0)
+    assert gap > 1.9, f"the arm's commands never paused for the stall (longest gap {gap:.3f} s)"
+    assert summary["safe_steps"] == [0, 0], summary
+    tr = read_trace(run.bag)
+    log = EmbeddedRun(run.sc.with_options(uncertainty=Uncertainty())).run()
+    assert len(tr.joint_t) == len(log.t) == 3001
+    assert np.max(np.abs(tr.joint_q - log.q)) <= 1e-9
+    assert np.max(np.abs(tr.odom[:, :2] - log.x[:, :2])) <= 1e-9
+    _report("manipulator_controller stalled (lockstep)", gap_s=gap, safe_steps=summary["safe_steps"])
+
+
+def test_lockstep_stops_waiting_after_its_timeouts_holds_the_silent_robot_and_takes_it_back(tmp_path):
+    """The same stall against short timeouts: the plant holds the arm (its safe input) and steps on, the
+    unicycle's controller goes on with the peer's newest path state (it waits less than the plant, so the
+    unicycle is never without a command); when the arm's controller answers again the plant waits for it
+    again and the team ends the run together."""
+    params = {"plant_sim": {"command_timeout": "0.6"}, "unicycle_controller": {"peer_wait": "0.3"}}
+    # (6 s: the unicycle goes on alone during the stall, and its 1 Hz diagnostics report the forced step)
+    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=6.0, node_params=params)
+    assert summary["safe_steps"][0] == 0 and summary["safe_steps"][1] > 0, summary
+    assert summary["steps"] == 6000
+    diag = [kv.value for _, _, m in _messages(run.bag, "/diagnostics") for st in m.status
+            if st.name.startswith("unicycle_controller") for kv in st.values if kv.key == "forced_steps"]  # fmt: skip
+    assert diag and max(int(v) for v in diag) > 0, diag
+    # the arm's controller commanded the last steps again (the plant waited for it once it answered)
+    stamps = np.array([s for _, s, _ in _messages(run.bag, "/manipulator/cmd")])
+    assert np.sum(stamps > 5.0) > 900, np.sum(stamps > 5.0)
+    _report("manipulator_controller stalled (lockstep, short timeouts)", gap_s=gap, safe_steps=summary["safe_steps"])

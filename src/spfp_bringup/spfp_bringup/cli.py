@@ -28,6 +28,7 @@ def _fresh_dir(path: Path) -> Path:
         raise UsageError(f"output folder {path} exists and is not empty; it is never overwritten")
     if path.is_dir():
         path.rmdir()
+    path.parent.mkdir(parents=True, exist_ok=True)  # a new nested folder, as `ros2 bag record -o a/b/c` makes
     return path
 
 

@@ -14,7 +14,6 @@ callbacks, as their own loops would."""
 
 from __future__ import annotations
 
-import os
 import sys
 import time
 
@@ -37,34 +36,20 @@ class _PollingExecutor:
                 node.poll()
 
 
+def _spin(executor, nodes: list) -> None:  # noqa: ANN001
+    """The plant's loop drives the executor (the plant is the last node), the controllers polled on it."""
+    nodes[-1].run(_PollingExecutor(executor, nodes[:-1]))
+
+
 def main(argv: list[str] | None = None) -> int:
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-    from spfp_ros.node_main import make_executor
+    from spfp_ros.node_main import run_nodes
     from spfp_sim.plant_sim_node import PlantSimNode
     from spfp_unicycle.controller_node import UnicycleControllerNode
 
-    from spfp_core.errors import SpfpError
     from spfp_manipulator.controller_node import ManipulatorControllerNode
 
-    rclpy.init(args=sys.argv if argv is None else argv)
-    nodes: list = []
-    try:
-        for factory in (UnicycleControllerNode, ManipulatorControllerNode, PlantSimNode):
-            nodes.append(factory())
-        executor = make_executor()
-        for node in nodes:
-            executor.add_node(node)
-        nodes[2].run(_PollingExecutor(executor, nodes[:2]))
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except SpfpError as err:
-        print(f"{os.path.basename(sys.argv[0])}: error: {err}", flush=True)
-        return 2
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    factories = [UnicycleControllerNode, ManipulatorControllerNode, PlantSimNode]
+    run_nodes(factories, _spin, name="composed", args=sys.argv if argv is None else argv)
     return 0
 
 

@@ -8,7 +8,7 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from spfp_core.scenario import Scenario
@@ -59,6 +59,8 @@ class LaunchOptions:
     record_wall_clock: bool = False  # log times from the middleware's reception (a plant restart resets /clock)
     view_port: int | None = None  # also serve the live web view (./spfp view) on this port
     composed: bool = False  # the three nodes in one process (composed.py) instead of three
+    # more parameters per node ({"plant_sim": {"command_timeout": "0.5"}}; tests, developers), applied last
+    node_params: dict[str, dict[str, str]] = field(default_factory=dict)
 
 
 def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
@@ -103,6 +105,7 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
             from .schedule import TARGET
 
             p["wait_for_client"] = f"{TARGET}/set_parameters_atomically"
+    p.update(opts.node_params.get(node, {}))
     out = ["--ros-args"]
     for k, v in p.items():
         out += ["-p", f"{k}:={v}"]

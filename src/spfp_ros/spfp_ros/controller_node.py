@@ -20,7 +20,6 @@ from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.duration import Duration
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
-from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
 from spfp_core.errors import ConfigError, ControlError, SpfpError
@@ -33,12 +32,13 @@ from . import cdr, cdr_write, param_service, sync_params
 from .convert import MalformedMessageError
 from .diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
 from .rviz import RvizPublisher
-from .topics import STREAM_QOS, SYNC_STATUS, loop_qos
+from .stoppable_node import StoppableNode
+from .topics import LOCKSTEP_WAIT, STREAM_QOS, SYNC_STATUS, loop_qos
 
 RESTART_JUMP_NS = 1_000_000_000  # plant states this far back in time: the plant was restarted
 
 
-class SyncedControllerNode(Node):
+class SyncedControllerNode(StoppableNode):
     """Base of /unicycle_controller and /manipulator_controller."""
 
     ORIGIN = 0
@@ -129,8 +129,9 @@ class SyncedControllerNode(Node):
         specs = {
             "peer_timeout": (0.0, "[s, simulated] peer path state older than this: degraded "
                              "(0: 5 control periods in lockstep, 0.05 s in realtime)"),
-            "peer_wait": (1.0, "[s, wall] lockstep: wait this long for the peer's path state of a step "
-                          "(above the plant's republish period, so a lost message is recovered first)"),
+            "peer_wait": (LOCKSTEP_WAIT, "[s, wall] lockstep: wait this long for the peer's path state of a "
+                          "step (above the plant's republish period, so a lost message is recovered first; long "
+                          "enough that a peer stalled by a loaded host is waited for)"),
             "plant_timeout": (0.5, "[s, wall] no plant state for this long: plant lost, not commanding"),
             "degraded_speed": (self.default_degraded_speed(), "[m/s] speed along the path while degraded"),
             "degraded_gain": (1.0, "[1/s] rate at which the speed along the path goes to degraded_speed"),
@@ -225,8 +226,6 @@ class SyncedControllerNode(Node):
     # --- the control step ---------------------------------------------------------------------------
     def handle_state(self, ns: int, observe) -> None:  # noqa: ANN001
         """Called by the subclass with the state's stamp and a thunk computing the observation."""
-        if not self.context.ok():
-            return  # shutting down (Ctrl-C): publishing would fail
         if self._delayed:
             self._release_delayed()
         if ns < self._last_stamp_ns - RESTART_JUMP_NS:

@@ -40,33 +40,56 @@ def run_node(factory) -> None:  # noqa: ANN001
     """main() of a node: init, build it with `factory`, spin it (its own `run(executor)` loop if it has
     one, else the executor with `poll()` between callbacks), destroy it, shut down. A configuration error
     (SpfpError) is printed with the program's name and exits 2."""
+    run_nodes([factory], _spin_one)
+
+
+def _spin_one(executor, nodes: list) -> None:  # noqa: ANN001
+    import rclpy
+
+    (node,) = nodes
+    if hasattr(node, "run"):
+        node.run(executor)
+        return
+    while rclpy.ok():
+        executor.spin_once(timeout_sec=0.02)
+        node.poll()
+
+
+def run_nodes(factories: list, spin, name: str | None = None, args: list[str] | None = None) -> None:  # noqa: ANN001
+    """Build the nodes of `factories` in one process (in that order, on one executor), run `spin(executor,
+    nodes)`, destroy them, shut down. Ctrl-C or SIGTERM is a normal stop (exit 0), also when it lands in the
+    middle of a callback, whose next publish then raises rclpy's RCLError on the shut-down context; a
+    configuration error (SpfpError) is printed with the program's name and exits 2. The profile
+    (SPFP_PROFILE_DIR) is named `name`, by default the first node's."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
-    rclpy.init()
-    node = None
+    rclpy.init(args=args)
+    nodes: list = []
     try:
-        node = factory()
+        for factory in factories:
+            nodes.append(factory())
         executor = make_executor()
-        executor.add_node(node)
+        for node in nodes:
+            executor.add_node(node)
         profile = _profiler()
         try:
-            if hasattr(node, "run"):
-                node.run(executor)
-            else:
-                while rclpy.ok():
-                    executor.spin_once(timeout_sec=0.02)
-                    node.poll()
+            spin(executor, nodes)
         finally:
             if profile is not None:
                 profile.disable()
-                profile.dump_stats(os.path.join(os.environ["SPFP_PROFILE_DIR"], f"{node.get_name()}.prof"))
+                label = name or nodes[0].get_name()
+                profile.dump_stats(os.path.join(os.environ["SPFP_PROFILE_DIR"], f"{label}.prof"))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SpfpError as err:
         print(f"{os.path.basename(sys.argv[0])}: error: {err}", flush=True)
         raise SystemExit(2) from None
+    except RuntimeError:  # rclpy's RCLError and InvalidHandle are RuntimeErrors
+        if rclpy.ok():
+            raise
+        # the context was shut down (SIGINT/SIGTERM) while a callback ran: that is the stop, not a failure
     finally:
-        if node is not None:
+        for node in nodes:
             node.destroy_node()
         rclpy.try_shutdown()

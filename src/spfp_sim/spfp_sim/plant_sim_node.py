@@ -23,13 +23,13 @@ from typing import Any
 import rclpy
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from spfp_ros.convert import MalformedMessageError, stamp_ns, yaw_to_quaternion
 from spfp_ros.diagnostics import OK, WARN, DiagnosticsPublisher
 from spfp_ros.node_main import run_node
-from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, loop_qos
+from spfp_ros.stoppable_node import StoppableNode
+from spfp_ros.topics import ARM_CMD, ARM_JOINTS, CLOCK, LOCKSTEP_WAIT, STREAM_QOS, UNICYCLE_CMD, UNICYCLE_ODOM, loop_qos
 
 from spfp_core.embedded import build_plants
 from spfp_core.errors import ConfigError
@@ -46,7 +46,7 @@ LATENCY_MAX = 1_000_000  # latencies kept per robot (about 17 minutes at 1 kHz)
 MAX_CATCH_UP = 10  # follow_clock: steps taken at once when /clock moved on by several
 
 
-class PlantSimNode(Node):
+class PlantSimNode(StoppableNode):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__("plant_sim", start_parameter_services=False, **kwargs)
         param_service.start(self)
@@ -95,7 +95,7 @@ class PlantSimNode(Node):
             ParameterDescriptor(
                 read_only=True,
                 description="[s] a command older than this is replaced by the safe input (README, Faults); "
-                "0: 0.05 s of simulated time in realtime, 1 s of wall time waited for in lockstep",
+                f"0: 0.05 s of simulated time in realtime, {LOCKSTEP_WAIT:g} s of wall time waited for in lockstep",
             ),
         )
         g = self.get_parameter
@@ -127,9 +127,10 @@ class PlantSimNode(Node):
         timeout = g("command_timeout").value
         if timeout < 0 or timeout != timeout:
             raise ConfigError("command_timeout", f"must be >= 0 s, got {timeout}")
-        self.command_timeout = timeout or (1.0 if self.mode == "lockstep" else 0.05)
+        self.command_timeout = timeout or (LOCKSTEP_WAIT if self.mode == "lockstep" else 0.05)
         self.safe = [False, False]  # robot driven by its safe input (no recent command)
         self.safe_steps = [0, 0]
+        self._safe_from = [0, 0]  # lockstep: the step whose command a robot in its safe input missed [ns]
         self.clipped = 0
         self.republished = 0  # lockstep: states sent again while a step's commands are awaited (start-up, a loss)
         self._waiting_since = 0.0  # lockstep: wall time step k's state went out
@@ -239,7 +240,7 @@ class PlantSimNode(Node):
                 json.dump(
                     {
                         "steps": steps, "wall_s": wall, "sim_s": sim, "mode": self.mode,
-                        "republished": self.republished, **self._latency(),
+                        "republished": self.republished, "safe_steps": self.safe_steps, **self._latency(),
                     },
                     f,
                 )  # fmt: skip
@@ -328,12 +329,14 @@ class PlantSimNode(Node):
             self.latency[robot].append(time.monotonic() - sent_t)
 
     def _maybe_step(self) -> None:
-        if self.mode != "lockstep" or not self.started or self.finished or not self.context.ok():
+        if self.mode != "lockstep" or not self.started or self.finished:
             return
         now = self.k * self.dt_ns
         for r, on in ((0, self.sim_a), (1, self.sim_b)):
-            if on and self.cmd_stamp[r] == now and self.safe[r]:
-                self._set_safe(r, False)  # its controller is back
+            if on and self.safe[r] and self.cmd_stamp[r] >= self._safe_from[r]:
+                # its controller answers again (late: the step it missed, or one since): waited for from now on,
+                # so that it catches up with the plant instead of the plant running ahead of it
+                self._set_safe(r, False)
         if any(on and self.cmd_stamp[r] != now and not self.safe[r] for r, on in self._robots()):
             return
         if self.k >= self.k_end:  # the last step answered: its path states and statuses are out, the run ends
@@ -369,10 +372,11 @@ class PlantSimNode(Node):
 
     def _command_timed_out(self) -> None:
         """Lockstep: a command of step k did not come within the timeout: its robot gets the safe input
-        (and is not waited for) until its controller answers a step again."""
+        (and is not waited for) until its controller answers again, step k or a later one."""
         now = self.k * self.dt_ns
         for r, on in self._robots():  # a controller that never answered yet is waited for (start-up)
             if on and 0 <= self.cmd_stamp[r] != now and not self.safe[r]:
+                self._safe_from[r] = now
                 self._set_safe(r, True)
         self._waiting_since = time.monotonic()
         self._maybe_step()
