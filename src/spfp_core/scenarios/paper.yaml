@@ -14,6 +14,7 @@ sync_gains:
   ke: [-10.0, -6.0]       # K_e of (19)
   kv: -7.0                # K_v of (26)
   kvel: [-5.0, -5.0]      # K_a^v, K_b^v of (27)
+  max_accel: 1.0          # [m/s^2] bound on the tangential commands (our addition; the paper's run needs 0.26)
 
 constraints:
   line: {type: line, c1: 1.0, c2: 1.0}                       # G2 (17)

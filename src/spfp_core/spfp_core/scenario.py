@@ -297,6 +297,8 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
     sync_gains = _dataclass_fields(f.sub("sync_gains", required=False), SyncGains())
     if not (sync_gains.ke[0] < 0 and sync_gains.ke[1] < 0 and sync_gains.kv < 0 and max(sync_gains.kvel) < 0):
         raise ConfigError("sync_gains", f"all gains must be negative, got {sync_gains}")
+    if not sync_gains.max_accel > 0:
+        raise ConfigError("sync_gains.max_accel", f"must be > 0 m/s^2, got {sync_gains.max_accel}")
 
     uf = f.sub("unicycle")
     curve_a = parse_curve(uf.sub("curve"), 2)

@@ -31,16 +31,18 @@ class VelocityProfile:
 
 @dataclass(frozen=True)
 class SyncGains:
-    """K_e = (k_e1 [1/s^2], k_e2 [1/s]) of (19), K_v [1/s] of (26), (K_a^v, K_b^v) [1/s] of (27)."""
+    """K_e = (k_e1 [1/s^2], k_e2 [1/s]) of (19), K_v [1/s] of (26), (K_a^v, K_b^v) [1/s] of (27), and the
+    bound on the tangential commands (our addition, `bound_commands`) [m/s^2]."""
 
     ke: tuple[float, float] = (-10.0, -6.0)
     kv: float = -7.0
     kvel: tuple[float, float] = (-5.0, -5.0)
+    max_accel: float = 1.0
 
 
 class SyncOutput(NamedTuple):
     """Tangential commands (v_a, v_b) [m/s^2] and the status: G, e = (e1, e2), e_v (24) [m/s],
-    v(t) [m/s], |dG|."""
+    v(t) [m/s], |dG|, and the factor `bound_commands` scaled (v_a, v_b) by (1: not bounded)."""
 
     va: float
     vb: float
@@ -50,6 +52,7 @@ class SyncOutput(NamedTuple):
     e_v: float
     v_ref: float
     grad_norm: float
+    scale: float = 1.0
 
 
 def position_sync(
@@ -130,8 +133,30 @@ def tangential_commands(
     """Dispatch on the constraint's domain: (19)+(26) for position constraints, (27) for velocity ones;
     `follower_sync` while the unicycle is still in its start-up law."""
     if c.domain == "velocity":
-        return velocity_sync(c, eta_a, eta_b, gains)
+        return bound_commands(velocity_sync(c, eta_a, eta_b, gains), gains.max_accel)
     v, vdot = profile.value(t)
     if unicycle_starting:
-        return follower_sync(c, eta_a, eta_b, v, gains)
-    return position_sync(c, eta_a, eta_b, v, vdot, gains)
+        return bound_commands(follower_sync(c, eta_a, eta_b, v, gains), gains.max_accel)
+    return bound_commands(position_sync(c, eta_a, eta_b, v, vdot, gains), gains.max_accel)
+
+
+def bound_commands(so: SyncOutput, max_accel: float) -> SyncOutput:
+    """Our addition to (19) and (27): (v_a, v_b) scaled down, its direction kept, so that neither exceeds
+    `max_accel` [m/s^2].
+
+    (19) divides by |dG|^2, and every smooth G on the torus of (eta1_a, eta1_b) has critical points (its
+    maximum and minimum at least, where dG = 0; for (16) and (17) wherever G = +-1). The paper needs dG != 0
+    only on G^-1(0), but a constraint switched on at an arbitrary moment (Remark VI.4) can find the team near
+    a critical point: a switch from (17) to (16) at t = 12.77-12.78 s of the paper scenario asks for 380 to
+    3e5 m/s^2. No actuator gives that: the plant clips the efforts, the transversal loop is no longer
+    exact, and the robots leave their paths (the arm by 3 mm on its effort limits, the unicycle by 5 cm, out
+    of its projection tube). Bounded, the transversal loop keeps each path invariant and the team still
+    converges onto G^-1(0) (README, "Switching the constraint"). The paper's scenario asks for at most
+    0.26 m/s^2, so the default bound (1 m/s^2: half the unicycle's u1 limit, leaving room for the
+    transversal terms of u1) never acts there. A non-finite pair is passed on unchanged (the controllers
+    refuse to publish it)."""
+    va, vb = so.va, so.vb
+    if not (abs(va) > max_accel or abs(vb) > max_accel):
+        return so
+    k = max_accel / max(abs(va), abs(vb))
+    return SyncOutput(va * k, vb * k, so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm, k)

@@ -168,6 +168,7 @@ class SyncedControllerNode(StoppableNode):
         self.peer_losses = 0
         self.deadline_misses = 0
         self.forced_steps = 0  # lockstep steps commanded without the peer's path state of the step
+        self.bounded_steps = 0  # steps whose tangential commands sync_control.bound_commands scaled down
         self._first_stamp_ns: int | None = None
         self._pending_since = 0.0
         self._last_state_wall = 0.0
@@ -373,6 +374,8 @@ class SyncedControllerNode(StoppableNode):
             except ControlError as err:
                 self.get_logger().error(f"no command at t = {t:.3f} s: {err}", throttle_duration_sec=1.0)
                 return
+            if so.scale < 1.0:
+                self.bounded_steps += 1
         # degraded (peer lost): the transversal loop stays as it is, the motion along the path slows down
         v_par = self.degraded_gain * (self.degraded_speed - own[1]) if self.peer_lost else self.pick(so)
         try:
@@ -464,7 +467,7 @@ class SyncedControllerNode(StoppableNode):
             "t [s]": f"{max(self._last_stamp_ns, 0) * 1e-9:.3f}", "mode": self.mode, "constraint": self.active.name,
             "peer_age [s]": f"{self.peer_age:.4f}", "peer_timeout [s]": self.peer_timeout_ns * 1e-9,
             "peer_losses": self.peer_losses, "deadline_misses": self.deadline_misses,
-            "forced_steps": self.forced_steps,
+            "forced_steps": self.forced_steps, "bounded_steps": self.bounded_steps,
             "dropped_messages": self.dropped,
         }  # fmt: skip
         return [("synchronization", level, msg, values)]

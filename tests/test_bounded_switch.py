@@ -1,0 +1,84 @@
+"""A constraint switched on near a critical point of G (dG = 0): the bounded tangential commands
+(sync_control.bound_commands, our addition) keep both robots on their paths (README, "Switching the
+constraint"). Found by CI: the arbitrary-switch test's switch to (16) landed at t = 12.76 s, where (19)
+asks for hundreds of m/s^2."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from spfp_core.constraints import Periodic
+from spfp_core.embedded import EmbeddedRun
+from spfp_core.errors import ConfigError, SpfpError
+from spfp_core.scenario import Uncertainty, parse_scenario
+from spfp_core.sync_control import SyncGains, VelocityProfile, position_sync, tangential_commands
+
+LA, LB = 0.41386, 0.82809
+SWITCH = 12.775  # [s] a switch from (17) to (16) here finds the team next to a critical point of (16)
+
+
+def _switched(paper, max_accel: float, at: float = SWITCH, after: float = 8.0):  # noqa: ANN001, ANN202
+    gains = dataclasses.replace(paper.sync_gains, max_accel=max_accel)
+    return paper.with_options(
+        uncertainty=Uncertainty(), sync_gains=gains, schedule=((0.0, "line"), (at, "periodic")), duration=at + after
+    )  # fmt: skip
+
+
+def test_near_a_critical_point_the_commands_are_scaled_to_the_bound_keeping_their_direction():
+    c = Periodic(LA, LB, 0.05, 0.3)
+    # a point where G = sin(arg) is close to 1, so |dG| is small: arg = pi/2 - 0.01
+    a = 0.1
+    f = 0.05 * np.cos(2 * np.pi / LA * a + 0.3)
+    b = f + (np.pi / 2 - 0.01) * LB / (2 * np.pi)
+    eta_a, eta_b = (a, 0.05), (b, 0.05)
+    raw = position_sync(c, eta_a, eta_b, 0.05, 0.0, SyncGains())
+    assert max(abs(raw.va), abs(raw.vb)) > 10.0, raw  # what (19) asks for there
+    so = tangential_commands(c, eta_a, eta_b, 0.0, VelocityProfile(0.05, 0.0, 10.0), SyncGains(max_accel=2.0))
+    assert max(abs(so.va), abs(so.vb)) == pytest.approx(2.0, rel=1e-12)
+    assert so.scale < 1.0 and so.va / so.vb == pytest.approx(raw.va / raw.vb, rel=1e-12)
+    assert (so.g, so.e1, so.e2, so.e_v) == (raw.g, raw.e1, raw.e2, raw.e_v)
+    # away from it the bound does nothing
+    calm = tangential_commands(c, (a, 0.05), (f, 0.05), 0.0, VelocityProfile(0.05, 0.0, 10.0), SyncGains())
+    assert calm.scale == 1.0 and calm == position_sync(c, (a, 0.05), (f, 0.05), 0.05, 0.0, SyncGains())
+
+
+def test_without_the_bound_a_switch_near_a_critical_point_throws_the_unicycle_off_its_path(paper):
+    with pytest.raises(SpfpError, match="outside the tube"):
+        EmbeddedRun(_switched(paper, max_accel=1e12)).run()
+
+
+@pytest.mark.parametrize("at", [12.765, SWITCH, 12.78])
+def test_with_the_bound_both_robots_stay_on_their_paths_and_the_team_converges(paper, at):
+    sc = _switched(paper, max_accel=paper.sync_gains.max_accel, at=at)
+    log = EmbeddedRun(sc).run()
+    after = log.t >= at
+    assert np.max(log.dist_a[after]) < 1e-4 and np.max(log.dist_b[after]) < 1e-4, (
+        np.max(log.dist_a[after]), np.max(log.dist_b[after])
+    )  # fmt: skip
+    # within what the plant node applies unclipped: |u1| <= 2 m/s^2, the URDF's effort limits
+    assert np.max(np.abs(log.u[after, 0])) <= 2.0 + 1e-12
+    limit = np.array([60.0, 60.0, 40.0, 20.0])
+    assert np.max(np.abs(log.tau[after]) / limit) < 0.5
+    g = np.abs(log.sync[:, 0])
+    assert np.max(g[log.t > at + 6.0]) < 1e-3, np.max(g[log.t > at + 6.0])
+
+
+def test_the_bound_never_acts_on_the_paper_scenario(paper):
+    """The paper's run asks for at most 0.26 m/s^2: bounded or not, the same run to the bit."""
+    sc = paper.with_options(uncertainty=Uncertainty())
+    bounded = EmbeddedRun(sc).run()
+    free = EmbeddedRun(sc.with_options(sync_gains=dataclasses.replace(sc.sync_gains, max_accel=1e12))).run()
+    assert np.array_equal(bounded.data, free.data)
+
+
+def test_a_bound_that_is_not_positive_is_refused(paper):
+    import yaml
+    from conftest import paper_scenario_path
+
+    data = yaml.safe_load(paper_scenario_path().read_text())
+    data["sync_gains"]["max_accel"] = 0.0
+    with pytest.raises(ConfigError, match="max_accel"):
+        parse_scenario(data)
