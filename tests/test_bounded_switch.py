@@ -1,11 +1,12 @@
 """A constraint switched on near a critical point of G (dG = 0): the bounded tangential commands
-(sync_control.bound_commands, our addition) keep both robots on their paths (README, "Switching the
-constraint"). Found by CI: the arbitrary-switch test's switch to (16) landed at t = 12.76 s, where (19)
+(sync_control.bound_commands, our addition) keep both robots on their paths (README, "What the paper
+leaves open"). Found by CI: the arbitrary-switch test's switch to (16) landed at t = 12.76 s, where (19)
 asks for hundreds of m/s^2."""
 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ from spfp_core.constraints import Periodic
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.errors import ConfigError, SpfpError
 from spfp_core.scenario import Uncertainty, parse_scenario
-from spfp_core.sync_control import SyncGains, VelocityProfile, position_sync, tangential_commands
+from spfp_core.sync_control import SyncGains, VelocityProfile, bound_commands, position_sync, tangential_commands
 
 LA, LB = 0.41386, 0.82809
 SWITCH = 12.775  # [s] a switch from (17) to (16) here finds the team next to a critical point of (16)
@@ -40,6 +41,9 @@ def test_near_a_critical_point_the_commands_are_scaled_to_the_bound_keeping_thei
     assert max(abs(so.va), abs(so.vb)) == pytest.approx(2.0, rel=1e-12)
     assert so.scale < 1.0 and so.va / so.vb == pytest.approx(raw.va / raw.vb, rel=1e-12)
     assert (so.g, so.e1, so.e2, so.e_v) == (raw.g, raw.e1, raw.e2, raw.e_v)
+    # a non-finite pair is passed on as it is (the controllers refuse to publish it)
+    inf = bound_commands(raw._replace(va=math.inf), 2.0)
+    assert inf.va == math.inf and inf.vb == raw.vb and inf.scale == 1.0
     # away from it the bound does nothing
     calm = tangential_commands(c, (a, 0.05), (f, 0.05), 0.0, VelocityProfile(0.05, 0.0, 10.0), SyncGains())
     assert calm.scale == 1.0 and calm == position_sync(c, (a, 0.05), (f, 0.05), 0.05, 0.0, SyncGains())

@@ -136,7 +136,12 @@ def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the
     dead = (tr.joint_t > t_kill + 0.5) & (tr.joint_t < t_back)
     q = tr.joint_q[dead]
     assert np.max(np.abs(q - q[0])) < 0.02, "the arm moved while held"
-    assert np.max(db[tr.joint_t > 1.0]) < 1e-3, f"the arm left its path by {np.max(db[tr.joint_t > 1.0]) * 1e3:.2f} mm"
+    # on its path while controlled; while held, the brake (joint space) lets a moving wrist drift off it by an
+    # amount that grows with its speed at the kill (0.025-0.075 m/s along the profile): millimetres at most
+    held = (tr.joint_t > t_kill) & (tr.joint_t < t_back + 1.0)
+    controlled = (tr.joint_t > 1.0) & ~held
+    assert np.max(db[controlled]) < 1e-3, f"the arm left its path by {np.max(db[controlled]) * 1e3:.2f} mm"
+    assert np.max(db[held]) < 5e-3, f"the held arm drifted {np.max(db[held]) * 1e3:.2f} mm off its path"
     # the unicycle's diagnostics said so
     diag = [(m.status[0].level, m.status[0].message) for _, _, m in _messages(run.bag, "/diagnostics")
             if m.status and m.status[0].name.startswith("unicycle_controller")]  # fmt: skip
@@ -152,7 +157,9 @@ def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the
     assert max(abs(m.g) for _, m in late) < 5e-3
     _report("manipulator_controller killed", t_kill=t_kill, t_back=t_back, unicycle_max_mm=np.max(da[on]) * 1e3,
             unicycle_speed=(before, after), arm_held_max_dq=np.max(np.abs(q - q[0])),
-            arm_max_mm=np.max(db[tr.joint_t > 1.0]) * 1e3, g_after=max(abs(m.g) for _, m in late))  # fmt: skip
+            arm_max_mm=np.max(db[controlled]) * 1e3, arm_held_max_mm=np.max(db[held]) * 1e3,
+            arm_held_max_at=float(tr.joint_t[held][np.argmax(db[held])]),
+            g_after=max(abs(m.g) for _, m in late))  # fmt: skip
 
 
 def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_its_path(tmp_path):
@@ -248,12 +255,12 @@ def _stall(
 def test_lockstep_waits_for_a_stalled_controller_and_stays_equal_to_the_embedded_run(tmp_path):
     """A controller that does not answer for 2 s of wall time (a loaded host; CI saw over 1 s) is waited
     for: no safe input, no step forced without its path state, the run equals the embedded one."""
-    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=3.0)
+    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=6.0)
     assert gap > 1.9, f"the arm's commands never paused for the stall (longest gap {gap:.3f} s)"
     assert summary["safe_steps"] == [0, 0], summary
     tr = read_trace(run.bag)
     log = EmbeddedRun(run.sc.with_options(uncertainty=Uncertainty())).run()
-    assert len(tr.joint_t) == len(log.t) == 3001
+    assert len(tr.joint_t) == len(log.t) == 6001
     assert np.max(np.abs(tr.joint_q - log.q)) <= 1e-9
     assert np.max(np.abs(tr.odom[:, :2] - log.x[:, :2])) <= 1e-9
     _report("manipulator_controller stalled (lockstep)", gap_s=gap, safe_steps=summary["safe_steps"])
@@ -271,7 +278,9 @@ def test_lockstep_stops_waiting_after_its_timeouts_holds_the_silent_robot_and_ta
     assert summary["steps"] == 6000
     diag = [kv.value for _, _, m in _messages(run.bag, "/diagnostics") for st in m.status
             if st.name.startswith("unicycle_controller") for kv in st.values if kv.key == "forced_steps"]  # fmt: skip
-    assert diag and max(int(v) for v in diag) > 0, diag
+    # one forced step: the next ones do not wait again, the peer timeout degrades the unicycle at once (a dead
+    # peer holds the team one peer_wait, not one per step until peer_timeout)
+    assert diag and max(int(v) for v in diag) == 1, diag
     # the arm's controller commanded the last steps again (the plant waited for it once it answered)
     stamps = np.array([s for _, s, _ in _messages(run.bag, "/manipulator/cmd")])
     assert np.sum(stamps > 5.0) > 900, np.sum(stamps > 5.0)

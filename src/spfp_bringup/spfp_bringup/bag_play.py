@@ -38,6 +38,7 @@ class PlayOptions:
     remaps: dict[str, str] = field(default_factory=dict)
     start_paused: bool = False
     quiet: bool = False
+    wait_for_node: str | None = None  # a node (a recorder) to wait for on the graph before the first message
 
 
 def parse_remaps(items: list[str]) -> dict[str, str]:
@@ -160,6 +161,8 @@ def play(bag: Path, opts: PlayOptions) -> int:
         paused = " (paused: call /spfp_player/resume)" if opts.start_paused else ""
         print(f"spfp bag play: {bag}, {len(pubs)} topics at rate {opts.rate:g}{paused}", file=sys.stderr)
     try:
+        if opts.wait_for_node:
+            _wait_for_node(node, ex, opts.wait_for_node)
         _wait_for_matching(node, ex, pubs, opts.remaps)
         # the services (pause, resume) are served by a thread; the timeline runs on sleeps alone: an executor
         # spin in this loop was seen to take up to 180 ms once in a while (rclpy's wait set)
@@ -223,6 +226,20 @@ def _serve(ex) -> None:  # noqa: ANN001
     # any error here comes from the context going down with the player at its end
     with contextlib.suppress(Exception):
         ex.spin()
+
+
+WAIT_FOR_NODE_S = 30.0  # [s] at most, for --wait-for-node
+
+
+def _wait_for_node(node, ex, name: str) -> None:  # noqa: ANN001
+    """Until a node called `name` is on the graph (a recorder still starting on a busy host would otherwise
+    miss the first messages: a CI run lost 1.7 s of them), at most WAIT_FOR_NODE_S; then on regardless."""
+    end = time.monotonic() + WAIT_FOR_NODE_S
+    while time.monotonic() < end:
+        if name in node.get_node_names():
+            return
+        ex.spin_once(timeout_sec=0.05)
+    print(f"spfp bag play: node {name!r} not seen after {WAIT_FOR_NODE_S:g} s; playing anyway", file=sys.stderr)
 
 
 def _wait_for_matching(node, ex, pubs: dict, remaps: dict[str, str], timeout: float = 3.0) -> None:  # noqa: ANN001

@@ -263,6 +263,7 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
         start_offset=args.start_offset,
         remaps=parse_remaps(args.remap),
         start_paused=args.start_paused,
+        wait_for_node=args.wait_for_node,
     )
     return play(Path(args.bag), opts)
 
@@ -389,6 +390,9 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--start-offset", type=float, default=0.0, metavar="S", help="start S seconds into the bag")
     bp.add_argument("--remap", nargs="+", default=[], metavar="FROM:=TO", help="publish FROM's messages on TO")
     bp.add_argument("--start-paused", action="store_true", help="wait for /spfp_player/resume (std_srvs/Trigger)")
+    bp.add_argument(
+        "--wait-for-node", metavar="NAME", help="before playing, wait (at most 30 s) for this node, e.g. a recorder"
+    )
     bp.set_defaults(func=cmd_bag_play)
     bx = bsub.add_parser("reindex", help="make a bag readable after its recorder was killed (SIGKILL)")
     bx.add_argument("bag", help="rosbag2 folder without metadata.yaml")

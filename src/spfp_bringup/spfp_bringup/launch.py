@@ -175,6 +175,8 @@ class Launch:
             # the recorded mobile robot: its path states, on the player's clock (which the plant follows)
             cmd = [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(self.opts.replay)]
             cmd += ["--topics", "/unicycle/path_state", "--clock", str(self.opts.replay_clock_hz)]
+            if self.opts.record:  # the launch's recorder gets the played unicycle from its first message
+                cmd += ["--wait-for-node", RECORDER_NODE]
             self.procs["player"] = subprocess.Popen(cmd, preexec_fn=_die_with_parent)
 
     def stop(self, timeout: float = 10.0) -> dict[str, int | None]:

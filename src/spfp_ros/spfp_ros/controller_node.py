@@ -168,6 +168,7 @@ class SyncedControllerNode(StoppableNode):
         self.peer_losses = 0
         self.deadline_misses = 0
         self.forced_steps = 0  # lockstep steps commanded without the peer's path state of the step
+        self._peer_stalled = False  # lockstep: a step was forced; no waiting until a peer path state arrives again
         self.bounded_steps = 0  # steps whose tangential commands sync_control.bound_commands scaled down
         self._first_stamp_ns: int | None = None
         self._pending_since = 0.0
@@ -325,6 +326,7 @@ class SyncedControllerNode(StoppableNode):
             )
             return
         ns = peer.stamp_ns
+        self._peer_stalled = False  # the peer answers again: lockstep waits for its path states again
         self._peer[ns] = (peer, cfg)
         self._peer_last = (peer, cfg)
         self.peer_latest = newest(cfg, self.peer_latest)
@@ -340,7 +342,7 @@ class SyncedControllerNode(StoppableNode):
             return
         ns, obs, own_msg, own_cfg = self._pending
         got = self._peer.get(ns)
-        if got is None and (self.mode == "realtime" or force or self.peer_lost):
+        if got is None and (self.mode == "realtime" or force or self.peer_lost or self._peer_stalled):
             got = self._nearest_peer(ns)
         waiting = self.mode == "lockstep" or ns - self._first_stamp_ns <= self.peer_timeout_ns
         if got is None and not force and not self.peer_lost and waiting:
@@ -427,6 +429,7 @@ class SyncedControllerNode(StoppableNode):
             and now - self._pending_since > self.peer_wait
         ):  # fmt: skip
             self.forced_steps += 1
+            self._peer_stalled = True  # the next steps do not wait again (the peer_timeout then degrades)
             self._try_command(force=True)
         if not self.plant_lost and self._last_state_wall and now - self._last_state_wall > self.plant_timeout:
             self.plant_lost = True

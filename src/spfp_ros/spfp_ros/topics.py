@@ -60,11 +60,10 @@ def loop_qos(mode: str) -> QoSProfile:
     return REALTIME_LOOP_QOS if mode == "realtime" else STREAM_QOS
 
 
-# [s, wall] how long lockstep waits for a step's message before it stops waiting (a controller for its peer's
-# path state: peer_wait; the plant for a command: command_timeout). A loaded host can stall a process for
-# over a second (a CI run: the arm's command came late by more than the former 1 s, the plant held the arm
-# and it left its path by 3 mm), and waiting costs nothing in simulated time; a dead node holds the team
-# this long before the survivor goes on alone.
+# [s, wall] how long lockstep waits for a step's message before it stops waiting: a controller for its peer's
+# path state (peer_wait), the plant for a command (command_timeout: one second more, so that the surviving
+# robot's forced command comes first). A loaded host can stall a process for over a second, and waiting
+# costs nothing in simulated time; a dead node holds the team this long before the survivor goes on alone.
 LOCKSTEP_WAIT = 5.0
 
 LATCHED_QOS = QoSProfile(

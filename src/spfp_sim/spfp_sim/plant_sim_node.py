@@ -95,7 +95,8 @@ class PlantSimNode(StoppableNode):
             ParameterDescriptor(
                 read_only=True,
                 description="[s] a command older than this is replaced by the safe input (README, Faults); "
-                f"0: 0.05 s of simulated time in realtime, {LOCKSTEP_WAIT:g} s of wall time waited for in lockstep",
+                f"0: 0.05 s of simulated time in realtime, {LOCKSTEP_WAIT + 1:g} s of wall time waited for in "
+                "lockstep (longer than the controllers' peer_wait)",
             ),
         )
         g = self.get_parameter
@@ -127,7 +128,7 @@ class PlantSimNode(StoppableNode):
         timeout = g("command_timeout").value
         if timeout < 0 or timeout != timeout:
             raise ConfigError("command_timeout", f"must be >= 0 s, got {timeout}")
-        self.command_timeout = timeout or (LOCKSTEP_WAIT if self.mode == "lockstep" else 0.05)
+        self.command_timeout = timeout or (LOCKSTEP_WAIT + 1.0 if self.mode == "lockstep" else 0.05)
         self.safe = [False, False]  # robot driven by its safe input (no recent command)
         self.safe_steps = [0, 0]
         self._safe_from = [0, 0]  # lockstep: the step whose command a robot in its safe input missed [ns]
