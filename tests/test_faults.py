@@ -132,8 +132,10 @@ def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the
     after = speed[np.searchsorted(tr.odom_t, t_kill + 2.0)]  # 2 s degraded at degraded_gain 1/s
     expected = 0.01 + (before - 0.01) * np.exp(-2.0)  # first order to the creep, from the speed at the kill
     assert abs(after - expected) < 1e-3 and abs(after - 0.01) < abs(before - 0.01) + 1e-4, (before, after, expected)
-    # the orphaned arm: held in place by the plant's brake (gravity compensation and damping)
-    dead = (tr.joint_t > t_kill + 0.5) & (tr.joint_t < t_back)
+    # the orphaned arm: held in place by the plant's brake (gravity compensation and damping), for 2 s of the
+    # at least 3 s it is held (the restart comes 3 s after the kill; the bag's t_back can be late, its
+    # recorder discovering the restarted controller after it has started commanding: a CI run)
+    dead = (tr.joint_t > t_kill + 0.5) & (tr.joint_t < min(t_back, t_kill + 2.5))
     q = tr.joint_q[dead]
     assert np.max(np.abs(q - q[0])) < 0.02, "the arm moved while held"
     # on its path while controlled; while held, the brake (joint space) lets a moving wrist drift off it by an
