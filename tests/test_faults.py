@@ -257,12 +257,14 @@ def _stall(
 def test_lockstep_waits_for_a_stalled_controller_and_stays_equal_to_the_embedded_run(tmp_path):
     """A controller that does not answer for 2 s of wall time (a loaded host; CI saw over 1 s) is waited
     for: no safe input, no step forced without its path state, the run equals the embedded one."""
-    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=6.0)
+    # 20 s: the clock waiter (a new process) must see the run still going, also on a slow host (CI: a 6 s run
+    # had ended before the waiter saw /clock, and the stall came after it)
+    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=20.0)
     assert gap > 1.9, f"the arm's commands never paused for the stall (longest gap {gap:.3f} s)"
     assert summary["safe_steps"] == [0, 0], summary
     tr = read_trace(run.bag)
     log = EmbeddedRun(run.sc.with_options(uncertainty=Uncertainty())).run()
-    assert len(tr.joint_t) == len(log.t) == 6001
+    assert len(tr.joint_t) == len(log.t) == 20001
     assert np.max(np.abs(tr.joint_q - log.q)) <= 1e-9
     assert np.max(np.abs(tr.odom[:, :2] - log.x[:, :2])) <= 1e-9
     _report("manipulator_controller stalled (lockstep)", gap_s=gap, safe_steps=summary["safe_steps"])
@@ -274,10 +276,11 @@ def test_lockstep_stops_waiting_after_its_timeouts_holds_the_silent_robot_and_ta
     unicycle is never without a command); when the arm's controller answers again the plant waits for it
     again and the team ends the run together."""
     params = {"plant_sim": {"command_timeout": "0.6"}, "unicycle_controller": {"peer_wait": "0.3"}}
-    # (6 s: the unicycle goes on alone during the stall, and its 1 Hz diagnostics report the forced step)
-    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=6.0, node_params=params)
+    # (20 s: the clock waiter must see the run going; the unicycle goes on alone during the stall, and its 1 Hz
+    # diagnostics report the forced step)
+    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=20.0, node_params=params)
     assert summary["safe_steps"][0] == 0 and summary["safe_steps"][1] > 0, summary
-    assert summary["steps"] == 6000
+    assert summary["steps"] == 20000
     diag = [kv.value for _, _, m in _messages(run.bag, "/diagnostics") for st in m.status
             if st.name.startswith("unicycle_controller") for kv in st.values if kv.key == "forced_steps"]  # fmt: skip
     # one forced step: the next ones do not wait again, the peer timeout degrades the unicycle at once (a dead
