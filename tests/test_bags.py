@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from clock_wait import wait_for_clock
 from clockwatch import ClockWatch
 from conftest import paper_scenario_path
 from rosbags.highlevel import AnyReader
@@ -264,31 +265,29 @@ def test_replay_in_the_loop_synchronizes_a_live_arm_to_the_recorded_unicycle(liv
         f"{int(np.count_nonzero(team))} (first at t = {t[np.argmax(team != 0)] if team.any() else None}), "
         f"peer age max {age.max():.3f} s"
     )
-    # realtime on the player's clock: a stall of the Python player (peer ages up to 0.232 s seen in CI, below
-    # the arm's 0.5 s timeout) leaves the arm on a stale peer state, carried forward at its last speed; when
-    # the player resumes, the peer's eta1 jumps and G2 with it, then decays with the sync loop (19) (poles
-    # -3 +- 1i: settled within 1.5 s). So: |G2| <= 1.2e-3 on the window except in the 1.5 s after a peer age
-    # above 0.05 s (measured on calm runs: 5.3e-4-7.2e-4), and <= 5e-3 everywhere (CI: 2.1e-3 after 0.232 s)
-    stalls = np.sort(t[age > 0.05])
-    recent = np.searchsorted(stalls, t, side="right") - np.searchsorted(stalls, t - 1.5, side="left") > 0
+    # realtime on the player's clock. The player plays by header stamp (the bag's log times lag the stamps
+    # by as much as its recorder lagged: 0.5 s in a CI run) and its clock waits for it when it stalls, so the
+    # arm has every path state up to its time (peer age <= 2 ms measured, also with the player stopped for
+    # 0.5 s). What remains is the arm's own processes stalling on a busy host: stopping the plant for 0.3 s
+    # made |G2| 0.12, back under 1.5e-3 within 1.7 s (the follower law, at the rate of (20)). Such a stall
+    # shows as a peer age away from 0 or as a gap in the arm's status stamps (the controller skipped states):
+    # |G2| <= 1.2e-3 (calm runs: 2.6e-4) and |G3| <= 5e-3 r^2 wherever nothing of the kind came in the 2.5 s
+    # before, and at least one of the two windows must have such steps.
+    stamps_ns = np.array([s[1].header.stamp.sec * 1_000_000_000 + s[1].header.stamp.nanosec for s in status])
+    gaps = np.diff(stamps_ns) > 7_500_000  # 1.5 control periods at 200 Hz
+    marks = np.sort(np.concatenate([t[np.abs(age) > 0.05], t[1:][gaps]]))
+    recent = np.searchsorted(marks, t, side="right") - np.searchsorted(marks, t - 2.5, side="left") > 0
     calm = line & ~recent
     calm_circle = circle & ~recent
     print(
-        f"stalls (peer age > 0.05 s): {len(stalls)}; calm steps on the line window: {int(calm.sum())}, on the "
-        f"circle window: {int(calm_circle.sum())}"
+        f"disturbances (|peer age| > 0.05 s or a status gap): {len(marks)}; calm steps on the line window: "
+        f"{int(calm.sum())}, on the circle window: {int(calm_circle.sum())}"
     )
+    assert calm.any() or calm_circle.any(), "every step of both windows came within 2.5 s of a stall"
     if calm.any():
         assert np.abs(g[calm]).max() <= 1.2e-3
-    # throughout: 5e-3 plus what a stall of the largest peer age T can make the carried peer state miss by,
-    # |dG2/d eta1_a| a T^2 / 2 with a <= 0.132 m/s^2 (the recorded unicycle's peak tangential acceleration)
-    # and |dG2/d eta1_a| <= 2 pi / L_a (CI at 22:00: 5.9e-3 with no calm step on the window, T = 0.1 s)
-    jump = 2 * np.pi / 0.41386 * 0.132 * age.max() ** 2 / 2
-    assert np.abs(g[line]).max() <= 5e-3 + jump, (np.abs(g[line]).max(), age.max())
-    # G3 (18) is in m^2: the nominal limit 5e-3 r^2 where no stall is recent, four times that (the line
-    # window's ratio) throughout (CI: 6.2e-5 after player stalls of up to 0.172 s, 117 steps above 0.05 s)
-    if calm_circle.any():
+    if calm_circle.any():  # G3 (18) is in m^2
         assert np.abs(g[calm_circle]).max() <= 5e-3 * 0.1**2
-    assert np.abs(g[circle]).max() <= 4 * 5e-3 * 0.1**2
     dist = np.array([m.distance for tt, m in rows["/manipulator/path_state"] if tt >= 5.0])
     assert dist.max() <= 5e-5  # the arm stays within 0.05 mm of its path
     summary = {"g_line": float(np.abs(g[line]).max()), "g_circle": float(np.abs(g[circle]).max())}
@@ -355,6 +354,94 @@ def test_play_publishes_a_clock_and_loops(small, tmp_path):
     clock = got["/clock"]
     rate = (len(clock) - 1) / ((clock[-1][0] - clock[0][0]) * 1e-9)
     assert rate == pytest.approx(50.0, rel=0.1)
+
+
+def _skewed_copy(src: Path, out: Path, topic: str, skew_from: float, skew: float) -> None:
+    """`topic` of `src` into a new bag whose log times are the header stamps, plus `skew` seconds from the
+    stamp `skew_from` on (a recorder that fell behind and stayed behind)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    ts = typestore()
+    with AnyReader([src], default_typestore=ts) as r, Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        (conn,) = [c for c in r.connections if c.topic == topic]
+        wc = w.add_connection(topic, conn.msgtype, typestore=ts)
+        for _, _, raw in r.messages(connections=[conn]):
+            st = r.deserialize(raw, conn.msgtype).header.stamp
+            ns = st.sec * 1_000_000_000 + st.nanosec
+            w.write(wc, ns + (int(skew * 1e9) if ns >= skew_from * 1e9 else 0), raw)
+
+
+def test_play_by_stamp_times_each_message_by_its_header_stamp(small, tmp_path):
+    """A bag logged 0.3 s behind its stamps from t = 1 s on: played by log time, the messages around 1 s come
+    0.3 s apart; with --by-stamp 10 ms apart, as stamped. A topic without a header is refused."""
+    topic = "/manipulator/path_state"
+    skewed = tmp_path / "skewed"
+    _skewed_copy(small, skewed, topic, 1.0, 0.3)
+    spans = {}
+    for how in ("log", "stamp"):
+        extra = ["--by-stamp"] if how == "stamp" else []
+        got = _record_while(tmp_path / how, ["--topics", topic], [str(skewed), "--topics", topic, *extra])
+        stamps = [s * 1e-9 for s in header_stamps_of(got[topic])]
+        assert stamps == sorted(stamps) and len(stamps) == len(messages(small)[topic])  # all, in order
+        wall = np.array([ns for ns, _ in got[topic]]) * 1e-9
+        k = int(np.searchsorted(stamps, 1.0 - 1e-6))  # the first message of the skewed part
+        spans[how] = (wall[k] - wall[k - 1], wall[-1] - wall[0], stamps[-1] - stamps[0])
+    print(spans)
+    gap, span, stamped = spans["log"]
+    assert gap == pytest.approx(0.31, abs=0.1) and span == pytest.approx(stamped + 0.3, abs=0.15)
+    gap, span, stamped = spans["stamp"]
+    assert gap < 0.1 and span == pytest.approx(stamped, abs=0.15)
+    res = spfp("bag", "play", str(small), "--by-stamp", "--topics", "/clock")
+    assert res.returncode == 2 and "/clock" in res.stderr and "no std_msgs/Header" in res.stderr, res.stderr
+
+
+def header_stamps_of(rows: list) -> list[int]:
+    """Header stamps [ns] of recorded (log time, raw) rows of spfp_msgs/PathState."""
+    ts = typestore()
+    out = []
+    for _, raw in rows:
+        st = ts.deserialize_cdr(raw, "spfp_msgs/msg/PathState").header.stamp
+        out.append(st.sec * 1_000_000_000 + st.nanosec)
+    return out
+
+
+def test_the_players_clock_waits_through_a_stall_of_the_player(live, tmp_path):
+    """The player stopped (SIGSTOP) for 0.6 s while it plays with --clock: its /clock goes on from where it
+    stood, in steps of at most a few milliseconds (rosbag2's, and ours before, leapt by the stall), and
+    no path state comes after a clock that passed its stamp by more than a step."""
+
+    def stall(player):  # noqa: ANN001, ANN202
+        wait_for_clock(6.0, timeout=60)  # 1 s into the playing
+        player.send_signal(signal.SIGSTOP)
+        time.sleep(0.6)
+        player.send_signal(signal.SIGCONT)
+
+    got = _record_while(
+        tmp_path,
+        ["--topics", "/clock", "/unicycle/path_state"],
+        [str(live), "--topics", "/unicycle/path_state", "--clock", "1000", "--by-stamp", "--start-offset", "5.0"],
+        after=stall,
+    )
+    ts = typestore()
+    clock = np.array(
+        [(ns, (m := ts.deserialize_cdr(raw, "rosgraph_msgs/msg/Clock").clock).sec * 10**9 + m.nanosec)
+         for ns, raw in got["/clock"]]
+    ) * 1e-9  # fmt: skip
+    received = np.diff(clock[:, 0])
+    assert received.max() >= 0.5  # the stall is in the record: the test tested something
+    steps = np.diff(clock[:, 1])
+    print(f"longest reception gap of /clock {received.max():.3f} s; largest clock step {steps.max() * 1e3:.1f} ms")
+    assert (steps >= 0).all() and steps.max() <= 0.03
+    # the clock never ran ahead of the messages: at each path state's arrival, the newest clock received
+    # before it is at most 2 ms (two clock periods) past its stamp
+    path = [
+        (ns * 1e-9, s * 1e-9)
+        for (ns, _), s in zip(got["/unicycle/path_state"], header_stamps_of(got["/unicycle/path_state"]), strict=True)
+    ]
+    i = np.searchsorted(clock[:, 0], [w for w, _ in path], side="right") - 1
+    ahead = np.array([clock[j, 1] - s for j, (_, s) in zip(i, path, strict=True) if j >= 0])
+    print(f"clock ahead of the arriving path state: max {ahead.max() * 1e3:.1f} ms")
+    assert ahead.max() <= 0.02
 
 
 def test_play_start_paused_waits_for_resume(small, tmp_path):

@@ -9,7 +9,7 @@ import pytest
 
 from spfp_core.constraints import Circle, Line, Periodic, VelocityRatio
 from spfp_core.errors import ConfigError, ControlError
-from spfp_core.sync_control import SyncGains, position_sync, velocity_sync
+from spfp_core.sync_control import SyncGains, follower_sync, position_sync, velocity_sync
 
 LA, LB = 0.41386, 0.82809
 CONSTRAINTS = [
@@ -74,6 +74,47 @@ def test_on_double_integrators_e_obeys_e_ddot_equals_K_e_e_and_e_v_dot_equals_K_
         assert de1 == pytest.approx(so.e2, rel=1e-6, abs=1e-9)
         assert de2 == pytest.approx(gains.ke[0] * so.e1 + gains.ke[1] * so.e2, rel=1e-5, abs=1e-8)
         assert dev == pytest.approx(gains.kv * so.e_v, rel=1e-5, abs=1e-8)
+
+
+@pytest.mark.parametrize("c", CONSTRAINTS, ids=lambda c: c.kind)
+def test_follower_law_gives_the_arm_alone_the_error_dynamics_20_whatever_the_unicycle_does(c, rng):
+    """follower_sync (a unicycle played from a bag, or in its start-up law): the unicycle's acceleration
+    a_a is given, not commanded; the arm's v_b alone makes e'' = K_e1 e + K_e2 e', given a_a. Told a_a = 0
+    instead, the identity misses by G_a a_a (what the team split of (19) leaves to a unicycle that does not
+    answer)."""
+    gains = SyncGains()
+    h = 1e-6
+    checked = 0
+    for _ in range(40):
+        a1, b1 = rng.uniform([0.05, 0.05], [LA - 0.05, LB - 0.05])
+        a2, b2 = rng.normal(0, 0.05, 2)
+        acc = rng.uniform(-0.05, 0.05)
+        j = c.evaluate(a1, b1)
+        if abs(j.gb) < 0.1 * math.hypot(j.ga, j.gb) or abs(j.ga * acc) < 1e-4:
+            continue  # (19)'s split there, or a test that could not tell the two apart
+        if abs(follower_sync(c, (a1, a2), (b1, b2), 0.05, gains).vb) > 10.0:
+            continue  # far off G = 0 (v_b of 268 m/s^2 was drawn): the differences of +-h lose the digits
+        for told in (acc, 0.0):
+            so = follower_sync(c, (a1, a2), (b1, b2), 0.05, gains, told)
+            outs = [
+                follower_sync(
+                    c,
+                    (a1 + k * a2 + 0.5 * k * k * acc, a2 + k * acc),
+                    (b1 + k * b2 + 0.5 * k * k * so.vb, b2 + k * so.vb),
+                    0.05,
+                    gains,
+                    told,
+                )
+                for k in (-h, h)
+            ]
+            de2 = (outs[1].e2 - outs[0].e2) / (2 * h)
+            want = gains.ke[0] * so.e1 + gains.ke[1] * so.e2
+            if told == acc:
+                assert so.va == 0.0 and de2 == pytest.approx(want, rel=1e-5, abs=1e-8)
+            else:
+                assert de2 - want == pytest.approx(j.ga * acc, rel=1e-5, abs=1e-8)
+        checked += 1
+    assert checked >= 5
 
 
 def test_velocity_sync_27_makes_G_decay_at_the_rate_of_lemma_VI5():

@@ -4,7 +4,15 @@ rate) and their recorded QoS, as `ros2 bag play` does.
 - Timing: message i goes out at wall time w0 + (t_i - t_0) / rate, t_i its recorded (log) time. The
   messages are published raw (the bytes of the bag, nothing decoded).
 - --clock [HZ]: publishes rosgraph_msgs/Clock with the player's time at HZ (default 40, as rosbag2); the
-  bag's own /clock is then not played, so that there is one time source.
+  bag's own /clock is then not played, so that there is one time source. The clock never passes a message
+  that has not been published yet, so that a node on this clock has every message up to its time; and a
+  message more than STALL_S late (the player's process stalled) holds the player's time back by as much,
+  so that after a stall the timeline goes on from where it stood instead of jumping ahead (rosbag2 jumps:
+  a node following the clock would see its time leap). Without --clock the timeline keeps to the wall
+  clock and a late message goes out at once, as in rosbag2.
+- --by-stamp: message i goes out at its header stamp, not its log time (a bag recorded in simulated time
+  logs each message at the recorder's latest /clock: 10 ms steps, and behind or ahead of the stamps by
+  as much as the recorder lagged; a CI run saw 0.5 s). Every played topic needs a std_msgs/Header first.
 - --start-paused: waits for `/spfp_player/resume` (std_srvs/srv/Trigger); `/spfp_player/pause` and
   `/spfp_player/toggle_paused` too. A pause stops the timeline.
 - --remap FROM:=TO publishes FROM's messages on TO.
@@ -15,6 +23,7 @@ from __future__ import annotations
 import contextlib
 import gc
 import math
+import struct
 import sys
 import threading
 import time
@@ -25,6 +34,9 @@ from .bag_qos import for_playback
 from .bag_read import BagError
 
 DISCOVERY_S = 1.0  # [s] for this new participant to discover the subscribers already running (seen: > 0.3 s)
+# [s] with --clock, a message this late holds the player's time back (the process stalled); a shorter delay
+# (a late wake-up: up to 10 ms seen on two busy cores) is caught up, the clock meanwhile held at the message
+STALL_S = 0.02
 GRACE_S = 0.5  # [s] after the publishers have matched the subscribers on the graph, before the first message
 
 
@@ -39,6 +51,16 @@ class PlayOptions:
     start_paused: bool = False
     quiet: bool = False
     wait_for_node: str | None = None  # a node (a recorder) to wait for on the graph before the first message
+    by_stamp: bool = False  # time each message by its header stamp instead of its log time
+
+
+def header_stamp_ns(raw: bytes) -> int:
+    """The header stamp [ns] of a CDR-serialized message whose first field is a std_msgs/Header (4 bytes of
+    encapsulation, then int32 sec and uint32 nanosec in the encapsulation's byte order)."""
+    if len(raw) < 12:
+        raise BagError(f"a message of {len(raw)} bytes has no header stamp")
+    sec, nanosec = struct.unpack("<iI" if raw[1] & 1 else ">iI", raw[4:12])
+    return sec * 1_000_000_000 + nanosec
 
 
 def parse_remaps(items: list[str]) -> dict[str, str]:
@@ -95,7 +117,15 @@ class Plan:
             except (ImportError, AttributeError, ValueError):
                 raise BagError(f"topic {c.topic}: type {c.msgtype} is not installed here") from None
             self.qos[c.topic] = for_playback(list(getattr(c.ext, "offered_qos_profiles", []) or []))
+            if opts.by_stamp:
+                fields = list(self.classes[c.topic].get_fields_and_field_types().items())
+                if not fields or fields[0] != ("header", "std_msgs/Header"):
+                    raise BagError(f"--by-stamp: topic {c.topic} ({c.msgtype}) has no std_msgs/Header first")
+        self.by_stamp = opts.by_stamp
         self.start_ns = self.reader.start_time
+        if opts.by_stamp and self.connections:  # the timeline's origin: the earliest stamp near the start
+            first = self.reader.messages(connections=self.connections)
+            self.start_ns = min(header_stamp_ns(bytes(raw)) for _, (_, _, raw) in zip(range(100), first, strict=False))
         self.duration_ns = self.reader.end_time - self.reader.start_time
         if opts.start_offset * 1e9 > self.duration_ns:
             raise BagError(
@@ -119,8 +149,17 @@ class Plan:
             )
 
     def messages(self, from_ns: int):  # noqa: ANN201
-        for conn, ns, raw in self.reader.messages(connections=self.connections, start=from_ns):
-            yield conn.topic, ns, bytes(raw)
+        """(topic, time [ns], raw) from `from_ns` on, in the bag's order; the time is the log time, or with
+        by_stamp the header stamp (a message stamped before `from_ns` is skipped)."""
+        if not self.by_stamp:
+            for conn, ns, raw in self.reader.messages(connections=self.connections, start=from_ns):
+                yield conn.topic, ns, bytes(raw)
+            return
+        for conn, _, raw in self.reader.messages(connections=self.connections):
+            data = bytes(raw)
+            ns = header_stamp_ns(data)
+            if ns >= from_ns:
+                yield conn.topic, ns, data
 
 
 def play(bag: Path, opts: PlayOptions) -> int:
@@ -153,7 +192,7 @@ def play(bag: Path, opts: PlayOptions) -> int:
     node.create_service(Trigger, "~/toggle_paused", service(None))
     ex = SingleThreadedExecutor()
     ex.add_node(node)
-    count, late = 0, 0.0
+    count, late, held = 0, 0.0, 0.0
     server = None
     t_begin = time.monotonic()
     from_ns = plan.start_ns + int(round(opts.start_offset * 1e9))
@@ -173,6 +212,7 @@ def play(bag: Path, opts: PlayOptions) -> int:
             w0 = time.monotonic()
             clock_period = 1.0 / opts.clock_hz if opts.clock_hz else math.inf
             next_clock = w0 if clock_pub is not None else math.inf
+            last_clock = 0.0  # [s] the player's time in the last /clock published (rate applied on publishing)
             for topic, ns, raw in plan.messages(from_ns):
                 target = (ns - from_ns) * 1e-9 / opts.rate
                 while True:
@@ -185,20 +225,19 @@ def play(bag: Path, opts: PlayOptions) -> int:
                         next_clock = time.monotonic() if clock_pub is not None else math.inf
                         continue
                     if clock_pub is not None and now >= next_clock:
-                        bag_ns = from_ns + int((now - w0) * opts.rate * 1e9)
-                        clock_pub.publish(Clock(clock=to_stamp(bag_ns)))
+                        last_clock = min(now - w0, target)  # every message before this one is out
+                        _publish(clock_pub, Clock(clock=to_stamp(from_ns + int(last_clock * opts.rate * 1e9))))
                         next_clock = max(next_clock + clock_period, now)  # no burst after a stall
                     wait = w0 + target - now
                     if wait <= 0:
                         break
                     time.sleep(max(0.0, min(wait, next_clock - now, 0.05)))
-                late = max(late, now - w0 - target)
-                try:
-                    pubs[topic].publish(raw)
-                except Exception:
-                    if rclpy.ok():
-                        raise
-                    break  # Ctrl-C or SIGTERM shut the context down between two checks
+                behind = now - w0 - target
+                late = max(late, behind)
+                if clock_pub is not None and behind > STALL_S:  # a stall: the player's time waits for it
+                    w0 = now - max(target, last_clock)  # (never back past a published clock)
+                    held += behind - max(0.0, last_clock - target)
+                _publish(pubs[topic], raw)
                 count += 1
             if not opts.loop or not rclpy.ok():
                 break
@@ -216,10 +255,24 @@ def play(bag: Path, opts: PlayOptions) -> int:
         plan.reader.close()
     if not opts.quiet:
         print(
-            f"spfp bag play: {count} messages in {time.monotonic() - t_begin:.1f} s; at most {late * 1e3:.1f} ms late",
+            f"spfp bag play: {count} messages in {time.monotonic() - t_begin:.1f} s; at most {late * 1e3:.1f} ms late"
+            + (f"; the clock waited {held:.3f} s for late messages" if clock_pub is not None else ""),
             file=sys.stderr,
         )
     return 0
+
+
+def _publish(pub, msg) -> None:  # noqa: ANN001
+    """Publish; ExternalShutdownException if Ctrl-C or SIGTERM shut the context down since the last check."""
+    import rclpy
+    from rclpy.executors import ExternalShutdownException
+
+    try:
+        pub.publish(msg)
+    except Exception:
+        if rclpy.ok():
+            raise
+        raise ExternalShutdownException() from None
 
 
 def _serve(ex) -> None:  # noqa: ANN001

@@ -166,7 +166,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
             raise UsageError("--replay runs in realtime: the recorded robot does not wait for the live one")
         if args.composed:
             raise UsageError("--replay runs the arm's nodes only: --composed is for the team of three")
-        plan = Plan(Path(args.replay), PlayOptions(topics=["/unicycle/path_state"], clock_hz=1000.0))
+        plan = Plan(Path(args.replay), PlayOptions(topics=["/unicycle/path_state"], clock_hz=1000.0, by_stamp=True))
         try:
             plan.check_simulated_timeline("/unicycle/path_state")  # before anything starts
         finally:
@@ -264,6 +264,7 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
         remaps=parse_remaps(args.remap),
         start_paused=args.start_paused,
         wait_for_node=args.wait_for_node,
+        by_stamp=args.by_stamp,
     )
     return play(Path(args.bag), opts)
 
@@ -393,6 +394,7 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument(
         "--wait-for-node", metavar="NAME", help="before playing, wait (at most 30 s) for this node, e.g. a recorder"
     )
+    bp.add_argument("--by-stamp", action="store_true", help="time each message by its header stamp, not its log time")
     bp.set_defaults(func=cmd_bag_play)
     bx = bsub.add_parser("reindex", help="make a bag readable after its recorder was killed (SIGKILL)")
     bx.add_argument("bag", help="rosbag2 folder without metadata.yaml")

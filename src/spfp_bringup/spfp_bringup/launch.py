@@ -76,6 +76,7 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
     if opts.replay and node == "manipulator_controller":
         p["publish_status"] = "true"  # no unicycle controller to report the synchronization
         p["peer_deadline"] = "false"  # the player offers no QoS deadline
+        p["follow_peer"] = "true"  # the recorded unicycle does not answer (19): the arm synchronizes alone
         # a bag player is no real-time peer: a stall of the player's process (seen: 0.1-0.3 s on two busy cores)
         # is not a lost robot, so the arm degrades only after 0.5 s without a recorded path state
         p["peer_timeout"] = "0.5"
@@ -174,7 +175,7 @@ class Launch:
         if self.opts.replay:
             # the recorded mobile robot: its path states, on the player's clock (which the plant follows)
             cmd = [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(self.opts.replay)]
-            cmd += ["--topics", "/unicycle/path_state", "--clock", str(self.opts.replay_clock_hz)]
+            cmd += ["--topics", "/unicycle/path_state", "--clock", str(self.opts.replay_clock_hz), "--by-stamp"]
             if self.opts.record:  # the launch's recorder gets the played unicycle from its first message
                 cmd += ["--wait-for-node", RECORDER_NODE]
             self.procs["player"] = subprocess.Popen(cmd, preexec_fn=_die_with_parent)

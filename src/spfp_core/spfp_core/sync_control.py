@@ -89,14 +89,20 @@ def position_sync(
 
 
 def follower_sync(
-    c: Constraint, eta_a: tuple[float, float], eta_b: tuple[float, float], v: float, gains: SyncGains
+    c: Constraint,
+    eta_a: tuple[float, float],
+    eta_b: tuple[float, float],
+    v: float,
+    gains: SyncGains,
+    accel_a: float = 0.0,
 ) -> SyncOutput:
-    """The arm synchronizes alone while the unicycle runs its start-up law (our addition).
+    """The arm synchronizes alone to a unicycle whose tangential motion (19) does not command (our
+    addition): while the unicycle runs its start-up law, and for a unicycle played from a bag.
 
-    The unicycle's tangential motion is then not commanded by (19); solving the e-dynamics of Section VI
-    for v_b alone, v_b = (K_e e - eta2^T Hess G eta2) / G_b, gives e'' = K_e1 e + K_e2 e' up to the term
-    G_a d(eta2_a)/dt of the unicycle's start-up acceleration, a vanishing disturbance. Falls back to
-    (19)'s split where G_b is small.
+    Solving the e-dynamics of Section VI for v_b alone, v_b = (K_e e - eta2^T Hess G eta2 - G_a a_a) / G_b,
+    gives e'' = K_e1 e + K_e2 e' (20) whatever the unicycle does, a_a = d(eta2_a)/dt its acceleration along
+    its path [m/s^2] (during the start-up 0: the arm does not know it, and the error it leaves vanishes with
+    the start-up). Falls back to (19)'s split where G_b is small.
     """
     a1, a2 = eta_a
     b1, b2 = eta_b
@@ -106,7 +112,7 @@ def follower_sync(
         return position_sync(c, eta_a, eta_b, v, 0.0, gains)
     e2 = j.ga * a2 + j.gb * b2
     quad = a2 * (j.gaa * a2 + j.gab * b2) + b2 * (j.gab * a2 + j.gbb * b2)
-    vb = (gains.ke[0] * j.g + gains.ke[1] * e2 - quad) / j.gb
+    vb = (gains.ke[0] * j.g + gains.ke[1] * e2 - quad - j.ga * accel_a) / j.gb
     e_v = (-j.gb * a2 + j.ga * b2) / nrm - v
     return SyncOutput(0.0, vb, j.g, j.g, e2, e_v, v, nrm)
 
@@ -129,14 +135,16 @@ def tangential_commands(
     profile: VelocityProfile,
     gains: SyncGains,
     unicycle_starting: bool = False,
+    unicycle_accel: float = 0.0,
 ) -> SyncOutput:
     """Dispatch on the constraint's domain: (19)+(26) for position constraints, (27) for velocity ones;
-    `follower_sync` while the unicycle is still in its start-up law."""
+    `follower_sync` (with the unicycle's acceleration `unicycle_accel` [m/s^2]) while the unicycle's motion
+    is not commanded by (19): `unicycle_starting`, its start-up law or a unicycle played from a bag."""
     if c.domain == "velocity":
         return bound_commands(velocity_sync(c, eta_a, eta_b, gains), gains.max_accel)
     v, vdot = profile.value(t)
     if unicycle_starting:
-        return bound_commands(follower_sync(c, eta_a, eta_b, v, gains), gains.max_accel)
+        return bound_commands(follower_sync(c, eta_a, eta_b, v, gains, unicycle_accel), gains.max_accel)
     return bound_commands(position_sync(c, eta_a, eta_b, v, vdot, gains), gains.max_accel)
 
 

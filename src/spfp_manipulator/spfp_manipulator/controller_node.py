@@ -55,6 +55,19 @@ class ManipulatorControllerNode(SyncedControllerNode):
                 description="[rad/s] the disturbance observer beyond the paper (0: the paper's controller)",
             ),
         )
+        self.declare_parameter(
+            "follow_peer",
+            False,
+            ParameterDescriptor(
+                read_only=True,
+                description="the unicycle's motion is given, not commanded by (19) (a bag played into the "
+                "arm: launch --replay): the arm synchronizes alone, as during the unicycle's start-up",
+            ),
+        )
+        follow = self.get_parameter("follow_peer").value
+        if not isinstance(follow, bool):
+            raise ConfigError("follow_peer", f"must be true or false, got {follow!r}")
+        self.follow_peer = follow
         bw = self.get_parameter("observer_bandwidth").value
         if not isinstance(bw, float) or not math.isfinite(bw) or bw < 0:
             raise ConfigError("observer_bandwidth", f"must be a number >= 0 rad/s, got {bw!r}")
@@ -86,7 +99,7 @@ class ManipulatorControllerNode(SyncedControllerNode):
         return obs[0].eta1, obs[0].eta2
 
     def unicycle_starting(self, obs: Any, peer: cdr.PeerState | None) -> bool:
-        return peer is not None and peer.mode == MODE_STARTUP
+        return self.follow_peer or (peer is not None and peer.mode == MODE_STARTUP)
 
     def pick(self, so: SyncOutput) -> float:
         return so.vb

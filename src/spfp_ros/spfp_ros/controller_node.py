@@ -36,6 +36,7 @@ from .stoppable_node import StoppableNode
 from .topics import LOCKSTEP_WAIT, STREAM_QOS, SYNC_STATUS, loop_qos
 
 RESTART_JUMP_NS = 1_000_000_000  # plant states this far back in time: the plant was restarted
+ACCEL_BASE_NS = 2_000_000  # follow_peer: the peer's acceleration is differenced over at least 2 ms
 
 
 class SyncedControllerNode(StoppableNode):
@@ -170,6 +171,11 @@ class SyncedControllerNode(StoppableNode):
         self.forced_steps = 0  # lockstep steps commanded without the peer's path state of the step
         self._peer_stalled = False  # lockstep: a step was forced; no waiting until a peer path state arrives again
         self.bounded_steps = 0  # steps whose tangential commands sync_control.bound_commands scaled down
+        # follow_peer (the arm only): the peer's acceleration along its path [m/s^2], a backward difference
+        # of its speed over at least ACCEL_BASE_NS, and the older state of the difference (stamp, speed)
+        self.follow_peer = False
+        self.peer_accel = 0.0
+        self._accel_ref: tuple[int, float] | None = None
         self._first_stamp_ns: int | None = None
         self._pending_since = 0.0
         self._last_state_wall = 0.0
@@ -326,6 +332,8 @@ class SyncedControllerNode(StoppableNode):
             )
             return
         ns = peer.stamp_ns
+        if self.follow_peer:
+            self._estimate_peer_accel(ns, peer.eta2)
         self._peer_stalled = False  # the peer answers again: lockstep waits for its path states again
         self._peer[ns] = (peer, cfg)
         self._peer_last = (peer, cfg)
@@ -334,6 +342,23 @@ class SyncedControllerNode(StoppableNode):
             for k in sorted(self._peer)[:-32]:
                 del self._peer[k]
         self._try_command()
+
+    def _estimate_peer_accel(self, ns: int, eta2: float) -> None:
+        """follow_peer: d(eta2)/dt of the peer, from its newest path state and one at least ACCEL_BASE_NS
+        older (its speed is exact in the message, so a short difference is clean: at 1 kHz it lags by 1 ms;
+        over 10 ms, the arm's |G2| after the unicycle's start-up doubled), bounded by the scenario's
+        tangential bound."""
+        ref = self._accel_ref
+        if ref is not None and ns <= ref[0]:
+            if ref[0] - ns > RESTART_JUMP_NS:  # the peer's time went back (a restarted plant, a bag looped)
+                self._accel_ref, self.peer_accel = (ns, eta2), 0.0
+            return  # else an old or repeated state
+        if ref is None or ns - ref[0] >= ACCEL_BASE_NS:
+            if ref is not None:
+                a = (eta2 - ref[1]) / ((ns - ref[0]) * 1e-9)
+                bound = self.sc.sync_gains.max_accel
+                self.peer_accel = max(-bound, min(bound, a)) if math.isfinite(a) else 0.0
+            self._accel_ref = (ns, eta2)
 
     def _try_command(self, force: bool = False) -> None:
         """Command the pending step. Lockstep waits for the peer's path state of the same step, unless the
@@ -362,7 +387,8 @@ class SyncedControllerNode(StoppableNode):
         if peer is not None:
             peer_eta = (peer.eta1, peer.eta2)
             if age_ns:  # the peer state nearest ours in time, carried to our stamp at its speed
-                peer_eta = ((peer.eta1 + peer.eta2 * age_ns * 1e-9) % peer.path_length, peer.eta2)
+                lag, acc = age_ns * 1e-9, self.peer_accel  # (and its acceleration, with follow_peer)
+                peer_eta = ((peer.eta1 + (peer.eta2 + 0.5 * acc * lag) * lag) % peer.path_length, peer.eta2 + acc * lag)
             if not math.isfinite(peer_eta[0]):  # an absurd (finite) speed times the lag
                 self.dropped += 1
                 self.get_logger().warning(f"peer path state unusable at t = {t:.3f} s", throttle_duration_sec=1.0)
@@ -371,7 +397,7 @@ class SyncedControllerNode(StoppableNode):
             try:
                 so = tangential_commands(
                     self.constraint, eta_a, eta_b, t, self.profile, self.sc.sync_gains,
-                    self.unicycle_starting(obs, peer),
+                    self.unicycle_starting(obs, peer), self.peer_accel,
                 )  # fmt: skip
             except ControlError as err:
                 self.get_logger().error(f"no command at t = {t:.3f} s: {err}", throttle_duration_sec=1.0)
