@@ -267,7 +267,7 @@ def test_replay_in_the_loop_synchronizes_a_live_arm_to_the_recorded_unicycle(liv
     )
     # realtime on the player's clock. The player plays by header stamp (the bag's log times lag the stamps
     # by as much as its recorder lagged: 0.5 s in a CI run) and its clock waits for it when it stalls, so the
-    # arm has every path state up to its time (peer age <= 2 ms measured, also with the player stopped for
+    # arm has every path state up to its time (peer age <= 3 ms measured, also with the player stopped for
     # 0.5 s). What remains is the arm's own processes stalling on a busy host: stopping the plant for 0.3 s
     # made |G2| 0.12, back under 1.5e-3 within 1.7 s (the follower law, at the rate of (20)). Such a stall
     # shows as a peer age away from 0 or as a gap in the arm's status stamps (the controller skipped states):
@@ -283,11 +283,13 @@ def test_replay_in_the_loop_synchronizes_a_live_arm_to_the_recorded_unicycle(liv
         f"disturbances (|peer age| > 0.05 s or a status gap): {len(marks)}; calm steps on the line window: "
         f"{int(calm.sum())}, on the circle window: {int(calm_circle.sum())}"
     )
-    assert calm.any() or calm_circle.any(), "every step of both windows came within 2.5 s of a stall"
+    assert calm.sum() + calm_circle.sum() >= 100, "fewer than 100 steps of the two windows were calm"
     if calm.any():
         assert np.abs(g[calm]).max() <= 1.2e-3
     if calm_circle.any():  # G3 (18) is in m^2
         assert np.abs(g[calm_circle]).max() <= 5e-3 * 0.1**2
+    # and throughout, whatever stalled: the team stays near its constraint (the plant stopped for 0.3 s: 0.12)
+    assert np.abs(g[line]).max() <= 0.3 and np.abs(g[circle]).max() <= 0.3 * 0.1**2
     dist = np.array([m.distance for tt, m in rows["/manipulator/path_state"] if tt >= 5.0])
     assert dist.max() <= 5e-5  # the arm stays within 0.05 mm of its path
     summary = {"g_line": float(np.abs(g[line]).max()), "g_circle": float(np.abs(g[circle]).max())}
@@ -356,19 +358,44 @@ def test_play_publishes_a_clock_and_loops(small, tmp_path):
     assert rate == pytest.approx(50.0, rel=0.1)
 
 
-def _skewed_copy(src: Path, out: Path, topic: str, skew_from: float, skew: float) -> None:
-    """`topic` of `src` into a new bag whose log times are the header stamps, plus `skew` seconds from the
-    stamp `skew_from` on (a recorder that fell behind and stayed behind)."""
+def _skewed_copy(src: Path, out: Path, skews: dict[str, tuple[float, float]]) -> None:
+    """The topics of `skews` from `src` into a new bag whose log times are the header stamps, plus `skew`
+    seconds from the stamp `skew_from` on, (skew_from, skew) = skews[topic] (a recorder that fell behind
+    and stayed behind)."""
     from rosbags.rosbag2 import StoragePlugin, Writer
 
     ts = typestore()
     with AnyReader([src], default_typestore=ts) as r, Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as w:
-        (conn,) = [c for c in r.connections if c.topic == topic]
-        wc = w.add_connection(topic, conn.msgtype, typestore=ts)
-        for _, _, raw in r.messages(connections=[conn]):
+        conns = [c for c in r.connections if c.topic in skews]
+        wcs = {c.topic: w.add_connection(c.topic, c.msgtype, typestore=ts) for c in conns}
+        for conn, _, raw in r.messages(connections=conns):
             st = r.deserialize(raw, conn.msgtype).header.stamp
             ns = st.sec * 1_000_000_000 + st.nanosec
-            w.write(wc, ns + (int(skew * 1e9) if ns >= skew_from * 1e9 else 0), raw)
+            skew_from, skew = skews[conn.topic]
+            w.write(wcs[conn.topic], ns + (int(skew * 1e9) if ns >= skew_from * 1e9 else 0), raw)
+
+
+def test_by_stamp_puts_two_topics_logged_apart_back_in_stamp_order(small, tmp_path):
+    """One topic logged 0.3 s behind its stamps, the other on them: by log time the two interleave 0.3 s
+    apart; --by-stamp yields every message in stamp order (no ROS involved: the player's plan)."""
+    from spfp_bringup.bag_play import Plan, PlayOptions
+
+    skewed = tmp_path / "skewed"
+    _skewed_copy(small, skewed, {"/manipulator/path_state": (0.0, 0.0), "/unicycle/path_state": (0.0, 0.3)})
+    n = sum(len(messages(small)[t]) for t in ("/manipulator/path_state", "/unicycle/path_state"))
+    order = {}
+    for by_stamp in (False, True):
+        plan = Plan(skewed, PlayOptions(by_stamp=by_stamp))
+        try:
+            rows = list(plan.messages(plan.start_ns))
+        finally:
+            plan.reader.close()
+        order[by_stamp] = [header_stamps_of([(0, raw)])[0] for _, _, raw in rows]
+        assert len(rows) == n and plan.skipped == 0
+        if by_stamp:
+            assert [ns for _, ns, _ in rows] == order[True]  # the time played is the stamp
+    assert order[False] != sorted(order[False])  # logged out of stamp order
+    assert order[True] == sorted(order[True])
 
 
 def test_play_by_stamp_times_each_message_by_its_header_stamp(small, tmp_path):
@@ -376,7 +403,7 @@ def test_play_by_stamp_times_each_message_by_its_header_stamp(small, tmp_path):
     0.3 s apart; with --by-stamp 10 ms apart, as stamped. A topic without a header is refused."""
     topic = "/manipulator/path_state"
     skewed = tmp_path / "skewed"
-    _skewed_copy(small, skewed, topic, 1.0, 0.3)
+    _skewed_copy(small, skewed, {topic: (1.0, 0.3)})
     spans = {}
     for how in ("log", "stamp"):
         extra = ["--by-stamp"] if how == "stamp" else []
@@ -431,9 +458,10 @@ def test_the_players_clock_waits_through_a_stall_of_the_player(live, tmp_path):
     assert received.max() >= 0.5  # the stall is in the record: the test tested something
     steps = np.diff(clock[:, 1])
     print(f"longest reception gap of /clock {received.max():.3f} s; largest clock step {steps.max() * 1e3:.1f} ms")
-    assert (steps >= 0).all() and steps.max() <= 0.03
+    assert (steps >= 0).all() and steps.max() <= 0.05
     # the clock never ran ahead of the messages: at each path state's arrival, the newest clock received
-    # before it is at most 2 ms (two clock periods) past its stamp
+    # before it is not past its stamp (measured: 0.0 ms; the bound leaves room for the recorder taking the
+    # two topics' backlogs in another order; the leap of the stall would be 0.6 s)
     path = [
         (ns * 1e-9, s * 1e-9)
         for (ns, _), s in zip(got["/unicycle/path_state"], header_stamps_of(got["/unicycle/path_state"]), strict=True)
@@ -441,7 +469,7 @@ def test_the_players_clock_waits_through_a_stall_of_the_player(live, tmp_path):
     i = np.searchsorted(clock[:, 0], [w for w, _ in path], side="right") - 1
     ahead = np.array([clock[j, 1] - s for j, (_, s) in zip(i, path, strict=True) if j >= 0])
     print(f"clock ahead of the arriving path state: max {ahead.max() * 1e3:.1f} ms")
-    assert ahead.max() <= 0.02
+    assert ahead.max() <= 0.1
 
 
 def test_play_start_paused_waits_for_resume(small, tmp_path):

@@ -51,12 +51,16 @@ def test_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path,
     log = EmbeddedRun(sc).run()
     assert len(tr.odom_t) == len(log.t) == 2001 and len(tr.joint_t) == 2001
     assert len(tr.status_g) == 2001, "the last step's status is in the bag (the plant ends once it is answered)"
+    # the scheduled step, on the distributed side too (a CI run: at 1680, the first request to the parameter
+    # service lost to discovery and repeated late; launch now makes one empty call first, and says so when
+    # a switch was answered after its time)
+    switched = [c == "periodic" for c in tr.status_constraint]
+    assert switched.index(True) == 1500, res.stderr[-3000:]
+    assert "taken effect late" not in res.stderr, res.stderr[-3000:]
     assert np.allclose(tr.odom_t, log.t, atol=1e-12)
     assert np.max(np.abs(tr.odom[:, :2] - log.x[:, :2])) <= 1e-9
     assert np.max(np.abs(tr.odom[:, 3] - log.x[:, 3])) <= 1e-9
     assert np.max(np.abs(tr.joint_q - log.q)) <= 1e-9
-    switched = [c == "periodic" for c in tr.status_constraint]
-    assert switched.index(True) == 1500  # the scheduled step, on the distributed side too
     assert np.max(np.abs(tr.status_g - log.sync[:, 0])) <= 1e-9
 
 

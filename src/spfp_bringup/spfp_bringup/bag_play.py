@@ -6,13 +6,14 @@ rate) and their recorded QoS, as `ros2 bag play` does.
 - --clock [HZ]: publishes rosgraph_msgs/Clock with the player's time at HZ (default 40, as rosbag2); the
   bag's own /clock is then not played, so that there is one time source. The clock never passes a message
   that has not been published yet, so that a node on this clock has every message up to its time; and a
-  message more than STALL_S late (the player's process stalled) holds the player's time back by as much,
-  so that after a stall the timeline goes on from where it stood instead of jumping ahead (rosbag2 jumps:
-  a node following the clock would see its time leap). Without --clock the timeline keeps to the wall
-  clock and a late message goes out at once, as in rosbag2.
+  stall of the player's process of more than STALL_S (a message that late, or a sleep overrunning by as
+  much) holds the player's time back by as much, so that after a stall the timeline goes on from where
+  it stood instead of jumping ahead (rosbag2 jumps: a node following the clock would see its time leap).
+  Without --clock the timeline keeps to the wall clock and a late message goes out at once, as in rosbag2.
 - --by-stamp: message i goes out at its header stamp, not its log time (a bag recorded in simulated time
   logs each message at the recorder's latest /clock: 10 ms steps, and behind or ahead of the stamps by
-  as much as the recorder lagged; a CI run saw 0.5 s). Every played topic needs a std_msgs/Header first.
+  as much as the recorder lagged; a CI run saw 0.5 s). Every played topic needs a std_msgs/Header first;
+  messages go out in stamp order within REORDER_NS, from the earliest stamp among the first 1000 on.
 - --start-paused: waits for `/spfp_player/resume` (std_srvs/srv/Trigger); `/spfp_player/pause` and
   `/spfp_player/toggle_paused` too. A pause stops the timeline.
 - --remap FROM:=TO publishes FROM's messages on TO.
@@ -22,6 +23,8 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import heapq
+import itertools
 import math
 import struct
 import sys
@@ -37,6 +40,7 @@ DISCOVERY_S = 1.0  # [s] for this new participant to discover the subscribers al
 # [s] with --clock, a message this late holds the player's time back (the process stalled); a shorter delay
 # (a late wake-up: up to 10 ms seen on two busy cores) is caught up, the clock meanwhile held at the message
 STALL_S = 0.02
+REORDER_NS = 1_000_000_000  # [ns] --by-stamp: messages are put in stamp order within this window
 GRACE_S = 0.5  # [s] after the publishers have matched the subscribers on the graph, before the first message
 
 
@@ -122,10 +126,11 @@ class Plan:
                 if not fields or fields[0] != ("header", "std_msgs/Header"):
                     raise BagError(f"--by-stamp: topic {c.topic} ({c.msgtype}) has no std_msgs/Header first")
         self.by_stamp = opts.by_stamp
+        self.skipped = 0  # by_stamp: messages stamped before the start (see messages())
         self.start_ns = self.reader.start_time
         if opts.by_stamp and self.connections:  # the timeline's origin: the earliest stamp near the start
             first = self.reader.messages(connections=self.connections)
-            self.start_ns = min(header_stamp_ns(bytes(raw)) for _, (_, _, raw) in zip(range(100), first, strict=False))
+            self.start_ns = min(header_stamp_ns(bytes(raw)) for _, (_, _, raw) in zip(range(1000), first, strict=False))
         self.duration_ns = self.reader.end_time - self.reader.start_time
         if opts.start_offset * 1e9 > self.duration_ns:
             raise BagError(
@@ -150,16 +155,28 @@ class Plan:
 
     def messages(self, from_ns: int):  # noqa: ANN201
         """(topic, time [ns], raw) from `from_ns` on, in the bag's order; the time is the log time, or with
-        by_stamp the header stamp (a message stamped before `from_ns` is skipped)."""
+        by_stamp the header stamp, in stamp order within REORDER_NS (topics logged by one recorder are in
+        log order, which differs from stamp order by the recorder's lag). A message stamped before
+        `from_ns` is skipped and counted in `skipped`."""
         if not self.by_stamp:
             for conn, ns, raw in self.reader.messages(connections=self.connections, start=from_ns):
                 yield conn.topic, ns, bytes(raw)
             return
-        for conn, _, raw in self.reader.messages(connections=self.connections):
+        heap: list[tuple[int, int, str, bytes]] = []
+        self.skipped = 0
+        for seq, (conn, _, raw) in enumerate(self.reader.messages(connections=self.connections)):
             data = bytes(raw)
             ns = header_stamp_ns(data)
-            if ns >= from_ns:
-                yield conn.topic, ns, data
+            if ns < from_ns:
+                self.skipped += 1
+                continue
+            heapq.heappush(heap, (ns, seq, conn.topic, data))
+            while heap[0][0] <= ns - REORDER_NS:
+                stamp, _, topic, out = heapq.heappop(heap)
+                yield topic, stamp, out
+        while heap:
+            stamp, _, topic, out = heapq.heappop(heap)
+            yield topic, stamp, out
 
 
 def play(bag: Path, opts: PlayOptions) -> int:
@@ -176,7 +193,8 @@ def play(bag: Path, opts: PlayOptions) -> int:
     rclpy.init()
     node = Node("spfp_player")
     pubs = {t: node.create_publisher(cls, opts.remaps.get(t, t), plan.qos[t]) for t, cls in plan.classes.items()}
-    clock_pub = node.create_publisher(Clock, "/clock", 10) if opts.clock_hz else None
+    # depth: a second at 1 kHz, so that a recorder lagging for a moment still gets every clock sample
+    clock_pub = node.create_publisher(Clock, "/clock", 1000) if opts.clock_hz else None
     state = {"paused": opts.start_paused}
 
     def service(paused):  # noqa: ANN001, ANN202
@@ -209,12 +227,17 @@ def play(bag: Path, opts: PlayOptions) -> int:
         server.start()
         gc.disable()  # no collector pause in the middle of the timeline (the loop creates no cycles)
         while True:
+            messages = plan.messages(from_ns)
+            first = next(messages, None)  # (with --by-stamp, skipping to the start comes before the timeline)
+            if first is None:
+                break
             w0 = time.monotonic()
             clock_period = 1.0 / opts.clock_hz if opts.clock_hz else math.inf
             next_clock = w0 if clock_pub is not None else math.inf
-            last_clock = 0.0  # [s] the player's time in the last /clock published (rate applied on publishing)
-            for topic, ns, raw in plan.messages(from_ns):
-                target = (ns - from_ns) * 1e-9 / opts.rate
+            last_clock = 0.0  # [s, wall] the player's time in the last /clock published (rate applied on publishing)
+            top = 0.0  # [s, wall] the latest target so far: a message stamped before it goes out at once
+            for topic, ns, raw in itertools.chain([first], messages):
+                target = top = max(top, (ns - from_ns) * 1e-9 / opts.rate)
                 while True:
                     if not rclpy.ok():  # SIGTERM (or Ctrl-C) shut the context down
                         raise ExternalShutdownException()
@@ -225,16 +248,21 @@ def play(bag: Path, opts: PlayOptions) -> int:
                         next_clock = time.monotonic() if clock_pub is not None else math.inf
                         continue
                     if clock_pub is not None and now >= next_clock:
-                        last_clock = min(now - w0, target)  # every message before this one is out
+                        last_clock = max(last_clock, min(now - w0, target))  # every message before this one is out
                         _publish(clock_pub, Clock(clock=to_stamp(from_ns + int(last_clock * opts.rate * 1e9))))
                         next_clock = max(next_clock + clock_period, now)  # no burst after a stall
                     wait = w0 + target - now
                     if wait <= 0:
                         break
-                    time.sleep(max(0.0, min(wait, next_clock - now, 0.05)))
+                    nap = max(0.0, min(wait, next_clock - now, 0.05))
+                    time.sleep(nap)
+                    over = time.monotonic() - now - nap
+                    if clock_pub is not None and over > STALL_S:  # stalled while waiting: the time stood still
+                        w0 += over
+                        held += over
                 behind = now - w0 - target
                 late = max(late, behind)
-                if clock_pub is not None and behind > STALL_S:  # a stall: the player's time waits for it
+                if clock_pub is not None and behind > STALL_S:  # stalled: the player's time waits for it
                     w0 = now - max(target, last_clock)  # (never back past a published clock)
                     held += behind - max(0.0, last_clock - target)
                 _publish(pubs[topic], raw)
@@ -256,7 +284,8 @@ def play(bag: Path, opts: PlayOptions) -> int:
     if not opts.quiet:
         print(
             f"spfp bag play: {count} messages in {time.monotonic() - t_begin:.1f} s; at most {late * 1e3:.1f} ms late"
-            + (f"; the clock waited {held:.3f} s for late messages" if clock_pub is not None else ""),
+            + (f"; its time held back {held:.3f} s (wall) through stalls" if clock_pub is not None else "")
+            + (f"; {plan.skipped} messages stamped before the start not played" if plan.skipped else ""),
             file=sys.stderr,
         )
     return 0

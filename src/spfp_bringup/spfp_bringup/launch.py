@@ -227,6 +227,8 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
         deadline = time.monotonic() + 30.0
         while applier.pending and not applier.ready() and time.monotonic() < deadline and not launch.failed():
             applier.spin_once(0.05)
+        if applier.pending and applier.ready() and not applier.warm_up(10.0):
+            print("spfp launch: the controller's parameter service did not answer within 10 s", file=sys.stderr)
         launch.start_plant()
         start = time.monotonic()
         while True:
@@ -256,6 +258,8 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
     finally:
         applier.close()
         launch.stop()
+    for warning in applier.warnings:
+        print(f"spfp launch: schedule: {warning}", file=sys.stderr)
     if applier.errors:
         print("spfp launch: schedule: " + "; ".join(applier.errors), file=sys.stderr)
         code = 1

@@ -3,6 +3,8 @@ services (rcl_interfaces/srv/SetParametersAtomically), as `ros2 param set` would
 
 from __future__ import annotations
 
+import time
+
 import rclpy
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.node import Node
@@ -31,6 +33,8 @@ class ScheduleApplier:
         self.pending = [(t, name) for t, name in schedule if t > 0.0]
         self.now = 0.0
         self.errors: list[str] = []
+        self.warnings: list[str] = []
+        self._due: tuple[float, str] | None = None  # the switch whose request is in flight
         self.client = self.node.create_client(SetParametersAtomically, f"{TARGET}/set_parameters_atomically")
         # only the newest time matters: depth 1, so that a backlog of /clock never delays a switch
         self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
@@ -43,6 +47,18 @@ class ScheduleApplier:
         """Whether the controller's parameter service has been discovered."""
         return self.client.service_is_ready()
 
+    def warm_up(self, timeout: float) -> bool:
+        """One empty request to the parameter service, waited for (at most `timeout` s of wall time): its
+        answer means that both directions of the service are matched. A service client sees the server's
+        request reader before that reader knows the client's writer, and a reliable reader drops what comes
+        from a writer it does not know yet: the first real request was then repeated only at the writer's
+        next heartbeat (a CI run: a switch scheduled at 1.5 s took effect at 1.68 s in lockstep)."""
+        future = self.client.call_async(SetParametersAtomically.Request())
+        end = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < end:
+            rclpy.spin_once(self.node, timeout_sec=0.05)
+        return future.done()
+
     def spin_once(self, timeout: float) -> None:
         rclpy.spin_once(self.node, timeout_sec=timeout)
         for _ in range(20):  # and whatever else is ready (bounded)
@@ -51,7 +67,13 @@ class ScheduleApplier:
             res = self._future.result()
             if res is None or not res.result.successful:
                 self.errors.append(f"switch refused: {res.result.reason if res else 'no answer'}")
-            self._future = None
+            elif self._due is not None and self.now > self._due[0]:
+                t, name = self._due
+                self.warnings.append(
+                    f"the switch to {name} due at t = {t:g} s was answered at t = {self.now:.3f} s: "
+                    "it may have taken effect late"
+                )
+            self._future, self._due = None, None
         if self.pending and self._future is None and self.now >= self.pending[0][0] - LEAD_S:
             t, name = self.pending.pop(0)
             if not self.client.service_is_ready():
@@ -62,7 +84,7 @@ class ScheduleApplier:
                 Parameter("switch_time", value=float(t)).to_parameter_msg(),
                 Parameter("constraint", value=name).to_parameter_msg(),
             ]
-            self._future = self.client.call_async(req)
+            self._future, self._due = self.client.call_async(req), (t, name)
 
     def close(self) -> None:
         self.node.destroy_node()

@@ -386,9 +386,11 @@ class SyncedControllerNode(StoppableNode):
         so = None
         if peer is not None:
             peer_eta = (peer.eta1, peer.eta2)
-            if age_ns:  # the peer state nearest ours in time, carried to our stamp at its speed
-                lag, acc = age_ns * 1e-9, self.peer_accel  # (and its acceleration, with follow_peer)
+            if age_ns and self.follow_peer:  # the peer state nearest ours in time, carried to our stamp
+                lag, acc = age_ns * 1e-9, self.peer_accel  # at its speed and acceleration
                 peer_eta = ((peer.eta1 + (peer.eta2 + 0.5 * acc * lag) * lag) % peer.path_length, peer.eta2 + acc * lag)
+            elif age_ns:  # at its speed
+                peer_eta = ((peer.eta1 + peer.eta2 * age_ns * 1e-9) % peer.path_length, peer.eta2)
             if not math.isfinite(peer_eta[0]):  # an absurd (finite) speed times the lag
                 self.dropped += 1
                 self.get_logger().warning(f"peer path state unusable at t = {t:.3f} s", throttle_duration_sec=1.0)
