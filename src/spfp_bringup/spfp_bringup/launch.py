@@ -100,6 +100,11 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
             p["wait_for_node"] = RECORDER_NODE
         if opts.summary_file:
             p["summary_file"] = str(opts.summary_file)
+        if not opts.replay and any(t > 0.0 for t, _ in sc.schedule):
+            # the launcher times the schedule's requests by /clock: the run starts once it hears it
+            from .schedule import LAUNCH_NODE
+
+            p["wait_for_clock_subscriber"] = LAUNCH_NODE
         if opts.composed and not opts.replay and any(t > 0.0 for t, _ in sc.schedule):
             # the controllers start with the plant: the run waits for the launcher's schedule client instead
             # of the launcher waiting for the controllers' service (as it does for three processes)
@@ -227,8 +232,6 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
         deadline = time.monotonic() + 30.0
         while applier.pending and not applier.ready() and time.monotonic() < deadline and not launch.failed():
             applier.spin_once(0.05)
-        if applier.pending and applier.ready() and not applier.warm_up(10.0):
-            print("spfp launch: the controller's parameter service did not answer within 10 s", file=sys.stderr)
         launch.start_plant()
         start = time.monotonic()
         while True:

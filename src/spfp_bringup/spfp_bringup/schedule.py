@@ -15,6 +15,9 @@ from rosgraph_msgs.msg import Clock
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 TARGET = "/manipulator_controller"
+# the launcher's node: with a schedule, the plant starts the run only once this node subscribes to /clock
+# (a CI run: the launcher saw its first /clock at t = 1.58 s and sent the switch due at 1.5 s late)
+LAUNCH_NODE = "spfp_launch"
 LEAD_S = 1.0  # simulated seconds before the switch at which the request is sent
 
 
@@ -29,12 +32,13 @@ class ScheduleApplier:
             from rclpy.signals import SignalHandlerOptions
 
             rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
-        self.node = Node("spfp_launch")  # simulated time from its own /clock subscription below
+        self.node = Node(LAUNCH_NODE)  # simulated time from its own /clock subscription below
         self.pending = [(t, name) for t, name in schedule if t > 0.0]
         self.now = 0.0
         self.errors: list[str] = []
         self.warnings: list[str] = []
-        self._due: tuple[float, str] | None = None  # the switch whose request is in flight
+        # the switch whose request is in flight: (its time, name, simulated and wall time of sending)
+        self._due: tuple[float, str, float, float] | None = None
         self.client = self.node.create_client(SetParametersAtomically, f"{TARGET}/set_parameters_atomically")
         # only the newest time matters: depth 1, so that a backlog of /clock never delays a switch
         self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
@@ -47,18 +51,6 @@ class ScheduleApplier:
         """Whether the controller's parameter service has been discovered."""
         return self.client.service_is_ready()
 
-    def warm_up(self, timeout: float) -> bool:
-        """One empty request to the parameter service, waited for (at most `timeout` s of wall time): its
-        answer means that both directions of the service are matched. A service client sees the server's
-        request reader before that reader knows the client's writer, and a reliable reader drops what comes
-        from a writer it does not know yet: the first real request was then repeated only at the writer's
-        next heartbeat (a CI run: a switch scheduled at 1.5 s took effect at 1.68 s in lockstep)."""
-        future = self.client.call_async(SetParametersAtomically.Request())
-        end = time.monotonic() + timeout
-        while not future.done() and time.monotonic() < end:
-            rclpy.spin_once(self.node, timeout_sec=0.05)
-        return future.done()
-
     def spin_once(self, timeout: float) -> None:
         rclpy.spin_once(self.node, timeout_sec=timeout)
         for _ in range(20):  # and whatever else is ready (bounded)
@@ -68,10 +60,11 @@ class ScheduleApplier:
             if res is None or not res.result.successful:
                 self.errors.append(f"switch refused: {res.result.reason if res else 'no answer'}")
             elif self._due is not None and self.now > self._due[0]:
-                t, name = self._due
+                t, name, sent_at, sent_wall = self._due
                 self.warnings.append(
-                    f"the switch to {name} due at t = {t:g} s was answered at t = {self.now:.3f} s: "
-                    "it may have taken effect late"
+                    f"the switch to {name} due at t = {t:g} s, sent at t = {sent_at:.3f} s, was answered at "
+                    f"t = {self.now:.3f} s ({time.monotonic() - sent_wall:.3f} s of wall time later): it may "
+                    "have taken effect late"
                 )
             self._future, self._due = None, None
         if self.pending and self._future is None and self.now >= self.pending[0][0] - LEAD_S:
@@ -84,7 +77,7 @@ class ScheduleApplier:
                 Parameter("switch_time", value=float(t)).to_parameter_msg(),
                 Parameter("constraint", value=name).to_parameter_msg(),
             ]
-            self._future, self._due = self.client.call_async(req), (t, name)
+            self._future, self._due = self.client.call_async(req), (t, name, self.now, time.monotonic())
 
     def close(self) -> None:
         self.node.destroy_node()

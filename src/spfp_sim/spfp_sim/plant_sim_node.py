@@ -180,6 +180,15 @@ class PlantSimNode(StoppableNode):
         )
         self.wait_for_client = g("wait_for_client").value
         self.declare_parameter(
+            "wait_for_clock_subscriber",
+            "",
+            ParameterDescriptor(
+                read_only=True,
+                description="also wait until this node subscribes to /clock (a launcher timing a schedule by it)",
+            ),
+        )
+        self.wait_for_clock_node = g("wait_for_clock_subscriber").value
+        self.declare_parameter(
             "summary_file",
             "",
             ParameterDescriptor(read_only=True, description="write {steps, wall_s, sim_s} as JSON here at the end"),
@@ -274,6 +283,10 @@ class PlantSimNode(StoppableNode):
         if self.wait_for_node and not self._subscribed_everywhere(self.wait_for_node):
             return
         if self.wait_for_client and self.count_clients(self.wait_for_client) < 1:
+            return
+        if self.wait_for_clock_node and not any(
+            i.node_name == self.wait_for_clock_node for i in self.get_subscriptions_info_by_topic(CLOCK)
+        ):
             return
         if self.follow_clock:
             if self._clock_ns is None:
