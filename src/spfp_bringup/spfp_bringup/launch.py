@@ -8,7 +8,7 @@ import signal
 import subprocess
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from spfp_core.scenario import Scenario
@@ -100,11 +100,6 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
             p["wait_for_node"] = RECORDER_NODE
         if opts.summary_file:
             p["summary_file"] = str(opts.summary_file)
-        if not opts.replay and any(t > 0.0 for t, _ in sc.schedule):
-            # the launcher times the schedule's requests by /clock: the run starts once it hears it
-            from .schedule import LAUNCH_NODE
-
-            p["wait_for_clock_subscriber"] = LAUNCH_NODE
         if opts.composed and not opts.replay and any(t > 0.0 for t, _ in sc.schedule):
             # the controllers start with the plant: the run waits for the launcher's schedule client instead
             # of the launcher waiting for the controllers' service (as it does for three processes)
@@ -219,11 +214,14 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
     """Run to the end (the plant exits after `duration`) or until Ctrl-C; returns the exit code."""
     from rclpy.executors import ExternalShutdownException
 
-    from .schedule import ScheduleApplier
+    from .schedule import LAUNCH_NODE, ScheduleApplier
 
-    launch = Launch(opts, sc)
     # a replayed robot carries its constraint switches in its path states: no schedule to apply then
     applier = ScheduleApplier(() if opts.replay else sc.schedule)
+    if applier.pending:  # the launcher times the schedule's requests by /clock: the run starts once it hears it
+        plant = {**opts.node_params.get("plant_sim", {}), "wait_for_clock_subscriber": LAUNCH_NODE}
+        opts = replace(opts, node_params={**opts.node_params, "plant_sim": plant})
+    launch = Launch(opts, sc)
     code = 0
     try:
         launch.start()
