@@ -4,6 +4,7 @@ cannot build, an out-of-range speed or another path's length is dropped and coun
 from __future__ import annotations
 
 import struct
+import time
 
 import rclpy
 from nav_msgs.msg import Odometry
@@ -57,6 +58,46 @@ def test_bad_peer_configs_and_overflowing_speeds_are_dropped():
         wrong = _peer(line)
         node._on_peer(wrong.replace(struct.pack("<d", LB), struct.pack("<d", LB * 1.01)))  # another path
         assert node.dropped == len(bad) + 2 and len(node._peer) == 1
+        node.destroy_node()
+    finally:
+        rclpy.try_shutdown()
+
+
+def test_a_stalled_plant_keeps_the_timeline_and_a_restarted_one_starts_it_again():
+    """Lockstep: a plant silent for longer than plant_timeout is reported lost and not commanded; when its
+    states come again at the step it was at (it had only stalled: CI saw Fast DDS block the plant 1 s on a
+    stopped controller), the controller goes on from there: same start-up law, the held step commanded (forced
+    after peer_wait without the peer). A state earlier than the last one after a loss is a restarted plant."""
+    rclpy.init()
+    try:
+        params = [Parameter("plant_timeout", value=0.05), Parameter("peer_wait", value=0.3)]
+        node = UnicycleControllerNode(parameter_overrides=params)
+        sent: list[bytes] = []
+        node.publish_command = sent.append
+        line = SyncConfig("line", "line", (1.0, 1.0), (0.05, 0.025, 10.0), 0, 0, 1)
+        dt = 1_000_000
+        node._on_odom(_odom(0))
+        node._on_peer(_peer(line, stamp_ns=0))
+        assert len(sent) == 1  # step 0 answered
+        law = node.ctrl
+        node._on_odom(_odom(dt))  # step 1: the peer's path state never comes (the peer stalled too)
+        time.sleep(0.1)
+        node.poll()
+        assert node.plant_lost and node.forced_steps == 0 and len(sent) == 1  # lost: nothing sent, nothing forced
+        node._on_odom(_odom(dt))  # the plant republishes step 1: back where it was
+        assert not node.plant_lost and node.ctrl is law
+        deadline = time.monotonic() + 2.0
+        while len(sent) == 1 and time.monotonic() < deadline:
+            node._on_odom(_odom(dt))  # republished (faster than plant_timeout)
+            node.poll()
+            time.sleep(0.01)
+        assert len(sent) == 2 and node.forced_steps == 1  # step 1 commanded without the peer, after peer_wait
+        assert struct.unpack_from("<iI", sent[1], 4) == (0, dt)  # its header stamp: step 1
+        time.sleep(0.1)
+        node.poll()
+        assert node.plant_lost
+        node._on_odom(_odom(0))  # a restarted plant: time 0 again, the start-up law again
+        assert not node.plant_lost and node.ctrl is not law and node._last_stamp_ns == 0
         node.destroy_node()
     finally:
         rclpy.try_shutdown()

@@ -236,10 +236,14 @@ class SyncedControllerNode(StoppableNode):
         """Called by the subclass with the state's stamp and a thunk computing the observation."""
         if self._delayed:
             self._release_delayed()
-        if ns < self._last_stamp_ns - RESTART_JUMP_NS:
+        if ns < self._last_stamp_ns - RESTART_JUMP_NS or (self.plant_lost and ns < self._last_stamp_ns):
+            # a plant lost and back with an earlier time, or one whose time leapt back: a restarted plant
             self._forget_timeline(f"plant time went back from {self._last_stamp_ns * 1e-9:.3f} s: a restarted plant")
         if ns >= self._last_stamp_ns:
             self._last_state_wall = time.monotonic()
+            if self.plant_lost:  # back where it was (a stalled plant: its timeline and our state go on)
+                self.plant_lost = False
+                self.get_logger().info(f"plant states again from t = {ns * 1e-9:.3f} s")
         if self._answered is not None and self._answered[0] == ns:
             self.path_pub.publish(self._answered[1])
             if self._answered[2] is not None:
@@ -247,14 +251,11 @@ class SyncedControllerNode(StoppableNode):
             return
         if self._pending is not None and self._pending[0] == ns:
             self.path_pub.publish(self._pending[2])
+            self._try_command()  # held while the plant was lost: it may be answered now
             return
         if ns < self._last_stamp_ns:
             return  # an old state (replayed or reordered): ignore
         self._last_stamp_ns = ns
-        self._last_state_wall = time.monotonic()
-        if self.plant_lost:
-            self.plant_lost = False
-            self.get_logger().info(f"plant states again from t = {ns * 1e-9:.3f} s")
         if self._first_stamp_ns is None:
             self._first_stamp_ns = ns
         try:
@@ -363,7 +364,7 @@ class SyncedControllerNode(StoppableNode):
     def _try_command(self, force: bool = False) -> None:
         """Command the pending step. Lockstep waits for the peer's path state of the same step, unless the
         peer is already lost or `force` (poll(): waited peer_wait of wall time); realtime takes the nearest."""
-        if self._pending is None:
+        if self._pending is None or self.plant_lost:  # a lost plant is not commanded (the step is kept)
             return
         ns, obs, own_msg, own_cfg = self._pending
         got = self._peer.get(ns)
@@ -454,7 +455,7 @@ class SyncedControllerNode(StoppableNode):
         now = time.monotonic()
         if (
             self._pending is not None and self.mode == "lockstep" and self._peer_last is not None
-            and now - self._pending_since > self.peer_wait
+            and not self.plant_lost and now - self._pending_since > self.peer_wait
         ):  # fmt: skip
             self.forced_steps += 1
             self._peer_stalled = True  # the next steps do not wait again (the peer_timeout then degrades)
@@ -467,12 +468,13 @@ class SyncedControllerNode(StoppableNode):
             )
             if self.status_pub is not None:
                 self._publish_status(self._last_stamp_ns, (0.0,) * 6)
-            self._forget_timeline(None)  # a plant that restarts starts its time again
+            # the timeline is kept: a plant only stalled (a loaded host; Fast DDS's shared-memory transport
+            # blocks a writer up to 1 s on a reader process that stopped holding its port's lock) goes on from
+            # the step it was at, the robots' controllers unchanged; a restarted one is told by its stamps
         self.diag.maybe_publish(self._last_stamp_ns, self._report)
 
-    def _forget_timeline(self, why: str | None) -> None:
-        if why:
-            self.get_logger().warning(why)
+    def _forget_timeline(self, why: str) -> None:
+        self.get_logger().warning(why)
         self._last_stamp_ns = -1
         self._first_stamp_ns = None
         self._pending = self._answered = None
@@ -483,7 +485,7 @@ class SyncedControllerNode(StoppableNode):
         self.reset_robot()
 
     def reset_robot(self) -> None:
-        """Called when the plant was lost (it may come back from its initial state)."""
+        """Called when the plant was restarted (its time went back): it comes back from its initial state."""
 
     def _report(self) -> list[tuple[str, int, str, dict]]:
         if self.plant_lost:
