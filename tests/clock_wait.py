@@ -13,6 +13,7 @@ from rosgraph_msgs.msg import Clock
 rclpy.init(); node = rclpy.create_node("clock_waiter"); seen = []
 node.create_subscription(Clock, "/clock", lambda m: seen.append(m.clock.sec + 1e-9 * m.clock.nanosec),
                          qos_profile_sensor_data)
+print("ready", flush=True)
 end = time.monotonic() + float(sys.argv[2])
 while time.monotonic() < end and not (seen and seen[-1] >= float(sys.argv[1])):
     rclpy.spin_once(node, timeout_sec=0.05)
@@ -24,3 +25,31 @@ def wait_for_clock(t: float, timeout: float = 90.0) -> None:
     """Return once /clock has reached `t` [s]; AssertionError after `timeout` s of wall time."""
     res = subprocess.run([sys.executable, "-c", WAIT_FOR_CLOCK, str(t), str(timeout)], timeout=timeout + 30)
     assert res.returncode == 0, f"the run never reached t = {t} s within {timeout} s"
+
+
+class ClockWaiter:
+    """wait_for_clock's child, started before the run: its start-up (about a second of CPU: rclpy's imports,
+    a new DDS participant) then does not land inside a realtime run, where it once cost the unicycle 1.09 mm
+    and the arm 3.1 mm off their paths. Use: `with ClockWaiter(t) as w, <the run>: w.wait()`."""
+
+    def __init__(self, t: float, timeout: float = 90.0) -> None:
+        self.t, self.timeout = t, timeout
+        self.proc = subprocess.Popen(
+            [sys.executable, "-c", WAIT_FOR_CLOCK, str(t), str(timeout)], stdout=subprocess.PIPE, text=True
+        )
+        line = self.proc.stdout.readline()  # "ready", or "" if the child died
+        assert line.strip() == "ready", f"the clock waiter did not start (it printed {line!r})"
+
+    def wait(self) -> None:
+        """Return once /clock has reached t; AssertionError after the timeout."""
+        rc = self.proc.wait(timeout=self.timeout + 30)
+        assert rc == 0, f"the run never reached t = {self.t} s within {self.timeout} s"
+
+    def __enter__(self) -> ClockWaiter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait(timeout=30)
+        self.proc.stdout.close()

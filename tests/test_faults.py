@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from clock_wait import wait_for_clock
+from clock_wait import ClockWaiter, wait_for_clock
 from conftest import paper_scenario_path
 from rosbags.highlevel import AnyReader
 
@@ -102,12 +102,13 @@ class FaultRun:
         return self.launch.procs["plant_sim"].wait(timeout=timeout)
 
 
-def _kill_and_restart(tmp_path: Path, node: str, duration: float, after: float):  # noqa: ANN202
-    """Kill `node` `after` seconds (wall) into a realtime run, restart it 3 s later, run to the end. Returns
-    the run, its trace, both distances to the paths, and (last stamp before, first after) of the node's
-    path states in the bag."""
-    with FaultRun(tmp_path, duration=duration) as run:
-        time.sleep(after)  # the run starts ~1 s after the plant
+def _kill_and_restart(tmp_path: Path, node: str, duration: float, at: float):  # noqa: ANN202
+    """Kill `node` once the run's clock has reached `at` [s] (realtime), restart it 3 s (wall) later, run to
+    the end. Returns the run, its trace, both distances to the paths, and (last stamp before, first after) of
+    the node's path states in the bag. (By the clock: a fixed 7 s of wall time once killed the arm's
+    controller at t = 2.26 s, during the unicycle's start-up, when a slow start delayed the run by 3 s.)"""
+    with ClockWaiter(at) as clock, FaultRun(tmp_path, duration=duration) as run:
+        clock.wait()
         args = run.kill(node)
         time.sleep(3.0)
         run.restart(node, args)
@@ -122,7 +123,7 @@ def _kill_and_restart(tmp_path: Path, node: str, duration: float, after: float):
 def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the_team_resyncs(tmp_path):
     # 20 s: the restarted controller takes a few seconds of wall time to start (CI: back after t = 12 s), and
     # the re-synchronized team is checked over 4 s after that
-    run, tr, da, db, (t_kill, t_back) = _kill_and_restart(tmp_path, "manipulator_controller", 20.0, after=7.0)
+    run, tr, da, db, (t_kill, t_back) = _kill_and_restart(tmp_path, "manipulator_controller", 20.0, at=5.0)
     assert t_kill > 1.0 and t_back - t_kill > 2.5
     # the survivor: on its path all along, slowing to the degraded creep while its peer is gone
     on = tr.odom_t > 4.0  # the unicycle is on its path from t = 3.6 s
@@ -165,7 +166,7 @@ def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the
 
 
 def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_its_path(tmp_path):
-    run, tr, _, db, (t_kill, t_back) = _kill_and_restart(tmp_path, "unicycle_controller", 14.0, after=6.0)
+    run, tr, _, db, (t_kill, t_back) = _kill_and_restart(tmp_path, "unicycle_controller", 14.0, at=4.0)
     assert np.max(db[tr.joint_t > 1.0]) < 1e-3
     # the unicycle's plant brakes to rest: no stale command drives it on (the restarted controller may have
     # commanded a little before the recorder discovered its first path state: the minimum over the gap)
@@ -194,13 +195,15 @@ def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_
 
 
 def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
-    with FaultRun(tmp_path, duration=6.0) as run:
-        time.sleep(4.0)
+    # killed once its clock has reached 2 s (CI: after a fixed 4 s of wall time the plant had not yet sent a
+    # state); 20 s: the run goes on well past the kill whatever the host's speed
+    with ClockWaiter(2.0) as clock, FaultRun(tmp_path, duration=20.0) as run:
+        clock.wait()
         args = run.kill("plant_sim")
         kill_ns = time.time_ns()
         time.sleep(3.0)  # the controllers' plant timeout is 0.5 s, their diagnostics 1 Hz
         restart_ns = time.time_ns()
-        run.restart("plant_sim", [a.replace("duration:=6.0", "duration:=3.0") for a in args])
+        run.restart("plant_sim", [a.replace("duration:=20.0", "duration:=3.0") for a in args])
         assert run.wait_plant(timeout=60) == 0
     # both controllers reported the plant lost (their timeout: 0.5 s of wall time; diagnostics at 1 Hz)
     diag = _messages(run.bag, "/diagnostics")

@@ -250,6 +250,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     import rclpy
     from rclpy.executors import ExternalShutdownException
+    from spfp_ros.node_main import stopped_by_signal
 
     try:
         server = make_server(snap, args.port)
@@ -265,9 +266,9 @@ def main(argv: list[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:
-        if rclpy.ok():
+        if not stopped_by_signal():
             raise
-        # Ctrl-C shut the context down while a message was being taken (seen in CI): a clean stop all the same
+        # Ctrl-C while a message was being taken (seen in CI, twice): a clean stop all the same
     finally:
         server.shutdown()
         node.destroy_node()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import sys
+import time
 
 from spfp_core.errors import SpfpError
 
@@ -34,6 +35,22 @@ def _profiler():  # noqa: ANN202
     profile = cProfile.Profile()
     profile.enable()
     return profile
+
+
+def stopped_by_signal(wait_s: float = 1.0) -> bool:
+    """After a RuntimeError out of rclpy: was it Ctrl-C or SIGTERM? rclpy's handler shuts the context down
+    from a thread of its own, a moment after the signal; Python's own handler, which rclpy's chains to, may
+    raise KeyboardInterrupt before that, inside rclpy's C++ (a message being converted: pybind11 then raises
+    RuntimeError "Unable to convert call argument '0' to Python object", seen in CI with the context still
+    up). So this waits up to `wait_s` for the context to go down."""
+    import rclpy
+
+    end = time.monotonic() + wait_s
+    while rclpy.ok():
+        if time.monotonic() >= end:
+            return False
+        time.sleep(0.01)
+    return True
 
 
 def run_node(factory) -> None:  # noqa: ANN001
@@ -86,7 +103,7 @@ def run_nodes(factories: list, spin, name: str | None = None, args: list[str] | 
         print(f"{os.path.basename(sys.argv[0])}: error: {err}", flush=True)
         raise SystemExit(2) from None
     except RuntimeError:  # rclpy's RCLError and InvalidHandle are RuntimeErrors
-        if rclpy.ok():
+        if not stopped_by_signal():
             raise
         # the context was shut down (SIGINT/SIGTERM) while a callback ran: that is the stop, not a failure
     finally:
