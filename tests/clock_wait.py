@@ -3,8 +3,11 @@ with its own rclpy node, so that the test process stays free of rclpy state."""
 
 from __future__ import annotations
 
+import selectors
 import subprocess
 import sys
+
+START_TIMEOUT = 60.0  # [s] for the waiter's child to subscribe to /clock
 
 WAIT_FOR_CLOCK = """
 import sys, time, rclpy
@@ -37,12 +40,19 @@ class ClockWaiter:
         self.proc = subprocess.Popen(
             [sys.executable, "-c", WAIT_FOR_CLOCK, str(t), str(timeout)], stdout=subprocess.PIPE, text=True
         )
-        line = self.proc.stdout.readline()  # "ready", or "" if the child died
-        assert line.strip() == "ready", f"the clock waiter did not start (it printed {line!r})"
+        with selectors.DefaultSelector() as sel:
+            sel.register(self.proc.stdout, selectors.EVENT_READ)
+            line = self.proc.stdout.readline() if sel.select(timeout=START_TIMEOUT) else ""  # "" if it died too
+        if line.strip() != "ready":
+            self.__exit__()
+            raise AssertionError(f"the clock waiter did not start within {START_TIMEOUT:g} s (it printed {line!r})")
 
     def wait(self) -> None:
         """Return once /clock has reached t; AssertionError after the timeout."""
-        rc = self.proc.wait(timeout=self.timeout + 30)
+        try:
+            rc = self.proc.wait(timeout=self.timeout + 30)
+        except subprocess.TimeoutExpired:
+            rc = None
         assert rc == 0, f"the run never reached t = {self.t} s within {self.timeout} s"
 
     def __enter__(self) -> ClockWaiter:

@@ -64,10 +64,12 @@ def test_bad_peer_configs_and_overflowing_speeds_are_dropped():
 
 
 def test_a_stalled_plant_keeps_the_timeline_and_a_restarted_one_starts_it_again():
-    """Lockstep: a plant silent for longer than plant_timeout is reported lost and not commanded; when its
-    states come again at the step it was at (it had only stalled: CI saw Fast DDS block the plant 1 s on a
-    stopped controller), the controller goes on from there: same start-up law, the held step commanded (forced
-    after peer_wait without the peer). A state earlier than the last one after a loss is a restarted plant."""
+    """Lockstep: a plant silent for longer than plant_timeout is reported lost; its held step is neither sent
+    nor forced, even once peer_wait has passed or the peer's path state comes. When its states come again at
+    the step it was at (it had only stalled: CI saw Fast DDS block the plant 1 s on a stopped controller), the
+    controller goes on from there with the same control law: the held step commanded, a later one forced
+    after peer_wait without the peer. A state elsewhere in time after a loss (back to 0, or seconds ahead, as a
+    plant restarted behind a bag player's clock) is a restarted plant: the start-up law again."""
     rclpy.init()
     try:
         params = [Parameter("plant_timeout", value=0.05), Parameter("peer_wait", value=0.3)]
@@ -76,28 +78,43 @@ def test_a_stalled_plant_keeps_the_timeline_and_a_restarted_one_starts_it_again(
         node.publish_command = sent.append
         line = SyncConfig("line", "line", (1.0, 1.0), (0.05, 0.025, 10.0), 0, 0, 1)
         dt = 1_000_000
+
+        def stamp(cmd: bytes) -> int:
+            sec, nsec = struct.unpack_from("<iI", cmd, 4)  # the command's header stamp (after the CDR header)
+            return sec * 1_000_000_000 + nsec
+
+        def lose_the_plant(after: float) -> None:
+            time.sleep(after)
+            node.poll()
+            assert node.plant_lost
+
         node._on_odom(_odom(0))
         node._on_peer(_peer(line, stamp_ns=0))
         assert len(sent) == 1  # step 0 answered
         law = node.ctrl
-        node._on_odom(_odom(dt))  # step 1: the peer's path state never comes (the peer stalled too)
-        time.sleep(0.1)
-        node.poll()
-        assert node.plant_lost and node.forced_steps == 0 and len(sent) == 1  # lost: nothing sent, nothing forced
-        node._on_odom(_odom(dt))  # the plant republishes step 1: back where it was
+        node._on_odom(_odom(dt))  # step 1, its peer state late
+        lose_the_plant(0.35)  # longer than plant_timeout and than peer_wait: lost, not forced
+        assert node.forced_steps == 0 and len(sent) == 1
+        node._on_peer(_peer(line, stamp_ns=dt))  # the peer answers while the plant is lost: nothing is sent
+        assert len(sent) == 1
+        node._on_odom(_odom(dt))  # the plant republishes step 1: back where it was, step 1 answered
         assert not node.plant_lost and node.ctrl is law
+        assert len(sent) == 2 and stamp(sent[1]) == dt and node.forced_steps == 0
+        node._on_odom(_odom(2 * dt))  # step 2: its peer state never comes
         deadline = time.monotonic() + 2.0
-        while len(sent) == 1 and time.monotonic() < deadline:
-            node._on_odom(_odom(dt))  # republished (faster than plant_timeout)
+        while len(sent) == 2 and time.monotonic() < deadline:
+            node._on_odom(_odom(2 * dt))  # republished (faster than plant_timeout)
             node.poll()
             time.sleep(0.01)
-        assert len(sent) == 2 and node.forced_steps == 1  # step 1 commanded without the peer, after peer_wait
-        assert struct.unpack_from("<iI", sent[1], 4) == (0, dt)  # its header stamp: step 1
-        time.sleep(0.1)
-        node.poll()
-        assert node.plant_lost
+        assert len(sent) == 3 and stamp(sent[2]) == 2 * dt and node.forced_steps == 1  # forced after peer_wait
+        assert node.ctrl is law
+        lose_the_plant(0.1)
         node._on_odom(_odom(0))  # a restarted plant: time 0 again, the start-up law again
         assert not node.plant_lost and node.ctrl is not law and node._last_stamp_ns == 0
+        law = node.ctrl
+        lose_the_plant(0.1)
+        node._on_odom(_odom(5_000_000_000))  # restarted behind a clock that went on: 5 s ahead
+        assert not node.plant_lost and node.ctrl is not law and node._last_stamp_ns == 5_000_000_000
         node.destroy_node()
     finally:
         rclpy.try_shutdown()

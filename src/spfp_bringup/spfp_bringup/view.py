@@ -265,8 +265,8 @@ def main(argv: list[str] | None = None) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
-        if not stopped_by_signal():
+    except RuntimeError as err:
+        if not stopped_by_signal(err):
             raise
         # Ctrl-C while a message was being taken (seen in CI, twice): a clean stop all the same
     finally:

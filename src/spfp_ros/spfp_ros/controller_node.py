@@ -161,6 +161,9 @@ class SyncedControllerNode(StoppableNode):
             raise ConfigError("peer_timeout", f"must be at least 2 control periods ({2 * period:g} s) in realtime")
         self.peer_timeout_ns = int(round(timeout * 1e9))
         self.peer_wait, self.plant_timeout = values["peer_wait"], values["plant_timeout"]
+        # a plant lost and back at most this far after its last state had stalled (lockstep: the same step or
+        # the next; realtime: it does not catch up); anything else after a loss is a restarted plant
+        self._resume_ns = 2 * int(round(period * 1e9))
         self.degraded_speed, self.degraded_gain = values["degraded_speed"], values["degraded_gain"]
         self.peer_delay = values["test_peer_delay"]
         self._delayed: deque[tuple[float, bytes]] = deque()
@@ -236,13 +239,18 @@ class SyncedControllerNode(StoppableNode):
         """Called by the subclass with the state's stamp and a thunk computing the observation."""
         if self._delayed:
             self._release_delayed()
-        if ns < self._last_stamp_ns - RESTART_JUMP_NS or (self.plant_lost and ns < self._last_stamp_ns):
-            # a plant lost and back with an earlier time, or one whose time leapt back: a restarted plant
-            self._forget_timeline(f"plant time went back from {self._last_stamp_ns * 1e-9:.3f} s: a restarted plant")
+        resumed = self._last_stamp_ns <= ns <= self._last_stamp_ns + self._resume_ns
+        if ns < self._last_stamp_ns - RESTART_JUMP_NS or (self.plant_lost and not resumed):
+            # a plant lost and back elsewhere in time (a restart: from 0, or from /clock behind a bag player), or
+            # one whose time leapt back
+            self._forget_timeline(
+                f"plant time went from {self._last_stamp_ns * 1e-9:.3f} s to {ns * 1e-9:.3f} s: a restarted plant"
+            )
         if ns >= self._last_stamp_ns:
             self._last_state_wall = time.monotonic()
             if self.plant_lost:  # back where it was (a stalled plant: its timeline and our state go on)
                 self.plant_lost = False
+                self._pending_since = self._last_state_wall  # the peer gets peer_wait again for a held step
                 self.get_logger().info(f"plant states again from t = {ns * 1e-9:.3f} s")
         if self._answered is not None and self._answered[0] == ns:
             self.path_pub.publish(self._answered[1])
@@ -453,13 +461,6 @@ class SyncedControllerNode(StoppableNode):
         if self._delayed:
             self._release_delayed()
         now = time.monotonic()
-        if (
-            self._pending is not None and self.mode == "lockstep" and self._peer_last is not None
-            and not self.plant_lost and now - self._pending_since > self.peer_wait
-        ):  # fmt: skip
-            self.forced_steps += 1
-            self._peer_stalled = True  # the next steps do not wait again (the peer_timeout then degrades)
-            self._try_command(force=True)
         if not self.plant_lost and self._last_state_wall and now - self._last_state_wall > self.plant_timeout:
             self.plant_lost = True
             self.get_logger().error(
@@ -471,6 +472,13 @@ class SyncedControllerNode(StoppableNode):
             # the timeline is kept: a plant only stalled (a loaded host; Fast DDS's shared-memory transport
             # blocks a writer up to 1 s on a reader process that stopped holding its port's lock) goes on from
             # the step it was at, the robots' controllers unchanged; a restarted one is told by its stamps
+        if (
+            self._pending is not None and self.mode == "lockstep" and self._peer_last is not None
+            and not self.plant_lost and now - self._pending_since > self.peer_wait
+        ):  # fmt: skip
+            self.forced_steps += 1
+            self._peer_stalled = True  # the next steps do not wait again (the peer_timeout then degrades)
+            self._try_command(force=True)
         self.diag.maybe_publish(self._last_stamp_ns, self._report)
 
     def _forget_timeline(self, why: str) -> None:
@@ -481,7 +489,7 @@ class SyncedControllerNode(StoppableNode):
         self._peer.clear()
         self._peer_last = None
         self._delayed.clear()
-        self.peer_lost, self.peer_age = False, 0.0
+        self.peer_lost, self.peer_age, self._peer_stalled = False, 0.0, False
         self.reset_robot()
 
     def reset_robot(self) -> None:

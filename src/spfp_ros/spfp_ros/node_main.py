@@ -37,19 +37,27 @@ def _profiler():  # noqa: ANN202
     return profile
 
 
-def stopped_by_signal(wait_s: float = 1.0) -> bool:
-    """After a RuntimeError out of rclpy: was it Ctrl-C or SIGTERM? rclpy's handler shuts the context down
-    from a thread of its own, a moment after the signal; Python's own handler, which rclpy's chains to, may
-    raise KeyboardInterrupt before that, inside rclpy's C++ (a message being converted: pybind11 then raises
-    RuntimeError "Unable to convert call argument '0' to Python object", seen in CI with the context still
-    up). So this waits up to `wait_s` for the context to go down."""
+def stopped_by_signal(err: RuntimeError, wait_s: float = 1.0) -> bool:
+    """Is this RuntimeError out of rclpy (RCLError and InvalidHandle are RuntimeErrors) part of a Ctrl-C or
+    SIGTERM? Yes if the context is already down. rclpy's handler shuts the context down from a thread of its
+    own, a moment after the signal, and Python's handler, which rclpy's chains to, may raise KeyboardInterrupt
+    inside rclpy's C++ first: taking a message, pybind11 then raises "Unable to convert call argument '0' to
+    Python object" (seen in CI with the context still up). For that error only, this waits up to `wait_s` for
+    the context to go down."""
     import rclpy
 
+    if not rclpy.ok():
+        return True
+    if "Unable to convert call argument" not in str(err):
+        return False
     end = time.monotonic() + wait_s
-    while rclpy.ok():
-        if time.monotonic() >= end:
-            return False
-        time.sleep(0.01)
+    try:
+        while rclpy.ok():
+            if time.monotonic() >= end:
+                return False
+            time.sleep(0.01)
+    except KeyboardInterrupt:  # the same Ctrl-C, seen by Python's handler once more
+        return True
     return True
 
 
@@ -102,8 +110,8 @@ def run_nodes(factories: list, spin, name: str | None = None, args: list[str] | 
     except SpfpError as err:
         print(f"{os.path.basename(sys.argv[0])}: error: {err}", flush=True)
         raise SystemExit(2) from None
-    except RuntimeError:  # rclpy's RCLError and InvalidHandle are RuntimeErrors
-        if not stopped_by_signal():
+    except RuntimeError as err:  # rclpy's RCLError and InvalidHandle are RuntimeErrors
+        if not stopped_by_signal(err):
             raise
         # the context was shut down (SIGINT/SIGTERM) while a callback ran: that is the stop, not a failure
     finally:
