@@ -493,7 +493,8 @@ class SyncedControllerNode(StoppableNode):
         self.reset_robot()
 
     def reset_robot(self) -> None:
-        """Called when the plant was restarted (its time went back): it comes back from its initial state."""
+        """Called when the plant was restarted (back elsewhere in time after a loss, or its time leapt back): it
+        comes back from its initial state."""
 
     def _report(self) -> list[tuple[str, int, str, dict]]:
         if self.plant_lost:
