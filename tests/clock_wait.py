@@ -26,8 +26,8 @@ sys.exit(0 if seen and seen[-1] >= float(sys.argv[1]) else 1)
 
 def wait_for_clock(t: float, timeout: float = 90.0) -> None:
     """Return once /clock has reached `t` [s]; AssertionError after `timeout` s of wall time."""
-    res = subprocess.run([sys.executable, "-c", WAIT_FOR_CLOCK, str(t), str(timeout)], timeout=timeout + 30)
-    assert res.returncode == 0, f"the run never reached t = {t} s within {timeout} s"
+    with ClockWaiter(t, timeout) as waiter:
+        waiter.wait()
 
 
 class ClockWaiter:

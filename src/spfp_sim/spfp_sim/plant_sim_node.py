@@ -284,9 +284,7 @@ class PlantSimNode(StoppableNode):
             return
         if self.wait_for_client and self.count_clients(self.wait_for_client) < 1:
             return
-        if self.wait_for_clock_node and not any(
-            i.node_name == self.wait_for_clock_node for i in self.get_subscriptions_info_by_topic(CLOCK)
-        ):
+        if self.wait_for_clock_node and not self._subscribes(self.wait_for_clock_node, CLOCK):
             return
         if self.follow_clock:
             if self._clock_ns is None:
@@ -301,7 +299,10 @@ class PlantSimNode(StoppableNode):
     def _subscribed_everywhere(self, node: str) -> bool:
         from spfp_ros.topics import TYPES
 
-        return all(any(i.node_name == node for i in self.get_subscriptions_info_by_topic(topic)) for topic in TYPES)
+        return all(self._subscribes(node, topic) for topic in TYPES)
+
+    def _subscribes(self, node: str, topic: str) -> bool:
+        return any(i.node_name == node for i in self.get_subscriptions_info_by_topic(topic))
 
     # --- commands -----------------------------------------------------------------------------------
     def _on_cmd_a(self, buf: bytes) -> None:
