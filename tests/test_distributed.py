@@ -8,6 +8,7 @@ realtime mode runs."""
 from __future__ import annotations
 
 import json
+import signal
 import subprocess
 import sys
 import time
@@ -86,11 +87,9 @@ class Nodes:
             [sys.executable, "-m", "spfp_bringup.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
         )
 
-    def stop(self) -> int:
-        """Ctrl-C, as a user would: the launcher stops the nodes and the recorder closes the bag."""
-        import signal
-
-        self.proc.send_signal(signal.SIGINT)
+    def stop(self, sig: int = signal.SIGINT) -> int:
+        """Ctrl-C (or `sig`), as a user would: the launcher stops the nodes and the recorder closes the bag."""
+        self.proc.send_signal(sig)
         return self.wait(60)
 
     def wait(self, timeout: float = 240) -> int:
@@ -111,13 +110,15 @@ def _left_over() -> str:
 def test_ctrl_c_stops_a_composed_lockstep_launch_cleanly(tmp_path):
     """The one process of --composed is busy in callbacks nearly all the time in lockstep, so the launcher's
     SIGTERM usually lands in one: still exit 0, no traceback, nothing left running, the bag closed. Three
-    stops at different moments of the run (the bag into a new nested folder)."""
-    for i, (t, after) in enumerate(((0.5, 0.0), (2.0, 0.37), (3.0, 0.71))):
+    stops at different moments of the run (the bag into a new nested folder), the last one a SIGTERM to the
+    launcher (a service manager's stop), handled as Ctrl-C is."""
+    stops = ((0.5, 0.0, signal.SIGINT), (2.0, 0.37, signal.SIGINT), (3.0, 0.71, signal.SIGTERM))
+    for i, (t, after, sig) in enumerate(stops):
         nodes = Nodes(tmp_path / str(i), duration=120.0, composed=True)
         try:
             wait_for_clock(t)
             time.sleep(after)
-            code = nodes.stop()
+            code = nodes.stop(sig)
             err = nodes.proc.stderr.read()
         finally:
             if nodes.proc.poll() is None:

@@ -237,16 +237,33 @@ def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
     assert status[-1][2].team == 0
 
 
+NODE_NAMES = ("plant_sim", "unicycle_controller", "manipulator_controller")
+
+
+def _shm_threads(pid: int) -> list[str]:
+    """The names of a process's Fast DDS shared-memory threads (dds.shm.<port>, dds.shm.wdog)."""
+    tasks = Path(f"/proc/{pid}/task")
+    return [n for n in ((t / "comm").read_text().strip() for t in tasks.iterdir()) if n.startswith("dds.shm")]
+
+
 def _stall(
     tmp_path: Path, node: str, seconds: float, duration: float, **options: object
 ) -> tuple[FaultRun, dict, float]:
     """A lockstep run of `duration` in which `node` is stopped (SIGSTOP) for `seconds` of wall time once simulated time
     passes 1 s. Returns the run, the plant's summary and the longest gap between two of the arm's commands in
-    the bag [s, wall]."""
+    the bag [s, wall].
+
+    The nodes talk over UDP only (--transport udp): with shared memory, a process stopped while it held its
+    port's lock blocks whoever publishes to it (the plant, in CI for the whole 2 s stop), and the run would
+    test that instead (README, "Status and known limits")."""
     summary = tmp_path / "summary.json"
+    options = {"transport": "udp", **options}
     with FaultRun(tmp_path, duration=duration, mode="lockstep", summary_file=summary, **options) as run:
         wait_for_clock(1.0)
         pid = run.launch.procs[node].pid
+        if options["transport"] == "udp":
+            for name in NODE_NAMES:
+                assert not _shm_threads(run.launch.procs[name].pid), f"{name} runs Fast DDS shared-memory threads"
         os.kill(pid, signal.SIGSTOP)
         try:
             time.sleep(seconds)

@@ -4,10 +4,11 @@ A publisher streams sensor_msgs/JointState (reliable, keep last 1000) at RATE Hz
 in another process, SIGSTOPs that subscriber STOPS times at random moments for STOP_S each, and prints the
 longest publish() calls. Run inside the project's environment:
 
-    ./spfp _sh -c "python tools/stopped_reader_probe.py [RATE] [STOPS] [STOP_S]"
+    ./spfp _sh -c "python tools/stopped_reader_probe.py [RATE] [STOPS] [STOP_S] [default|udp]"
 
 Fast DDS's shared-memory transport makes one or two of the stops block the publisher for the whole stop
-or about 1 s; UDP alone would not (but rmw_fastrtps keeps shared memory on with the localhost range).
+or about 1 s; UDP alone does not (`udp`: the profile of `./spfp launch --transport udp`; rmw_fastrtps keeps
+shared memory on with the localhost range).
 """
 
 from __future__ import annotations
@@ -96,4 +97,8 @@ if __name__ == "__main__":
         echo(float(sys.argv[2]))
     else:
         a = sys.argv[1:]
+        if len(a) > 3:  # both processes on these transports (spfp_bringup.transport)
+            from spfp_bringup.transport import transport_env
+
+            os.environ.update(transport_env(a[3], dict(os.environ)))
         main(float(a[0]) if a else 2000.0, int(a[1]) if len(a) > 1 else 60, float(a[2]) if len(a) > 2 else 0.2)

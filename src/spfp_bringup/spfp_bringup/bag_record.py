@@ -23,7 +23,6 @@ import importlib
 import json
 import re
 import resource
-import signal
 import sys
 import time
 from pathlib import Path
@@ -38,6 +37,7 @@ from spfp_ros.topics import LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, TYPES
 
 from . import bag_qos
 from .msgdefs import typestore
+from .stop_signals import stop_requests
 from .topics import type_name
 
 CONTRACT = {topic: type_name(cls) for topic, cls in TYPES.items()}
@@ -174,7 +174,6 @@ def default_output() -> Path:
     return Path(time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
 
 
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 DRAIN_QUIET_S = 0.2  # on a stop signal: record on until nothing has come for this long ...
 DRAIN_MAX_S = 2.0  # ... and at most this long
 
@@ -206,13 +205,8 @@ def record(
     # own handlers would shut the context down at once and lose the messages still queued for us). Ours are
     # in place from before the bag is opened until the summary is out: a signal at any moment, a second one
     # included, only asks for the stop.
-    stop: list[int] = []
-    old = {sig: signal.signal(sig, lambda signum, _frame: stop.append(signum)) for sig in STOP_SIGNALS}
-    try:
+    with stop_requests() as stop:
         return _record(out, topics, storage, use_sim_time, custom_data, summary, exclude, quiet, node_name, stop)
-    finally:
-        for sig, handler in old.items():
-            signal.signal(sig, handler)
 
 
 def _record(  # noqa: PLR0913

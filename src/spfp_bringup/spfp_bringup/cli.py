@@ -14,6 +14,8 @@ from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH as OBSERVER_BANDWID
 from spfp_core.errors import SpfpError
 from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
 
+from .transport import TRANSPORTS
+
 
 def default_scenario() -> Path:
     return default_scenario_path()
@@ -96,7 +98,19 @@ def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None)
         quiet=not getattr(args, "verbose", False),
         view_port=getattr(args, "view", None),
         composed=bool(getattr(args, "composed", False)),
+        transport=_transport(getattr(args, "transport", "default")),
     )
+
+
+def _transport(name: str) -> str:
+    """The --transport asked for, if it can be set up here (before anything starts)."""
+    from .transport import transport_env
+
+    try:
+        transport_env(name, dict(os.environ))
+    except ValueError as err:
+        raise UsageError(str(err)) from None
+    return name
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -305,6 +319,13 @@ def _run_extras(p: argparse.ArgumentParser) -> None:
         "--composed",
         action="store_true",
         help="the three nodes in one process (one executor, the same topics): a lockstep step about 3x faster",
+    )
+    p.add_argument(
+        "--transport",
+        choices=TRANSPORTS,
+        default="default",
+        help="DDS transports of the nodes: default (shared memory and UDP), or udp (UDP on 127.0.0.1 only: a "
+        "stopped node cannot block the others)",
     )
 
 

@@ -13,6 +13,9 @@ from pathlib import Path
 
 from spfp_core.scenario import Scenario
 
+from .stop_signals import stop_requests
+from .transport import transport_env
+
 NODES = {
     "unicycle_controller": ("spfp_unicycle", "controller"),
     "manipulator_controller": ("spfp_manipulator", "controller"),
@@ -59,6 +62,7 @@ class LaunchOptions:
     record_wall_clock: bool = False  # log times from the middleware's reception (a plant restart resets /clock)
     view_port: int | None = None  # also serve the live web view (./spfp view) on this port
     composed: bool = False  # the three nodes in one process (composed.py) instead of three
+    transport: str = "default"  # the DDS transports of the processes started (transport.py)
     # more parameters per node ({"plant_sim": {"command_timeout": "0.5"}}; tests, developers), applied last
     node_params: dict[str, dict[str, str]] = field(default_factory=dict)
 
@@ -131,10 +135,14 @@ class Launch:
         self.opts, self.sc = opts, sc
         self.procs: dict[str, subprocess.Popen] = {}
 
+    def env(self) -> dict[str, str]:
+        """The environment of every process started (the launch's own, on the chosen transports)."""
+        return transport_env(self.opts.transport, dict(os.environ))
+
     def start(self) -> None:
         """The recorder and the controllers; the plant (which starts the run) comes with start_plant(). With
         --composed, the one process of all three nodes starts here."""
-        env = dict(os.environ)
+        env = self.env()
         if self.opts.record:
             # the recorder of `./spfp bag record`, on simulated time (the bag's timeline is the run's)
             cmd = [sys.executable, "-m", "spfp_bringup.bag_record", str(self.opts.record)]
@@ -171,14 +179,14 @@ class Launch:
             return  # started with the controllers by start()
         pkg, exe = NODES["plant_sim"]
         cmd = [executable(pkg, exe), *_params(self.opts, self.sc, "plant_sim")]
-        self.procs["plant_sim"] = subprocess.Popen(cmd, env=dict(os.environ), preexec_fn=_die_with_parent)
+        self.procs["plant_sim"] = subprocess.Popen(cmd, env=self.env(), preexec_fn=_die_with_parent)
         if self.opts.replay:
             # the recorded mobile robot: its path states, on the player's clock (which the plant follows)
             cmd = [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(self.opts.replay)]
             cmd += ["--topics", "/unicycle/path_state", "--clock", str(self.opts.replay_clock_hz), "--by-stamp"]
             if self.opts.record:  # the launch's recorder gets the played unicycle from its first message
                 cmd += ["--wait-for-node", RECORDER_NODE]
-            self.procs["player"] = subprocess.Popen(cmd, preexec_fn=_die_with_parent)
+            self.procs["player"] = subprocess.Popen(cmd, env=self.env(), preexec_fn=_die_with_parent)
 
     def stop(self, timeout: float = 10.0) -> dict[str, int | None]:
         """The nodes (and a player) first, then the recorder and the viewer: whatever the nodes published
@@ -211,9 +219,7 @@ class Launch:
 
 
 def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) -> int:
-    """Run to the end (the plant exits after `duration`) or until Ctrl-C; returns the exit code."""
-    from rclpy.executors import ExternalShutdownException
-
+    """Run to the end (the plant exits after `duration`) or until Ctrl-C or SIGTERM; returns the exit code."""
     from .schedule import LAUNCH_NODE, ScheduleApplier
 
     # a replayed robot carries its constraint switches in its path states: no schedule to apply then
@@ -222,17 +228,34 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
         plant = {**opts.node_params.get("plant_sim", {}), "wait_for_clock_subscriber": LAUNCH_NODE}
         opts = replace(opts, node_params={**opts.node_params, "plant_sim": plant})
     launch = Launch(opts, sc)
+    with stop_requests() as stop:
+        return _supervise(launch, applier, stop, timeout)
+
+
+class _StopRequestedError(Exception):
+    """A stop signal came (stop_requests)."""
+
+
+def _supervise(launch: Launch, applier, stop: list[int], timeout: float | None) -> int:  # noqa: ANN001
+    """Start the run, wait for its end, a failed node, a stop signal (`stop`, filled by stop_requests) or
+    `timeout`, then stop every process; returns the exit code."""
+    from rclpy.executors import ExternalShutdownException
+
     code = 0
     try:
         launch.start()
         # a scheduled switch is sent ahead of its time: the parameter service must be discovered before the
         # plant starts the run (bounded wait; the controllers' own start-up takes ~2 s)
         deadline = time.monotonic() + 30.0
-        while applier.pending and not applier.ready() and time.monotonic() < deadline and not launch.failed():
+        while (
+            applier.pending and not applier.ready() and time.monotonic() < deadline and not launch.failed() and not stop
+        ):
             applier.spin_once(0.05)
+        if stop:
+            raise _StopRequestedError
         launch.start_plant()
         start = time.monotonic()
-        while True:
+        while not stop:
             applier.spin_once(0.05)
             plant = launch.procs["plant_sim"]
             if plant.poll() is not None:
@@ -253,8 +276,10 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
                 print(f"spfp launch: no end after {timeout:.0f} s (wall)", file=sys.stderr)
                 code = 1
                 break
-    except (KeyboardInterrupt, ExternalShutdownException):
-        # Ctrl-C: rclpy's own SIGINT handler may shut the context down before Python raises KeyboardInterrupt
+        if stop:
+            raise _StopRequestedError
+    except (_StopRequestedError, KeyboardInterrupt, ExternalShutdownException):
+        # Ctrl-C or SIGTERM (a request, or the context shut down by whoever embeds the launch)
         print("spfp launch: interrupted, stopping the nodes", file=sys.stderr)
     finally:
         applier.close()

@@ -27,7 +27,7 @@ class ScheduleApplier:
 
     def __init__(self, schedule: tuple[tuple[float, str], ...]) -> None:
         if not rclpy.ok():
-            # Ctrl-C stays Python's KeyboardInterrupt: the launch stops its nodes itself (rclpy's handler
+            # Ctrl-C and SIGTERM stay the launch's (stop_signals): it stops its nodes itself (rclpy's handler
             # would shut this context down first and make the next spin raise instead)
             from rclpy.signals import SignalHandlerOptions
 

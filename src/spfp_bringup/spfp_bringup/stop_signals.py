@@ -1,0 +1,30 @@
+"""Ctrl-C and SIGTERM as a request that a loop checks between its spins, for the processes that stop others
+(the launcher, the recorder) and must finish that stop whatever the moment of the signal."""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextmanager
+def stop_requests() -> Iterator[list[int]]:
+    """While in the block, SIGINT and SIGTERM only append their number to the yielded list. Python's own
+    SIGINT handler raises KeyboardInterrupt wherever the main thread is: inside rclpy's C++ (a message being
+    taken) that comes out as pybind11's RuntimeError "Unable to convert call argument" instead (a CI run of
+    the launcher), and anywhere it would cut a stop of the children short. A second signal is one more
+    request, not a harder stop. Outside the main thread (where handlers cannot be set) nothing changes."""
+    stop: list[int] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield stop
+        return
+    old = {sig: signal.signal(sig, lambda signum, _frame: stop.append(signum)) for sig in STOP_SIGNALS}
+    try:
+        yield stop
+    finally:
+        for sig, handler in old.items():
+            signal.signal(sig, handler)

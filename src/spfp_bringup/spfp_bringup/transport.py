@@ -1,0 +1,41 @@
+"""Which DDS transports the processes of a launch use (`./spfp launch --transport`).
+
+`default`: what the environment gives (with `./spfp`'s ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, rmw_fastrtps
+uses shared memory and UDP on the loopback interface). `udp`: UDP on the loopback interface only, no shared
+memory (share/spfp_bringup/config/fastdds_localhost_udp.xml): a stopped process (SIGSTOP, a debugger) can
+then not block the publishers that write to it (README, "Status and known limits")."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+TRANSPORTS = ("default", "udp")
+PROFILE = "fastdds_localhost_udp.xml"
+
+
+def profile_path() -> Path:
+    from ament_index_python.packages import get_package_share_directory
+
+    return Path(get_package_share_directory("spfp_bringup")) / "config" / PROFILE
+
+
+def transport_env(transport: str, env: dict[str, str]) -> dict[str, str]:
+    """`env` for processes on `transport`. The UDP profile takes effect only outside rmw_fastrtps' localhost
+    range (which sets the transports itself, shared memory included): the range becomes SUBNET, and the
+    profile's locators keep discovery and data on 127.0.0.1 all the same."""
+    if transport not in TRANSPORTS:
+        raise ValueError(f"transport {transport!r}: not one of {', '.join(TRANSPORTS)}")
+    if transport == "default":
+        return dict(env)
+    rmw = env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+    if rmw != "rmw_fastrtps_cpp":
+        raise ValueError(f"transport 'udp' is a Fast DDS profile: RMW_IMPLEMENTATION is {rmw}")
+    path = profile_path()
+    if not path.is_file():
+        raise ValueError(f"transport 'udp': {path} is not installed (colcon build spfp_bringup)")
+    return {
+        **env,
+        "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
+        "FASTRTPS_DEFAULT_PROFILES_FILE": str(path),  # Fast DDS 2.x
+        "FASTDDS_DEFAULT_PROFILES_FILE": str(path),  # Fast DDS 3
+    }
