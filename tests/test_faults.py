@@ -96,7 +96,7 @@ class FaultRun:
         return list(p.args)
 
     def restart(self, node: str, args: list[str]) -> None:
-        self.launch.procs[node] = subprocess.Popen(args, preexec_fn=_die_with_parent)
+        self.launch.procs[node] = subprocess.Popen(args, env=self.launch.env(), preexec_fn=_die_with_parent)
 
     def wait_plant(self, timeout: float) -> int:
         return self.launch.procs["plant_sim"].wait(timeout=timeout)
@@ -242,8 +242,13 @@ NODE_NAMES = ("plant_sim", "unicycle_controller", "manipulator_controller")
 
 def _shm_threads(pid: int) -> list[str]:
     """The names of a process's Fast DDS shared-memory threads (dds.shm.<port>, dds.shm.wdog)."""
-    tasks = Path(f"/proc/{pid}/task")
-    return [n for n in ((t / "comm").read_text().strip() for t in tasks.iterdir()) if n.startswith("dds.shm")]
+    names = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            names.append((task / "comm").read_text().strip())
+        except FileNotFoundError:  # a thread that ended meanwhile
+            continue
+    return [n for n in names if n.startswith("dds.shm")]
 
 
 def _stall(

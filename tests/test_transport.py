@@ -23,7 +23,8 @@ end = time.monotonic() + 20.0
 while time.monotonic() < end and len(heard) < 2:
     rclpy.spin_once(node, timeout_sec=0.05)
     pub.publish(String(data=sys.argv[1]))
-for _ in range(20):  # the other one may still wait for ours
+end = time.monotonic() + 3.0  # the other one may still wait for ours (its match may come later)
+while time.monotonic() < end:
     rclpy.spin_once(node, timeout_sec=0.05); pub.publish(String(data=sys.argv[1]))
 task = f"/proc/{os.getpid()}/task"
 threads = {open(f"{task}/{t}/comm").read().strip() for t in os.listdir(task)}
@@ -63,11 +64,25 @@ def test_transport_env_sets_the_profile_and_rejects_what_it_cannot_do():
         transport_env("tcp", env)
     with pytest.raises(ValueError, match="RMW_IMPLEMENTATION is rmw_cyclonedds_cpp"):
         transport_env("udp", {**env, "RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"})
+    with pytest.raises(ValueError, match="sets FASTRTPS_DEFAULT_PROFILES_FILE, which is already /my.xml"):
+        transport_env("udp", {**env, "FASTRTPS_DEFAULT_PROFILES_FILE": "/my.xml"})
+    # the deprecated ROS_LOCALHOST_ONLY=1 would bring back the localhost range (and shared memory)
+    assert "ROS_LOCALHOST_ONLY" not in transport_env("udp", {**env, "ROS_LOCALHOST_ONLY": "1"})
 
 
-def test_launch_and_demo_take_the_option():
+def test_launch_and_demo_take_the_option_and_refuse_it_before_making_anything(tmp_path):
     p = build_parser()
     assert p.parse_args(["launch", "--transport", "udp"]).transport == "udp"
     assert p.parse_args(["demo"]).transport == "default"
     with pytest.raises(SystemExit):
         p.parse_args(["launch", "--transport", "shm"])
+    out = tmp_path / "demo"
+    # (not another RMW: rcl ends any rclpy process whose RMW_IMPLEMENTATION is not installed, with 102)
+    env = {**os.environ, "FASTRTPS_DEFAULT_PROFILES_FILE": "/my.xml"}
+    cmd = [sys.executable, "-m", "spfp_bringup.cli", "demo", "--transport", "udp", "--out", str(out)]
+    res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and "FASTRTPS_DEFAULT_PROFILES_FILE, which is already /my.xml" in res.stderr, res.stderr
+    assert not out.exists()
+    res = subprocess.run([*cmd[:-2], "--embedded", "--out", str(out)], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and "--embedded run uses no DDS" in res.stderr, res.stderr
+    assert not out.exists()

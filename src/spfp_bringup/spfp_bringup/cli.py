@@ -98,19 +98,20 @@ def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None)
         quiet=not getattr(args, "verbose", False),
         view_port=getattr(args, "view", None),
         composed=bool(getattr(args, "composed", False)),
-        transport=_transport(getattr(args, "transport", "default")),
+        transport=getattr(args, "transport", "default"),
     )
 
 
-def _transport(name: str) -> str:
-    """The --transport asked for, if it can be set up here (before anything starts)."""
+def _check_transport(args: argparse.Namespace) -> None:
+    """The --transport asked for can be set up here: checked before any folder or process is made."""
     from .transport import transport_env
 
+    if getattr(args, "embedded", False) and args.transport != "default":
+        raise UsageError("--transport is the nodes' DDS transport: the --embedded run uses no DDS")
     try:
-        transport_env(name, dict(os.environ))
+        transport_env(args.transport, dict(os.environ))
     except ValueError as err:
         raise UsageError(str(err)) from None
-    return name
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
@@ -121,6 +122,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         raise UsageError("--view shows the nodes' topics: the --embedded run publishes none (use ./spfp view --bag)")
     if args.embedded and args.composed:
         raise UsageError("--composed runs the three nodes over DDS in one process: --embedded runs none")
+    _check_transport(args)
     out = _fresh_dir(Path(args.out) if args.out else Path("runs") / time.strftime("demo-%Y%m%d-%H%M%S"))
     kind = "nominal plant" if sc.uncertainty.nominal else f"uncertain plant, seed {sc.uncertainty.seed}"
     how = "embedded" if args.embedded else f"3 nodes over DDS, {args.mode}"
@@ -196,6 +198,7 @@ def cmd_launch(args: argparse.Namespace) -> int:
             args.scenario = tmp
     args.mode = args.mode or "lockstep"
     try:
+        _check_transport(args)
         sc, raw = _load(args)
         record = None
         if args.record:

@@ -222,14 +222,13 @@ def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) 
     """Run to the end (the plant exits after `duration`) or until Ctrl-C or SIGTERM; returns the exit code."""
     from .schedule import LAUNCH_NODE, ScheduleApplier
 
-    # a replayed robot carries its constraint switches in its path states: no schedule to apply then
-    applier = ScheduleApplier(() if opts.replay else sc.schedule)
-    if applier.pending:  # the launcher times the schedule's requests by /clock: the run starts once it hears it
-        plant = {**opts.node_params.get("plant_sim", {}), "wait_for_clock_subscriber": LAUNCH_NODE}
-        opts = replace(opts, node_params={**opts.node_params, "plant_sim": plant})
-    launch = Launch(opts, sc)
     with stop_requests() as stop:
-        return _supervise(launch, applier, stop, timeout)
+        # a replayed robot carries its constraint switches in its path states: no schedule to apply then
+        applier = ScheduleApplier(() if opts.replay else sc.schedule)
+        if applier.pending:  # the launcher times the schedule's requests by /clock: the run starts once it hears it
+            plant = {**opts.node_params.get("plant_sim", {}), "wait_for_clock_subscriber": LAUNCH_NODE}
+            opts = replace(opts, node_params={**opts.node_params, "plant_sim": plant})
+        return _supervise(Launch(opts, sc), applier, stop, timeout)
 
 
 class _StopRequestedError(Exception):

@@ -11,6 +11,7 @@ from pathlib import Path
 
 TRANSPORTS = ("default", "udp")
 PROFILE = "fastdds_localhost_udp.xml"
+PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")  # Fast DDS 2.x, 3
 
 
 def profile_path() -> Path:
@@ -30,12 +31,15 @@ def transport_env(transport: str, env: dict[str, str]) -> dict[str, str]:
     rmw = env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     if rmw != "rmw_fastrtps_cpp":
         raise ValueError(f"transport 'udp' is a Fast DDS profile: RMW_IMPLEMENTATION is {rmw}")
-    path = profile_path()
+    for var in PROFILE_VARS:
+        if env.get(var):  # a profile of the user's own would be replaced without a word
+            raise ValueError(f"transport 'udp' sets {var}, which is already {env[var]}: unset it, or keep the default")
+    try:
+        path = profile_path()
+    except KeyError:  # ament_index's PackageNotFoundError
+        raise ValueError("transport 'udp': spfp_bringup not found (source install/setup.bash)") from None
     if not path.is_file():
         raise ValueError(f"transport 'udp': {path} is not installed (colcon build spfp_bringup)")
-    return {
-        **env,
-        "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET",
-        "FASTRTPS_DEFAULT_PROFILES_FILE": str(path),  # Fast DDS 2.x
-        "FASTDDS_DEFAULT_PROFILES_FILE": str(path),  # Fast DDS 3
-    }
+    out = {**env, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", **dict.fromkeys(PROFILE_VARS, str(path))}
+    out.pop("ROS_LOCALHOST_ONLY", None)  # rcl still honours the deprecated variable: LOCALHOST, shared memory
+    return out
