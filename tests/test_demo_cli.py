@@ -98,3 +98,26 @@ def test_bag_info_reports_like_ros2_bag_info(demo_out, tmp_path):
         assert f"Topic: {topic} | Type: {typ} | Count: 3001 | Serialization Format: cdr" in text
     missing = spfp("bag", "info", str(tmp_path / "nope"))
     assert missing.returncode == 2 and "no such bag folder" in missing.stderr
+
+
+def test_ctrl_c_on_a_distributed_demo_keeps_the_bag_and_writes_no_metrics(tmp_path):
+    """A demo stopped by Ctrl-C ends with 130 and says so: the bag of the run so far is kept (closed), and
+    no metrics or acceptance checks are made from a cut run."""
+    import signal
+
+    from clock_wait import wait_for_clock
+
+    out = tmp_path / "run"
+    cmd = [sys.executable, "-m", "spfp_bringup.cli", "demo", "--out", str(out), "--duration", "60", "--nominal"]
+    p = subprocess.Popen([*cmd, "--no-figures"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        wait_for_clock(1.0)
+        p.send_signal(signal.SIGINT)
+        stdout, err = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130, err
+    assert "spfp demo: interrupted" in err and "checks" not in stdout, (stdout, err)
+    assert (out / "bag" / "metadata.yaml").is_file()
+    assert not (out / "metrics.json").exists()

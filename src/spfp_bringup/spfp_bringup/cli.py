@@ -134,11 +134,15 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
         out.mkdir(parents=True)
         t0 = time.perf_counter()
-        code = run_launch(_launch_options(args, sc, raw, out / "bag"), sc)
+        stopped: list[int] = []
+        code = run_launch(_launch_options(args, sc, raw, out / "bag"), sc, stopped=stopped)
         wall = time.perf_counter() - t0
         if code != 0:
             print("spfp demo: the distributed run failed", file=sys.stderr)
             return 1
+        if stopped:  # Ctrl-C or SIGTERM: the bag holds the run so far; no metrics from a cut run
+            print(f"spfp demo: interrupted; {out}/bag holds the run so far (./spfp plot it)", file=sys.stderr)
+            return 128 + stopped[0]
         res = analyse(out / "bag", out, figures=not args.no_figures, sim_seconds=wall)
     m = res.metrics
     print(f"simulated {sc.duration:g} s in {res.sim_seconds:.2f} s ({m['sim_real_time_factor']:.1f}x real time)")

@@ -218,11 +218,14 @@ class Launch:
         return None
 
 
-def run_launch(opts: LaunchOptions, sc: Scenario, timeout: float | None = None) -> int:
-    """Run to the end (the plant exits after `duration`) or until Ctrl-C or SIGTERM; returns the exit code."""
+def run_launch(
+    opts: LaunchOptions, sc: Scenario, timeout: float | None = None, stopped: list[int] | None = None
+) -> int:
+    """Run to the end (the plant exits after `duration`) or until Ctrl-C or SIGTERM; returns the exit code
+    (0 after a stop signal too, whose numbers are appended to `stopped` when given)."""
     from .schedule import LAUNCH_NODE, ScheduleApplier
 
-    with stop_requests() as stop:
+    with stop_requests(stopped) as stop:
         # a replayed robot carries its constraint switches in its path states: no schedule to apply then
         applier = ScheduleApplier(() if opts.replay else sc.schedule)
         if applier.pending:  # the launcher times the schedule's requests by /clock: the run starts once it hears it
