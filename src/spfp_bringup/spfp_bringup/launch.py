@@ -134,10 +134,11 @@ class Launch:
     def __init__(self, opts: LaunchOptions, sc: Scenario) -> None:
         self.opts, self.sc = opts, sc
         self.procs: dict[str, subprocess.Popen] = {}
+        self._env = transport_env(opts.transport, dict(os.environ))  # once, before anything starts
 
     def env(self) -> dict[str, str]:
         """The environment of every process started (the launch's own, on the chosen transports)."""
-        return transport_env(self.opts.transport, dict(os.environ))
+        return dict(self._env)
 
     def start(self) -> None:
         """The recorder and the controllers; the plant (which starts the run) comes with start_plant(). With
@@ -234,16 +235,12 @@ def run_launch(
         return _supervise(Launch(opts, sc), applier, stop, timeout)
 
 
-class _StopRequestedError(Exception):
-    """A stop signal came (stop_requests)."""
-
-
 def _supervise(launch: Launch, applier, stop: list[int], timeout: float | None) -> int:  # noqa: ANN001
     """Start the run, wait for its end, a failed node, a stop signal (`stop`, filled by stop_requests) or
     `timeout`, then stop every process; returns the exit code."""
     from rclpy.executors import ExternalShutdownException
 
-    code = 0
+    code, shut_down = 0, False
     try:
         launch.start()
         # a scheduled switch is sent ahead of its time: the parameter service must be discovered before the
@@ -253,9 +250,8 @@ def _supervise(launch: Launch, applier, stop: list[int], timeout: float | None) 
             applier.pending and not applier.ready() and time.monotonic() < deadline and not launch.failed() and not stop
         ):
             applier.spin_once(0.05)
-        if stop:
-            raise _StopRequestedError
-        launch.start_plant()
+        if not stop:
+            launch.start_plant()
         start = time.monotonic()
         while not stop:
             applier.spin_once(0.05)
@@ -278,12 +274,11 @@ def _supervise(launch: Launch, applier, stop: list[int], timeout: float | None) 
                 print(f"spfp launch: no end after {timeout:.0f} s (wall)", file=sys.stderr)
                 code = 1
                 break
-        if stop:
-            raise _StopRequestedError
-    except (_StopRequestedError, KeyboardInterrupt, ExternalShutdownException):
-        # Ctrl-C or SIGTERM (a request, or the context shut down by whoever embeds the launch)
-        print("spfp launch: interrupted, stopping the nodes", file=sys.stderr)
+    except ExternalShutdownException:  # the context shut down by whoever embeds the launch
+        shut_down = True
     finally:
+        if stop or shut_down:  # (Ctrl-C and SIGTERM only fill `stop`: stop_requests)
+            print("spfp launch: interrupted, stopping the nodes", file=sys.stderr)
         applier.close()
         launch.stop()
     for warning in applier.warnings:
