@@ -69,7 +69,12 @@ def _gap(stamps: np.ndarray, min_gap: float = 0.2) -> tuple[float, float]:
 
 class FaultRun:
     """A launch (realtime unless told) with a recorder (also of /diagnostics) whose nodes the test can kill,
-    stall and restart."""
+    stall and restart.
+
+    The nodes talk over UDP only (--transport udp): with Fast DDS's shared memory a process stopped or killed
+    while it held a port's lock blocks whoever sends to that port, for seconds (a stall test's plant in CI
+    for the whole 2 s stop; a killed unicycle controller's peer in CI for 1 s, which let the held arm drift
+    2.3 mm off its path), and the run would test that instead (README, "Status and known limits")."""
 
     def __init__(self, tmp_path: Path, duration: float, mode: str = "realtime", **options: object) -> None:
         self.sc_path = _scenario(tmp_path, duration) if mode == "realtime" else _lockstep_scenario(tmp_path, duration)
@@ -77,9 +82,14 @@ class FaultRun:
         self.bag = tmp_path / "bag"
         opts = LaunchOptions(
             self.sc_path, mode=mode, nominal=True, record=self.bag, record_extra=("/diagnostics",),
-            record_wall_clock=True, **options,
+            record_wall_clock=True, transport="udp", **options,
         )  # fmt: skip
         self.launch = Launch(opts, self.sc)
+
+    def assert_no_shared_memory(self) -> None:
+        """No node runs Fast DDS's shared-memory threads (call once the run is going: they start with rclpy)."""
+        for name in NODE_NAMES:
+            assert not _shm_threads(self.launch.procs[name].pid), f"{name} runs Fast DDS shared-memory threads"
 
     def __enter__(self) -> FaultRun:
         self.launch.start()
@@ -109,6 +119,7 @@ def _kill_and_restart(tmp_path: Path, node: str, duration: float, at: float):  #
     controller at t = 2.26 s, during the unicycle's start-up, when a slow start delayed the run by 3 s.)"""
     with ClockWaiter(at) as clock, FaultRun(tmp_path, duration=duration) as run:
         clock.wait()
+        run.assert_no_shared_memory()
         args = run.kill(node)
         time.sleep(3.0)
         run.restart(node, args)
@@ -199,6 +210,7 @@ def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
     # state); 20 s: the run goes on well past the kill whatever the host's speed
     with ClockWaiter(2.0) as clock, FaultRun(tmp_path, duration=20.0) as run:
         clock.wait()
+        run.assert_no_shared_memory()
         args = run.kill("plant_sim")
         kill_ns = time.time_ns()
         time.sleep(3.0)  # the controllers' plant timeout is 0.5 s, their diagnostics 1 Hz
@@ -255,20 +267,13 @@ def _stall(
     tmp_path: Path, node: str, seconds: float, duration: float, **options: object
 ) -> tuple[FaultRun, dict, float]:
     """A lockstep run of `duration` in which `node` is stopped (SIGSTOP) for `seconds` of wall time once simulated time
-    passes 1 s. Returns the run, the plant's summary and the longest gap between two of the arm's commands in
-    the bag [s, wall].
-
-    The nodes talk over UDP only (--transport udp): with shared memory, a process stopped while it held its
-    port's lock blocks whoever publishes to it (the plant, in CI for the whole 2 s stop), and the run would
-    test that instead (README, "Status and known limits")."""
+    passes 1 s (on UDP only, see FaultRun). Returns the run, the plant's summary and the longest gap between two
+    of the arm's commands in the bag [s, wall]."""
     summary = tmp_path / "summary.json"
-    options = {"transport": "udp", **options}
     with FaultRun(tmp_path, duration=duration, mode="lockstep", summary_file=summary, **options) as run:
         wait_for_clock(1.0)
         pid = run.launch.procs[node].pid
-        if options["transport"] == "udp":
-            for name in NODE_NAMES:
-                assert not _shm_threads(run.launch.procs[name].pid), f"{name} runs Fast DDS shared-memory threads"
+        run.assert_no_shared_memory()
         os.kill(pid, signal.SIGSTOP)
         try:
             time.sleep(seconds)
