@@ -67,6 +67,20 @@ def _gap(stamps: np.ndarray, min_gap: float = 0.2) -> tuple[float, float]:
     return float(stamps[i]), float(stamps[i + 1])
 
 
+NODE_NAMES = ("plant_sim", "unicycle_controller", "manipulator_controller")
+
+
+def _shm_threads(pid: int) -> list[str]:
+    """The names of a process's Fast DDS shared-memory threads (dds.shm.<port>, dds.shm.wdog)."""
+    names = []
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        try:
+            names.append((task / "comm").read_text().strip())
+        except FileNotFoundError:  # a thread that ended meanwhile
+            continue
+    return [n for n in names if n.startswith("dds.shm")]
+
+
 class FaultRun:
     """A launch (realtime unless told) with a recorder (also of /diagnostics) whose nodes the test can kill,
     stall and restart.
@@ -247,20 +261,6 @@ def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
     status = _messages(run.bag, "/sync/status")
     assert any(m.team == 2 for log, _, m in status if kill_ns < log < restart_ns)
     assert status[-1][2].team == 0
-
-
-NODE_NAMES = ("plant_sim", "unicycle_controller", "manipulator_controller")
-
-
-def _shm_threads(pid: int) -> list[str]:
-    """The names of a process's Fast DDS shared-memory threads (dds.shm.<port>, dds.shm.wdog)."""
-    names = []
-    for task in Path(f"/proc/{pid}/task").iterdir():
-        try:
-            names.append((task / "comm").read_text().strip())
-        except FileNotFoundError:  # a thread that ended meanwhile
-            continue
-    return [n for n in names if n.startswith("dds.shm")]
 
 
 def _stall(

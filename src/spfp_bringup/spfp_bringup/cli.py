@@ -332,7 +332,7 @@ def _run_extras(p: argparse.ArgumentParser) -> None:
         choices=TRANSPORTS,
         default="default",
         help="DDS transports of the nodes: default (shared memory and UDP), or udp (UDP on 127.0.0.1 only: a "
-        "stopped node cannot block the others)",
+        "stopped or killed node cannot block the others)",
     )
 
 

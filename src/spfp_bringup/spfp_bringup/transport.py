@@ -2,8 +2,8 @@
 
 `default`: what the environment gives (with `./spfp`'s ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, rmw_fastrtps
 uses shared memory and UDP on the loopback interface). `udp`: UDP on the loopback interface only, no shared
-memory (share/spfp_bringup/config/fastdds_localhost_udp.xml): a stopped process (SIGSTOP, a debugger) can
-then not block the publishers that write to it (README, "Status and known limits")."""
+memory (share/spfp_bringup/config/fastdds_localhost_udp.xml): a stopped (SIGSTOP, a debugger) or killed
+process can then not block the publishers that write to it (README, "Status and known limits")."""
 
 from __future__ import annotations
 
