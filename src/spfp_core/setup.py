@@ -46,7 +46,7 @@ if building and os.environ.get("SPFP_COMPILE") == "1":
 setup(
     name=package_name,
     version="0.1.0",
-    packages=[package_name],
+    packages=[package_name, f"{package_name}.team"],
     package_data={package_name: ["py.typed"]},
     ext_modules=ext_modules,
     data_files=[

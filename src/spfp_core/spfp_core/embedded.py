@@ -1,9 +1,11 @@
-"""The embedded simulator: both plants and both controllers in one process, no DDS.
+"""The embedded run: the plants and one team session per robot in one process, no DDS.
 
-The simulator owns the clock. Every control period dt: each controller observes its own plant, the two
-path states are exchanged (Assumption 2), each controller evaluates the tangential law on (eta^a, eta^b)
-for the constraint the schedule has active, and the plants integrate over dt with the commands held
-(zero-order hold). Every step is logged into preallocated arrays (`RunLog`).
+It is team.TeamSimulator in lockstep through an ideal in-memory transport: the same sessions (team/session.py)
+the nodes run. Every control period dt: each member observes its own plant and sends its path state
+(Assumption 2), each evaluates the tangential law on (eta^a, eta^b) for the config both agree on (the
+scenario's schedule is requested of the arm's member ahead of each switch, as the launcher does), and the
+plants integrate over dt with the commands held (zero-order hold). Every step is logged into preallocated
+arrays (`RunLog`).
 """
 
 from __future__ import annotations
@@ -16,11 +18,14 @@ from typing import Any, Protocol
 import numpy as np
 
 from .arm_control import ArmController
-from .arm_model import ArmKinematics, ArmModel, inverse_kinematics
 from .constraints import Constraint
-from .plants import ArmPlant
+from .errors import ControlError
 from .scenario import Scenario, active_constraint
 from .sync_control import tangential_commands
+from .team.messages import ERROR, Outbox
+from .team.pair import arm_member, pair_settings, schedule_requests, unicycle_member
+from .team.plant import PlantSession, PlantStates, build_plants
+from .team.simulator import TeamSimulator
 from .unicycle import UnicycleInput, UnicycleState, unicycle_step
 from .unicycle_control import MODE_STARTUP, UnicycleController
 
@@ -65,18 +70,6 @@ class RunLog:
         return view[:, 0] if width == 1 else view
 
 
-def build_plants(sc: Scenario) -> tuple[UnicycleState, ArmPlant, ArmModel]:
-    """The plants of a scenario at their initial state: (unicycle state, arm plant, nominal arm model).
-    The arm plant's model carries the scenario's uncertainty; the nominal model is the controllers'."""
-    nominal = ArmModel.from_urdf(sc.urdf)
-    u = sc.uncertainty
-    plant_model = (
-        nominal if u.nominal else nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
-    )
-    q0 = inverse_kinematics(ArmKinematics(nominal), np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
-    return sc.unicycle_initial, ArmPlant(plant_model, q0, np.asarray(sc.arm_qdot_initial)), nominal
-
-
 class Team(Protocol):
     """Other controllers on the same plants (peers.py): commands from the states, the paper's path
     coordinates pa, pb (for their references) and the active constraint's name."""
@@ -101,22 +94,43 @@ class EmbeddedRun:
         self.sc = sc
         self.disturbance = disturbance
         self.curve_a, self.curve_b = sc.curves()
-        self.x, self.arm_plant, nominal = build_plants(sc)
+        self.x, self.arm_plant, self.nominal = build_plants(sc)
         self.uc = UnicycleController(self.curve_a, sc.unicycle_gains)
-        self.ac = ArmController(nominal, self.curve_b, sc.arm_gains, sc.dt)
+        self.ac = ArmController(self.nominal, self.curve_b, sc.arm_gains, sc.dt)
         self.names = list(sc.constraints)
         self.built: dict[str, Constraint] = {
             n: s.build(self.curve_a.length, self.curve_b.length) for n, s in sc.constraints.items()
         }
-        self.joint_names = nominal.joint_names
+        self.joint_names = self.nominal.joint_names
         self.team = team(self) if team is not None else None
 
     def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
+        """Step the run to its end; ControlError if a member could not control a step (its reason)."""
+        if self.team is not None or self.disturbance is not None:
+            return self._run_observed(progress)
         sc = self.sc
-        dt, sub = sc.dt, sc.plant_substeps
-        dt_ns = round(dt * 1e9)
         n = int(round(sc.duration * sc.control_rate)) + 1
-        log = RunLog(
+        log = self._new_log(n)
+        plant = PlantSession(sc, "lockstep", plants=(self.x, self.arm_plant, self.nominal))
+        members = {
+            0: unicycle_member(sc, pair_settings(sc, "lockstep", 0), self.uc),
+            1: arm_member(sc, pair_settings(sc, "lockstep", 1), self.ac),
+        }
+        logger = _RunLogger(log.data, {name: i for i, name in enumerate(self.names)}, self.uc, n, progress)
+        sim = TeamSimulator(_given(plant), {i: _given(m) for i, m in members.items()}, listener=logger)
+        sim.requests = schedule_requests(sc)
+        sim.run()
+        logger.flush()
+        if logger.k != n - 1:
+            raise ControlError(f"the run stopped at step {logger.k} of {n - 1}")
+        self.x = plant.x
+        if progress is not None:
+            progress(1.0)
+        return log
+
+    def _new_log(self, n: int) -> RunLog:
+        sc = self.sc
+        return RunLog(
             np.zeros((n, _COLUMNS)),
             self.names,
             [self.built[k].kind for k in self.names],
@@ -126,6 +140,15 @@ class EmbeddedRun:
             self.curve_a.length,
             self.curve_b.length,
         )
+
+    def _run_observed(self, progress: Callable[[float], None] | None) -> RunLog:
+        """Other controllers (a `team`) drive the plants, or a disturbance acts on the unicycle: the paper's
+        controllers observe and evaluate the law on the same states without commanding (peers.py)."""
+        sc = self.sc
+        dt, sub = sc.dt, sc.plant_substeps
+        dt_ns = round(dt * 1e9)
+        n = int(round(sc.duration * sc.control_rate)) + 1
+        log = self._new_log(n)
         rows = log.data
         x, plant, uc, ac = self.x, self.arm_plant, self.uc, self.ac
         tick = max(1, n // 200)
@@ -164,3 +187,65 @@ class EmbeddedRun:
         if progress is not None:
             progress(1.0)
         return log
+
+
+def _given(obj: Any) -> Callable[[], Any]:
+    """A factory of `obj` itself (the embedded run restarts nothing)."""
+    return lambda: obj
+
+
+class _RunLogger:
+    """Fills a RunLog's rows from the simulator's messages: row k when step k + 1's states go out."""
+
+    def __init__(
+        self, rows: np.ndarray, index: dict[str, int], uc: UnicycleController, n: int,
+        progress: Callable[[float], None] | None,
+    ) -> None:  # fmt: skip
+        self.rows, self.index, self.uc, self.n, self.progress = rows, index, uc, n, progress
+        self.tick = max(1, n // 200)
+        self.k = -1
+        self.states: PlantStates | None = None
+        self.pa: Any = None
+        self.pb: Any = None
+        self.ua: Any = None
+        self.tau: Any = None
+        self.mode_a = 0
+        self.status: Any = None
+
+    def on_states(self, now: float, states: PlantStates) -> None:
+        self.flush()
+        self.k += 1
+        self.states = states
+        if self.progress is not None and self.k % self.tick == 0:
+            self.progress(self.k / (self.n - 1))
+
+    def on_output(self, now: float, member: int, out: Outbox) -> None:
+        if out.observation is not None:
+            if member == 0:
+                self.pa = out.observation
+            else:
+                self.pb = out.observation.path
+        if out.command is not None:
+            if member == 0:
+                self.ua, self.mode_a = out.command, self.uc.mode
+            else:
+                self.tau, self.status = out.command, out.status
+
+    def on_log(self, now: float, who: str | int, level: int, text: str) -> None:
+        if level == ERROR:
+            raise ControlError(f"{who}: {text}")
+
+    def flush(self) -> None:
+        st = self.states
+        if st is None:
+            return
+        pa, pb, so = self.pa, self.pb, self.status
+        if pa is None or pb is None or self.ua is None or self.tau is None or so is None:
+            raise ControlError(f"step {self.k} was not controlled")
+        x, ua = st.unicycle, self.ua
+        self.rows[self.k] = (
+            st.stamp_ns * 1e-9, *x, *ua, pa.eta1, pa.eta2, pa.l, pa.xi2, pa.distance, self.mode_a,
+            *st.q.tolist(), *st.v.tolist(), *self.tau.tolist(), pb.eta1, pb.eta2, *pb.xi, *pb.zeta, pb.distance,
+            *pb.y, *so.values, self.index[so.constraint],
+        )  # fmt: skip
+        self.states = self.pa = self.pb = self.ua = self.tau = self.status = None

@@ -1,0 +1,47 @@
+"""The tangential law a session evaluates, and the configs it accepts: (19)-(27) for the paper's pair."""
+
+from __future__ import annotations
+
+from ..constraints import Constraint
+from ..errors import ConfigError
+from ..sync_config import SyncConfig, build_constraint, build_profile
+from ..sync_control import SyncGains, SyncOutput, VelocityProfile, tangential_commands
+
+
+class PairLaw:
+    """(19)+(26) for position constraints, (27) for velocity ones (sync_control.tangential_commands), between
+    member 0 (robot a, path length la) and member 1 (robot b, lb). `kinds`: constraint name -> kind of the
+    scenario's constraints, the only ones a config may name."""
+
+    def __init__(self, gains: SyncGains, la: float, lb: float, kinds: dict[str, str]) -> None:
+        self.gains, self.la, self.lb, self.kinds = gains, la, lb, dict(kinds)
+        self.max_accel = gains.max_accel
+
+    def check_team(self, index: int, teammates: dict[int, float]) -> None:
+        if index not in (0, 1) or sorted(teammates) != [1 - index]:
+            raise ConfigError("team", f"the pair law (19) has members 0 and 1, got {index} with {sorted(teammates)}")
+
+    def check(self, cfg: SyncConfig) -> None:
+        """ConfigError naming the field unless `cfg` is a constraint of the scenario both robots can build."""
+        if self.kinds.get(cfg.name) != cfg.kind:
+            raise ConfigError("constraint", f"no constraint {cfg.name!r} of kind {cfg.kind!r}")
+        build_constraint(cfg, self.la, self.lb)
+        build_profile(cfg)
+
+    def build(self, cfg: SyncConfig) -> tuple[Constraint, VelocityProfile]:
+        return build_constraint(cfg, self.la, self.lb), build_profile(cfg)
+
+    def evaluate(
+        self,
+        built: tuple[Constraint, VelocityProfile],
+        index: int,
+        own: tuple[float, float],
+        teammates: dict[int, tuple[float, float]],
+        t: float,
+        starting: bool,
+        accel: float,
+    ) -> SyncOutput:
+        """The law's output at time t [s] from the own (eta1, eta2) and the teammate's."""
+        other = teammates[1 - index]
+        eta_a, eta_b = (own, other) if index == 0 else (other, own)
+        return tangential_commands(built[0], eta_a, eta_b, t, built[1], self.gains, starting, accel)

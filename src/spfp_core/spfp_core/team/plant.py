@@ -1,0 +1,296 @@
+"""The plant simulator's side of the loop, ROS-free: the unicycle (1) and the arm (2) of a scenario.
+
+- lockstep: step k's states are sent; the plants advance one control period only when every simulated
+  robot's command stamped with step k has arrived, so a run is deterministic. Until then the states are sent
+  again every `republish_period` [s of `now`]; a robot whose command does not come within `command_timeout`
+  [s of `now`] gets its safe input (the unicycle brakes, the arm holds its pose) and is not waited for until
+  its controller answers again.
+- realtime: `tick` advances the plants with the latest commands, every control period of the caller's clock;
+  a command older than `command_timeout` [s, simulated] is replaced by the safe input.
+- follow_clock (realtime): the steps are taken as an external clock (a bag player's) reaches them.
+Commands are saturated to the robots' limits (safety.py). Times `now` are passed in, never read.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from ..arm_model import ArmKinematics, ArmModel, inverse_kinematics
+from ..errors import ConfigError
+from ..plants import ArmPlant
+from ..safety import ArmHold, brake_unicycle, saturate_efforts, saturate_unicycle
+from ..scenario import Scenario
+from ..unicycle import UnicycleInput, UnicycleState, unicycle_step
+
+LOCKSTEP_COMMAND_WAIT = 6.0  # [s] default lockstep command_timeout: longer than the controllers' peer_wait
+REALTIME_COMMAND_AGE = 0.05  # [s, simulated] default realtime command_timeout
+MAX_CATCH_UP = 10  # follow_clock: steps taken at once when the clock moved on by several
+LATENCY_RING = 64  # steps whose sending time is kept for the latency figures
+LATENCY_MAX = 1_000_000  # latencies kept per robot (about 17 minutes at 1 kHz)
+ROBOT_NAMES = ("unicycle", "manipulator")
+
+
+def build_plants(sc: Scenario) -> tuple[UnicycleState, ArmPlant, ArmModel]:
+    """The plants of a scenario at their initial state: (unicycle state, arm plant, nominal arm model).
+    The arm plant's model carries the scenario's uncertainty; the nominal model is the controllers'."""
+    nominal = ArmModel.from_urdf(sc.urdf)
+    u = sc.uncertainty
+    plant_model = (
+        nominal if u.nominal else nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
+    )
+    q0 = inverse_kinematics(ArmKinematics(nominal), np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
+    return sc.unicycle_initial, ArmPlant(plant_model, q0, np.asarray(sc.arm_qdot_initial)), nominal
+
+
+class PlantStates(NamedTuple):
+    """Step k's states: the unicycle (and its turn rate u2 [rad/s] held, for the odometry's twist), the
+    arm's joints and the torque it held over the last period [N m] (empty before the first step)."""
+
+    stamp_ns: int
+    unicycle: UnicycleState
+    u2: float
+    q: np.ndarray
+    v: np.ndarray
+    applied: list[float]
+    republished: bool
+
+
+class PlantSession:
+    def __init__(
+        self,
+        sc: Scenario,
+        mode: str = "lockstep",
+        robots: tuple[bool, bool] = (True, True),
+        command_timeout: float = 0.0,
+        republish_period: float = 0.2,
+        follow_clock: bool = False,
+        plants: tuple[UnicycleState, ArmPlant, ArmModel] | None = None,
+    ) -> None:
+        """plants: (unicycle state, arm plant, nominal arm model) to start from (None: the scenario's)."""
+        if mode not in ("lockstep", "realtime"):
+            raise ConfigError("mode", f"must be lockstep or realtime, got {mode!r}")
+        if not any(robots):
+            raise ConfigError("robots", "must name unicycle and/or manipulator")
+        if follow_clock and mode != "realtime":
+            raise ConfigError("follow_clock", "needs mode realtime (in lockstep the plant owns the clock)")
+        if not command_timeout >= 0:
+            raise ConfigError("command_timeout", f"must be >= 0 s, got {command_timeout}")
+        self.sc, self.mode, self.robots, self.follow_clock = sc, mode, robots, follow_clock
+        self.x, self.arm, nominal = plants if plants is not None else build_plants(sc)
+        self.names = nominal.joint_names
+        self.hold = ArmHold(nominal)
+        self.effort_limit = nominal.effort_limit
+        default = LOCKSTEP_COMMAND_WAIT if mode == "lockstep" else REALTIME_COMMAND_AGE
+        self.command_timeout = command_timeout or default
+        self.republish_period = republish_period
+        self.dt_ns = int(round(1e9 / sc.control_rate))
+        self.steps = int(round(sc.duration * sc.control_rate))
+        self.k = self.k_start = 0
+        self.k_end = self.steps
+        self.clock_ns: int | None = None
+        self.started = self.finished = self.failed = False
+        self.safe = [False, False]  # robot driven by its safe input (no recent command)
+        self.safe_steps = [0, 0]
+        self._safe_from = [0, 0]  # lockstep: the step whose command a robot in its safe input missed [ns]
+        self.clipped = self.republished = self.dropped = 0
+        self.cmd_a: UnicycleInput | None = None
+        self.cmd_b: np.ndarray | None = None
+        self.cmd_stamp = [-1, -1]
+        self.applied_b: list[float] = []
+        self._waiting_since = self._last_publish = 0.0
+        self._published_k = -1
+        self._sent_at: list[tuple[int, float]] = [(-1, 0.0)] * LATENCY_RING
+        self.latency: tuple[list[float], list[float]] = ([], [])  # state-to-command [s of `now`] per robot
+        self.logs: list[tuple[int, str]] = []  # (level 0 info / 1 warning / 2 error, text), drained by the adapter
+
+    # --- inputs -------------------------------------------------------------------------------------
+    def start(self, now: float) -> PlantStates | None:
+        """Step 0's states (following a clock: the clock's step, once it has one)."""
+        if self.follow_clock:
+            if self.clock_ns is None:
+                return None
+            self.k = self.k_start = self.clock_ns // self.dt_ns
+            self.k_end = self.k + self.steps
+        self.started = True
+        return self._states(now)
+
+    def on_unicycle_command(self, ns: int, u1: float, u2: float, now: float) -> PlantStates | None:
+        u1, u2, clipped = saturate_unicycle(u1, u2)
+        self.clipped += clipped
+        self.cmd_a = UnicycleInput(u1, u2)
+        return self._commanded(0, ns, now)
+
+    def on_arm_command(self, ns: int, tau: np.ndarray, now: float) -> PlantStates | None:
+        self.cmd_b, clipped = saturate_efforts(tau, self.effort_limit)
+        self.clipped += clipped
+        return self._commanded(1, ns, now)
+
+    def on_clock(self, ns: int) -> None:
+        if self.clock_ns is not None and ns < self.clock_ns:
+            self.logs.append((1, "/clock went backwards (a bag played again?): ignored"))
+            return
+        self.clock_ns = ns
+
+    def poll(self, now: float) -> PlantStates | None:
+        """Lockstep: the command timeout, else the republishing of the awaited step's states."""
+        if not self.started or self.finished or self.mode != "lockstep":
+            return None
+        if now - self._waiting_since > self.command_timeout:
+            return self._command_timed_out(now)
+        if now - self._last_publish > self.republish_period:
+            return self._states(now)
+        return None
+
+    def tick(self, now: float) -> PlantStates | None:
+        """Realtime: one control period with the latest commands (none yet: the states again)."""
+        if self.finished:
+            return None
+        if self._have_commands():
+            self._advance()
+        return self._states(now)
+
+    def follow(self, now: float) -> list[PlantStates]:
+        """follow_clock: the steps the clock has reached. Before the first commands, and after a jump of the
+        clock by more than MAX_CATCH_UP steps (a stalled player), the plant's time is re-anchored to the clock
+        instead of integrating a backlog with a stale command."""
+        if self.clock_ns is None or self.finished:
+            return []
+        behind = self.clock_ns // self.dt_ns - self.k
+        if behind <= 0:
+            return []
+        if not self._have_commands() or behind > MAX_CATCH_UP:
+            if self._have_commands():
+                self.logs.append((1, f"/clock jumped {behind} steps ahead: re-anchored"))
+            self.k = min(self.clock_ns // self.dt_ns, self.k_end)
+            out = [s for s in (self._states(now),) if s is not None]
+            if self.k >= self.k_end:
+                self.finished = True
+            return out
+        out = []
+        for _ in range(behind):
+            s = self.tick(now)
+            if s is not None:
+                out.append(s)
+        return out
+
+    def next_wake(self) -> float | None:
+        if not self.started or self.finished or self.mode != "lockstep":
+            return None
+        return min(self._waiting_since + self.command_timeout, self._last_publish + self.republish_period)
+
+    # --- stepping -----------------------------------------------------------------------------------
+    def _commanded(self, r: int, ns: int, now: float) -> PlantStates | None:
+        self.cmd_stamp[r] = ns
+        k = ns // self.dt_ns
+        sent_k, sent_t = self._sent_at[k % LATENCY_RING]
+        if sent_k == k and len(self.latency[r]) < LATENCY_MAX:
+            self.latency[r].append(now - sent_t)
+        return self._maybe_step(now)
+
+    def _maybe_step(self, now: float) -> PlantStates | None:
+        if self.mode != "lockstep" or not self.started or self.finished:
+            return None
+        stamp = self.k * self.dt_ns
+        for r, on in enumerate(self.robots):
+            if on and self.safe[r] and self.cmd_stamp[r] >= self._safe_from[r]:
+                # its controller answers again (the step it missed, or one since): waited for from now on, so
+                # that it catches up with the plant instead of the plant running ahead of it
+                self._set_safe(r, False)
+        if any(on and self.cmd_stamp[r] != stamp and not self.safe[r] for r, on in enumerate(self.robots)):
+            return None
+        if self.k >= self.k_end:  # the last step answered: its path states and statuses are out, the run ends
+            self.finished = True
+            return None
+        self._advance()
+        return self._states(now)
+
+    def _command_timed_out(self, now: float) -> PlantStates | None:
+        """Lockstep: a command of step k did not come within the timeout: its robot gets the safe input (and
+        is not waited for) until its controller answers again. A controller that never answered is waited for."""
+        stamp = self.k * self.dt_ns
+        for r, on in enumerate(self.robots):
+            if on and 0 <= self.cmd_stamp[r] != stamp and not self.safe[r]:
+                self._safe_from[r] = stamp
+                self._set_safe(r, True)
+        self._waiting_since = now
+        return self._maybe_step(now)
+
+    def _set_safe(self, r: int, on: bool) -> None:
+        self.safe[r] = on
+        t = self.k * self.dt_ns * 1e-9
+        if on:
+            what = "braking to rest" if r == 0 else "holding its pose (gravity compensation and damping)"
+            self.logs.append((1, f"no command for the {ROBOT_NAMES[r]} at t = {t:.3f} s: {what}"))
+        else:
+            if r == 1:
+                self.hold.release()
+            self.logs.append((0, f"commands for the {ROBOT_NAMES[r]} are back at t = {t:.3f} s"))
+
+    def _have_commands(self) -> bool:
+        a, b = self.robots
+        return (not a or self.cmd_a is not None) and (not b or self.cmd_b is not None)
+
+    def _advance(self) -> None:
+        dt, sub = self.sc.dt, self.sc.plant_substeps
+        if self.mode == "realtime":  # a command older than the timeout (simulated time) is not used
+            stamp = self.k * self.dt_ns
+            for r, on in enumerate(self.robots):
+                stale = stamp - self.cmd_stamp[r] > self.command_timeout * 1e9
+                if on and stale != self.safe[r]:
+                    self._set_safe(r, stale)
+        if self.robots[0]:
+            u = self.cmd_a
+            if self.safe[0] or u is None:
+                self.safe_steps[0] += 1
+                u = UnicycleInput(*brake_unicycle(float(self.x[3])))
+            self.x = unicycle_step(self.x, u, dt, sub)
+        if self.robots[1]:
+            tau = self.cmd_b
+            if self.safe[1] or tau is None:
+                self.safe_steps[1] += 1
+                tau = self.hold.torque(self.arm.q, self.arm.v)
+            self.arm.step(tau, dt, sub)
+            self.applied_b = tau.tolist()
+        self.k += 1
+        if self.k >= self.k_end and self.mode != "lockstep":  # lockstep ends once the last step is answered
+            self.finished = True
+
+    def _states(self, now: float) -> PlantStates | None:
+        """Step k's states to send; None (and the run failed) if the integration blew up."""
+        values = [*self.x, *self.arm.q.tolist(), *self.arm.v.tolist(), *self.applied_b]
+        if not all(v == v and abs(v) != float("inf") for v in values):
+            self.logs.append((2, f"plant state not finite at t = {self.k * self.dt_ns * 1e-9:.3f} s: stopping"))
+            self.finished = self.failed = True
+            return None
+        republished = self._published_k == self.k
+        self._last_publish = now
+        self._sent_at[self.k % LATENCY_RING] = (self.k, now)
+        if not republished:
+            self._published_k, self._waiting_since = self.k, now
+        elif self.mode == "lockstep":
+            self.republished += 1
+        u2 = float(self.cmd_a.u2) if self.cmd_a is not None else 0.0
+        return PlantStates(self.k * self.dt_ns, self.x, u2, self.arm.q, self.arm.v, self.applied_b, republished)
+
+    def report(self) -> list[tuple[str, int, str, dict]]:
+        """/diagnostics: one status per simulated robot (name, level 0/1/2, message, values)."""
+        out = []
+        for r, on in enumerate(self.robots):
+            if not on:
+                continue
+            if not self.started:
+                level, msg = 0, "waiting for subscribers"
+            elif self.safe[r]:
+                level, msg = 1, "no recent command: " + ("braking to rest" if r == 0 else "holding its pose")
+            else:
+                level, msg = 0, "commanded"
+            values = {
+                "t [s]": f"{self.k * self.dt_ns * 1e-9:.3f}", "mode": self.mode, "safe_input": self.safe[r],
+                "safe_steps": self.safe_steps[r], "command_timeout [s]": self.command_timeout,
+                "dropped_commands": self.dropped, "clipped_commands": self.clipped,
+                "republished_states": self.republished,
+            }  # fmt: skip
+            out.append((ROBOT_NAMES[r], level, msg, values))
+        return out

@@ -1,0 +1,119 @@
+"""The robot side of a team member: how a plant state becomes a path state and a tangential command a
+plant input. One class per kind of robot; the session (session.py) is the same for all."""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from ..arm_control import ArmController, ArmPath
+from ..curve import ClosedCurve
+from ..sync_control import SyncOutput
+from ..unicycle import UnicycleInput, UnicycleState
+from ..unicycle_control import MODE_NORMAL_FORM, MODE_STARTUP, UnicycleController, UnicycleGains, UnicyclePath
+from .messages import PeerState
+
+UNICYCLE_DEGRADED_SPEED = 0.01  # [m/s], far outside M_delta (radius 3e-4) and a third of the start-up speed
+
+
+class PathValues(NamedTuple):
+    eta1: float
+    eta2: float
+    xi: tuple[float, ...]
+    distance: float
+    mode: int
+
+
+class UnicycleRobot:
+    """Member 0 of the paper's pair: path following (6)-(14), its tangential input v_a of (19)-(27).
+    State: UnicycleState; command: UnicycleInput (u1 [m/s^2], u2 [rad/s])."""
+
+    index = 0
+    degraded_speed = UNICYCLE_DEGRADED_SPEED  # a creep, not rest: its transversal feedback is singular at rest
+
+    def __init__(self, curve: ClosedCurve, gains: UnicycleGains, ctrl: UnicycleController | None = None) -> None:
+        self.curve, self.gains = curve, gains
+        self.length = curve.length
+        self.ctrl = ctrl if ctrl is not None else UnicycleController(curve, gains)
+
+    def observe(self, x: UnicycleState) -> UnicyclePath:
+        return self.ctrl.observe(x)
+
+    def path_values(self, p: UnicyclePath) -> PathValues:
+        return PathValues(p.eta1, p.eta2, (p.l, p.xi2), p.distance, self.ctrl.mode)
+
+    def own_eta(self, p: UnicyclePath) -> tuple[float, float]:
+        return p.eta1, p.eta2
+
+    def starting(self, p: UnicyclePath, teammates: list[PeerState]) -> bool:
+        return self.ctrl.mode == MODE_STARTUP
+
+    def pick(self, so: SyncOutput) -> float:
+        return so.va
+
+    def command(self, p: UnicyclePath, v_par: float, stamp_ns: int) -> UnicycleInput:
+        u = self.ctrl.command(p, v_par)
+        if not (math.isfinite(u.u1) and math.isfinite(u.u2)):
+            raise ValueError(f"non-finite unicycle input ({u.u1}, {u.u2})")
+        return u
+
+    def reset(self) -> None:
+        """A restarted plant comes back from its initial state: the start-up law again."""
+        self.ctrl = UnicycleController(self.curve, self.gains)
+
+
+class ArmState(NamedTuple):
+    """The arm's plant state: joint angles [rad] and rates [rad/s], and the torque [N m] the plant held over
+    the last period (None: the one commanded)."""
+
+    q: np.ndarray
+    v: np.ndarray
+    applied: np.ndarray | None = None
+
+
+class ArmObservation(NamedTuple):
+    path: ArmPath
+    q: np.ndarray
+    v: np.ndarray
+    applied: np.ndarray | None
+
+
+class ArmRobot:
+    """Member 1 of the paper's pair: transverse feedback linearization (7), its tangential input v_b of
+    (19)-(27). With `follow_peer` the teammate's motion is given (a bag played into the loop), so the arm
+    synchronizes alone with follower_sync, as during the unicycle's start-up. Command: joint torques [N m]."""
+
+    index = 1
+    degraded_speed = 0.0
+
+    def __init__(self, ctrl: ArmController, path_length: float, follow_peer: bool = False) -> None:
+        self.ctrl, self.length, self.follow_peer = ctrl, path_length, follow_peer
+
+    def observe(self, s: ArmState) -> ArmObservation:
+        return ArmObservation(self.ctrl.observe(s.q, s.v), s.q, s.v, s.applied)
+
+    def path_values(self, o: ArmObservation) -> PathValues:
+        p = o.path
+        return PathValues(p.eta1, p.eta2, tuple(p.xi), p.distance, MODE_NORMAL_FORM)
+
+    def own_eta(self, o: ArmObservation) -> tuple[float, float]:
+        return o.path.eta1, o.path.eta2
+
+    def starting(self, o: ArmObservation, teammates: list[PeerState]) -> bool:
+        return self.follow_peer or any(p.mode == MODE_STARTUP for p in teammates)
+
+    def pick(self, so: SyncOutput) -> float:
+        return so.vb
+
+    def command(self, o: ArmObservation, v_par: float, stamp_ns: int) -> np.ndarray:
+        tau = self.ctrl.command(o.path, o.q, o.v, v_par, stamp_ns, o.applied)
+        if not all(math.isfinite(x) for x in tau.tolist()):
+            raise ValueError(f"non-finite joint torques {tau.tolist()}")
+        return tau
+
+    def reset(self) -> None:
+        """A restarted plant: its mismatch is learnt again."""
+        if self.ctrl.observer is not None:
+            self.ctrl.observer.reset()

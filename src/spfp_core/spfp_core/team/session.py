@@ -1,0 +1,489 @@
+"""One team member's protocol (README, "Architecture"), for any number of teammates.
+
+Every control step: the plant's state for step k arrives (`on_plant_state`) -> the member computes its
+path state and sends it with its latest synchronization config -> with every teammate's path state of the
+same step (lockstep) or the latest one each has sent (realtime), it evaluates the tangential law on the
+config all of them agree on (sync_config.select_active) -> it sends its command stamped with step k. A
+repeated state for a step already handled (the plant republishes until it gets commands) is answered with
+the same messages, so a message lost at start-up does not stall the loop and nothing is computed twice.
+
+Time: `stamp_ns` is the simulated time a message carries; `now` [s] is a monotonic time passed in by the
+caller (the wall clock of a node, the simulated wall clock of TeamSimulator). The watchdogs compare `now`
+only: peer_wait, plant_timeout. The session never reads a clock.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+from ..errors import ConfigError, ControlError, SpfpError
+from ..sync_config import SyncConfig, newest, select_active
+from .law import PairLaw
+from .messages import (
+    ERROR,
+    INFO,
+    OK,
+    TEAM_PEER_LOST,
+    TEAM_PLANT_LOST,
+    TEAM_SYNCHRONIZED,
+    WARN,
+    Outbox,
+    PathOut,
+    PeerState,
+    StatusOut,
+)
+
+RESTART_JUMP_NS = 1_000_000_000  # plant states this far back in time: the plant was restarted
+ACCEL_BASE_NS = 2_000_000  # follow_peer: the teammate's acceleration is differenced over at least 2 ms
+PEER_HISTORY = 64  # teammate path states kept (the newest 32 after a prune)
+LOCKSTEP_WAIT = 5.0  # [s] default peer_wait: longer than the plant's republish period and a loaded host's stall
+THROTTLE = 1.0  # [s of `now`] a repeated warning of one kind is logged at most this often
+
+
+@dataclass(frozen=True)
+class SessionSettings:
+    """The fault behaviour of a member (README, "Faults"). mode: lockstep | realtime; period_ns and
+    period: the control period [ns] and [s]; peer_timeout_ns: a teammate path state older than this (simulated) degrades; peer_wait [s]:
+    lockstep, the wait for a teammate's path state of a step before commanding without it; plant_timeout [s]:
+    no plant state for this long, plant lost; degraded_speed [m/s] and degraded_gain [1/s]: the motion along
+    the path while degraded; follow_peer: the teammate's motion is given (a bag), its acceleration estimated."""
+
+    mode: str
+    period_ns: int
+    period: float
+    peer_timeout_ns: int
+    peer_wait: float
+    plant_timeout: float
+    degraded_speed: float
+    degraded_gain: float
+    follow_peer: bool = False
+
+
+def session_settings(
+    control_rate: float,
+    mode: str,
+    degraded_speed: float,
+    peer_timeout: float = 0.0,
+    peer_wait: float = LOCKSTEP_WAIT,
+    plant_timeout: float = 0.5,
+    degraded_gain: float = 1.0,
+    follow_peer: bool = False,
+) -> SessionSettings:
+    """Settings with the defaults of the nodes' parameters (peer_timeout 0: 5 control periods in lockstep,
+    0.05 s in realtime); ConfigError naming the parameter that is out of range."""
+    if mode not in ("lockstep", "realtime"):
+        raise ConfigError("mode", f"must be lockstep or realtime, got {mode!r}")
+    for name, v in (("peer_timeout", peer_timeout), ("peer_wait", peer_wait), ("plant_timeout", plant_timeout),
+                    ("degraded_speed", degraded_speed), ("degraded_gain", degraded_gain)):  # fmt: skip
+        if isinstance(v, bool) or not isinstance(v, float | int) or not math.isfinite(v) or v < 0.0:
+            raise ConfigError(name, f"must be a finite number >= 0, got {v!r}")
+    period = 1.0 / control_rate
+    timeout = peer_timeout or (5 * period if mode == "lockstep" else 0.05)
+    if mode == "realtime" and timeout < 2 * period:
+        raise ConfigError("peer_timeout", f"must be at least 2 control periods ({2 * period:g} s) in realtime")
+    return SessionSettings(
+        mode, int(round(period * 1e9)), period, int(round(timeout * 1e9)), float(peer_wait), float(plant_timeout),
+        float(degraded_speed), float(degraded_gain), follow_peer,
+    )  # fmt: skip
+
+
+class Teammate:
+    """What a member knows of one teammate: its path states by stamp, its newest config, whether lockstep
+    waits for it, and (follow_peer) its acceleration along its path."""
+
+    def __init__(self, index: int, path_length: float) -> None:
+        self.index, self.path_length = index, path_length
+        self.states: dict[int, tuple[PeerState, SyncConfig]] = {}
+        self.latest: SyncConfig | None = None  # its newest config (by version, then origin)
+        self.config_ok: SyncConfig | None = None  # the last config found valid (a cache)
+        self.stalled = False  # lockstep: a step was forced without it; not waited for until it sends again
+        self.accel = 0.0
+        self.accel_ref: tuple[int, float] | None = None
+        self.seen = False  # a path state since the timeline started
+
+    def forget(self) -> None:
+        self.states.clear()
+        self.seen = self.stalled = False
+
+    def nearest(self, ns: int) -> tuple[PeerState, SyncConfig] | None:
+        """The newest state not after `ns`, or the earliest if all are after it (a teammate played from a bag
+        may run ahead by a few milliseconds)."""
+        if not self.states:
+            return None
+        before = [k for k in self.states if k <= ns]
+        return self.states[max(before) if before else min(self.states)]
+
+
+class MemberSession:
+    """The protocol of member `robot.index` with `teammates` (index -> its path's length [m]).
+
+    robot: team.robots (observe, path_values, own_eta, starting, pick, command, reset); law: the tangential
+    law and the validation of configs; initial: the config all members start from (version 0)."""
+
+    def __init__(
+        self, robot: Any, law: PairLaw, settings: SessionSettings, initial: SyncConfig, teammates: dict[int, float]
+    ) -> None:
+        if not teammates or robot.index in teammates:
+            raise ConfigError(
+                "team", f"member {robot.index} needs teammates other than itself, got {sorted(teammates)}"
+            )
+        law.check_team(robot.index, teammates)
+        law.check(initial)
+        self.robot, self.law, self.s = robot, law, settings
+        self.index = robot.index
+        self.mates = {i: Teammate(i, length) for i, length in sorted(teammates.items())}
+        self.active = self.latest = initial
+        self.built = law.build(initial)
+        self.last_stamp_ns = 0
+        self._first_stamp_ns: int | None = None
+        self._pending: tuple[int, Any, PathOut] | None = None  # (stamp, observation, our path state)
+        self._answered: tuple[int, PathOut, Any] | None = None  # (stamp, path state, command)
+        self._pending_since = 0.0
+        self._last_state_at = 0.0  # `now` of the newest plant state (0: none yet)
+        self._throttled: dict[str, float] = {}
+        self._out = Outbox()
+        self.peer_lost = self.plant_lost = False
+        self.peer_age = 0.0
+        self.peer_losses = self.deadline_misses = self.forced_steps = self.bounded_steps = self.dropped = 0
+
+    # --- inputs -------------------------------------------------------------------------------------
+    def on_plant_state(self, ns: int, state: Any, now: float) -> Outbox:
+        """The own plant's state stamped `ns`."""
+        out = self._out = Outbox()
+        resumed = self.last_stamp_ns <= ns <= self.last_stamp_ns + 2 * self.s.period_ns
+        if ns < self.last_stamp_ns - RESTART_JUMP_NS or (self.plant_lost and not resumed):
+            # a plant lost and back elsewhere in time (a restart: from 0, or from /clock behind a bag player), or
+            # one whose time leapt back; a plant lost and back at its last step or the next two had stalled
+            self._forget_timeline(
+                f"plant time went from {self.last_stamp_ns * 1e-9:.3f} s to {ns * 1e-9:.3f} s: a restarted plant"
+            )
+        if ns >= self.last_stamp_ns:
+            self._last_state_at = now
+            if self.plant_lost:  # back where it was: its timeline and our state go on
+                self.plant_lost = False
+                self._pending_since = now  # the teammates get peer_wait again for a held step
+                self._log(INFO, f"plant states again from t = {ns * 1e-9:.3f} s")
+        if self._answered is not None and self._answered[0] == ns:
+            out.path, out.command, out.command_stamp = self._answered[1], self._answered[2], ns
+            return out
+        if self._pending is not None and self._pending[0] == ns:
+            out.path = self._pending[2]
+            self._try_command(now)  # held while the plant was lost: it may be answered now
+            return out
+        if ns < self.last_stamp_ns:
+            return out  # an old state (replayed or reordered): ignored
+        self.last_stamp_ns = ns
+        if self._first_stamp_ns is None:
+            self._first_stamp_ns = ns
+        try:
+            obs = self.robot.observe(state)
+        except SpfpError as err:  # e.g. a state outside the projection's tube: no command (the plant brakes)
+            self.dropped += 1
+            self._log(ERROR, f"no control at t = {ns * 1e-9:.3f} s: {err}", now, "observe")
+            return out
+        v = self.robot.path_values(obs)
+        if not all(math.isfinite(x) for x in (v.eta1, v.eta2, v.distance, *v.xi)):
+            self._log(ERROR, f"no path state at t = {ns * 1e-9:.3f} s: not finite", now, "path")
+            return out  # nothing goes out (the plant's command timeout takes over)
+        path = PathOut(PeerState(ns, v.eta1, v.eta2, self.robot.length, v.xi, v.distance, v.mode), self.latest)
+        out.path, out.observation = path, obs
+        self._pending = (ns, obs, path)
+        self._pending_since = now
+        self._answered = None
+        self._try_command(now)
+        return out
+
+    def on_teammate(self, member: int, peer: PeerState, cfg: SyncConfig, now: float) -> Outbox:
+        """A teammate's path state with its config; dropped and counted if it cannot be used."""
+        out = self._out = Outbox()
+        mate = self.mates.get(member)
+        why = None if mate is not None else f"path state from member {member}, not a teammate"
+        if mate is not None:
+            why = self._invalid(mate, peer, cfg)
+        if why is not None:
+            self.reject(why, now)
+            return out
+        ns = peer.stamp_ns
+        if self.s.follow_peer:
+            self._estimate_accel(mate, ns, peer.eta2)
+        mate.stalled = False  # it sends again: lockstep waits for its path states again
+        mate.seen = True
+        mate.states[ns] = (peer, cfg)
+        mate.latest = newest(cfg, mate.latest)
+        if len(mate.states) > PEER_HISTORY:
+            for k in sorted(mate.states)[: -PEER_HISTORY // 2]:
+                del mate.states[k]
+        self._try_command(now)
+        return out
+
+    def reject(self, why: str, now: float) -> None:
+        """A malformed input (the adapter's decoder refused it, or the session did): dropped and counted."""
+        self.dropped += 1
+        self._log(WARN, f"dropped {why} ({self.dropped} so far)", now, "dropped")
+
+    def on_deadline_missed(self, total: int, now: float) -> Outbox:
+        """Realtime: no teammate path state within peer_timeout (a QoS deadline, measured by the transport):
+        degraded now, without waiting for the next step's age check. Only while the own plant's states still
+        come (fresher than half the timeout, at least 2 periods): a plant that stopped is a lost plant."""
+        out = self._out = Outbox()
+        self.deadline_misses = total
+        timeout = self.s.peer_timeout_ns * 1e-9
+        fresh = min(timeout, max(0.5 * timeout, 2 * self.s.period_ns * 1e-9))
+        if not self.peer_lost and now - self._last_state_at < fresh and self._first_stamp_ns is not None:
+            self._log(WARN, "QoS deadline: no peer path state within peer_timeout", now, "deadline")
+            self._set_peer_lost(True, self.last_stamp_ns)
+        return out
+
+    def poll(self, now: float) -> Outbox:
+        """The watchdogs: the plant lost after plant_timeout; lockstep, a step forced after peer_wait."""
+        out = self._out = Outbox()
+        if not self.plant_lost and self._last_state_at and now - self._last_state_at > self.s.plant_timeout:
+            self.plant_lost = True
+            self._log(
+                ERROR,
+                f"no plant state for {self.s.plant_timeout:g} s (wall) after t = {self.last_stamp_ns * 1e-9:.3f} s:"
+                " not commanding until it is back",
+            )
+            out.status = self._status(self.last_stamp_ns, (0.0,) * 6)
+            # the timeline is kept: a plant that only stalled goes on from the step it was at; a restarted one
+            # is told by its stamps
+        if (
+            self._pending is not None and self.s.mode == "lockstep" and any(m.seen for m in self.mates.values())
+            and not self.plant_lost and now - self._pending_since > self.s.peer_wait
+        ):  # fmt: skip
+            self.forced_steps += 1
+            ns = self._pending[0]
+            for m in self.mates.values():  # the next steps do not wait for them again (peer_timeout degrades)
+                if ns not in m.states:
+                    m.stalled = True
+            self._try_command(now, force=True)
+        return out
+
+    def next_wake(self) -> float | None:
+        """The `now` at which poll() has something to check (None: nothing until the next input)."""
+        times = []
+        if not self.plant_lost and self._last_state_at:
+            times.append(self._last_state_at + self.s.plant_timeout)
+        if self._pending is not None and self.s.mode == "lockstep" and not self.plant_lost:
+            times.append(self._pending_since + self.s.peer_wait)
+        return min(times) if times else None
+
+    # --- parameters ---------------------------------------------------------------------------------
+    def check(self, cfg: SyncConfig) -> None:
+        """ConfigError (naming the field) unless every member can build `cfg`'s constraint and profile."""
+        self.law.check(cfg)
+
+    def request(self, cfg: SyncConfig, switch_time: float = 0.0, switch_delay: float = 0.0) -> SyncConfig:
+        """A change of the shared config asked of this member (version-less `cfg`, checked first): it takes
+        effect at `switch_time` [s, simulated] if that is still ahead, else `switch_delay` [s] after the
+        current step, on every member at the same step. Returns the versioned config now sent."""
+        self.law.check(cfg)
+        for name, v in (("switch_time", switch_time), ("switch_delay", switch_delay)):
+            if isinstance(v, bool) or not isinstance(v, float | int) or not math.isfinite(v) or v < 0:
+                raise ConfigError(name, f"must be a number >= 0 s, got {v!r}")
+        now = self.last_stamp_ns
+        effective = int(round(switch_time * 1e9)) if switch_time * 1e9 > now else now + int(round(switch_delay * 1e9))
+        base = self.latest
+        for m in self.mates.values():
+            base = newest(base, m.latest)
+        self.latest = cfg._replace(version=base.version + 1, effective_ns=effective, origin=self.index)
+        return self.latest
+
+    # --- reports ------------------------------------------------------------------------------------
+    def report(self) -> tuple[int, str, dict[str, Any]]:
+        """(level, message, values) for /diagnostics."""
+        if self.plant_lost:
+            level, msg = ERROR, "plant lost: not commanding"
+        elif self.peer_lost:
+            level, msg = WARN, "peer lost: degraded (on its path, slowing down)"
+        elif not self._last_state_at:
+            level, msg = OK, "waiting for the plant"
+        else:
+            level, msg = OK, "synchronized"
+        values = {
+            "t [s]": f"{max(self.last_stamp_ns, 0) * 1e-9:.3f}", "mode": self.s.mode, "constraint": self.active.name,
+            "peer_age [s]": f"{self.peer_age:.4f}", "peer_timeout [s]": self.s.peer_timeout_ns * 1e-9,
+            "peer_losses": self.peer_losses, "deadline_misses": self.deadline_misses,
+            "forced_steps": self.forced_steps, "bounded_steps": self.bounded_steps,
+            "dropped_messages": self.dropped,
+        }  # fmt: skip
+        return level, msg, values
+
+    # --- the control step ---------------------------------------------------------------------------
+    def _try_command(self, now: float, force: bool = False) -> None:
+        """Command the pending step. Lockstep waits for every teammate's path state of the same step, unless
+        the team is already degraded, the teammate stalled or `force` (poll: waited peer_wait); realtime takes
+        the nearest of each."""
+        if self._pending is None or self.plant_lost:  # a lost plant is not commanded (the step is kept)
+            return
+        ns, obs, own = self._pending
+        first = self._first_stamp_ns if self._first_stamp_ns is not None else ns
+        waiting = self.s.mode == "lockstep" or ns - first <= self.s.peer_timeout_ns
+        got: list[tuple[PeerState, SyncConfig]] = []
+        missing = False
+        for m in self.mates.values():
+            g = m.states.get(ns)
+            if g is None and (self.s.mode == "realtime" or force or self.peer_lost or m.stalled):
+                g = m.nearest(ns)
+            if g is None:
+                if not force and not self.peer_lost and waiting:
+                    return  # wait: this step's path state (lockstep) or its first one (realtime)
+                missing = True
+            else:
+                got.append(g)
+        self._pending = None
+        age_ns = max((ns - p.stamp_ns for p, _ in got), default=0) if not missing else ns - first
+        self._set_peer_lost(missing or age_ns > self.s.peer_timeout_ns, ns)  # nobody to sync with
+        self.peer_age = age_ns * 1e-9
+        if not missing:
+            chosen = self.active
+            for _, cfg in got:
+                chosen = select_active(chosen, own.config, cfg, ns)
+            if chosen != self.active:
+                self._switch_to(chosen)
+        own_eta = self.robot.own_eta(obs)
+        t = self._time(ns)
+        so = None
+        if not missing:
+            etas: dict[int, tuple[float, float]] = {}
+            for (p, _), m in zip(got, self.mates.values(), strict=True):
+                eta = self._carried(m, p, ns)
+                if eta is None:
+                    self.dropped += 1
+                    self._log(WARN, f"peer path state unusable at t = {t:.3f} s", now, "unusable")
+                    return
+                etas[m.index] = eta
+            starting = self.robot.starting(obs, [p for p, _ in got])
+            accel = max((m.accel for m in self.mates.values()), key=abs) if self.s.follow_peer else 0.0
+            try:
+                so = self.law.evaluate(self.built, self.index, own_eta, etas, t, starting, accel)
+            except ControlError as err:
+                self._log(ERROR, f"no command at t = {t:.3f} s: {err}", now, "law")
+                return
+            if so.scale < 1.0:
+                self.bounded_steps += 1
+        # degraded (peer lost): the transversal loop stays as it is, the motion along the path slows down
+        s = self.s
+        v_par = s.degraded_gain * (s.degraded_speed - own_eta[1]) if self.peer_lost else self.robot.pick(so)
+        try:
+            cmd = self.robot.command(obs, v_par, ns)
+        except ValueError as err:  # a non-finite command is never sent
+            self._log(ERROR, f"no command at t = {t:.3f} s: {err}", now, "command")
+            return
+        out = self._out
+        out.command, out.command_stamp = cmd, ns
+        self._answered = (ns, own, cmd)
+        values = (so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm) if so is not None else (0.0,) * 6
+        out.status = self._status(ns, values)
+
+    def _time(self, ns: int) -> float:
+        """The law's time [s] of a stamp: k * period on the control grid (as the scenario's dt), else ns * 1e-9."""
+        k, rest = divmod(ns, self.s.period_ns)
+        return k * self.s.period if rest == 0 else ns * 1e-9
+
+    def _carried(self, m: Teammate, p: PeerState, ns: int) -> tuple[float, float] | None:
+        """A teammate's (eta1, eta2) carried from its stamp to ours at its speed (follow_peer: and its
+        acceleration); None if that is not finite (an absurd speed times the lag)."""
+        age = ns - p.stamp_ns
+        if not age:
+            return p.eta1, p.eta2
+        lag = age * 1e-9
+        if self.s.follow_peer:
+            acc = m.accel
+            eta = ((p.eta1 + (p.eta2 + 0.5 * acc * lag) * lag) % p.path_length, p.eta2 + acc * lag)
+        else:
+            eta = ((p.eta1 + p.eta2 * lag) % p.path_length, p.eta2)
+        return eta if math.isfinite(eta[0]) else None
+
+    def _estimate_accel(self, m: Teammate, ns: int, eta2: float) -> None:
+        """follow_peer: d(eta2)/dt of the teammate, from its newest path state and one at least ACCEL_BASE_NS
+        older (its speed is exact in the message, so a short difference is clean), bounded by the law's
+        tangential bound."""
+        ref = m.accel_ref
+        if ref is not None and ns <= ref[0]:
+            if ref[0] - ns > RESTART_JUMP_NS:  # its time went back (a restarted plant, a bag looped)
+                m.accel_ref, m.accel = (ns, eta2), 0.0
+            return  # else an old or repeated state
+        if ref is None or ns - ref[0] >= ACCEL_BASE_NS:
+            if ref is not None:
+                a = (eta2 - ref[1]) / ((ns - ref[0]) * 1e-9)
+                bound = self.law.max_accel
+                m.accel = max(-bound, min(bound, a)) if math.isfinite(a) else 0.0
+            m.accel_ref = (ns, eta2)
+
+    def _invalid(self, m: Teammate, peer: PeerState, cfg: SyncConfig) -> str | None:
+        """Why a teammate's path state cannot be used (None: it can)."""
+        if abs(peer.path_length - m.path_length) > 1e-6 * m.path_length:
+            return (
+                f"path state: path_length {peer.path_length:.6g} m is not member {m.index}'s path "
+                f"({m.path_length:.6f} m): a different scenario?"
+            )
+        if cfg == m.config_ok:
+            return None
+        if cfg.version >= 2**32 - 1:
+            return f"path state config: version {cfg.version} at its limit"
+        try:
+            self.law.check(cfg)
+        except SpfpError as err:
+            return f"path state config: {err}"
+        m.config_ok = cfg
+        return None
+
+    def _status(self, ns: int, values: tuple[float, ...]) -> StatusOut:
+        team = TEAM_PLANT_LOST if self.plant_lost else TEAM_PEER_LOST if self.peer_lost else TEAM_SYNCHRONIZED
+        return StatusOut(ns, self.active.name, self.active.kind, values, team, min(self.peer_age, 1e9))
+
+    def _set_peer_lost(self, lost: bool, ns: int) -> None:
+        if lost == self.peer_lost:
+            return
+        self.peer_lost = lost
+        t = ns * 1e-9
+        if lost:
+            self.peer_losses += 1
+            self._log(
+                WARN,
+                f"peer lost at t = {t:.3f} s (its newest path state is older than {self.s.peer_timeout_ns * 1e-9:g}"
+                f" s): degraded, slowing to {self.s.degraded_speed:g} m/s along the path",
+            )
+        else:
+            self._log(INFO, f"peer back at t = {t:.3f} s: re-synchronizing")
+
+    def _switch_to(self, cfg: SyncConfig) -> None:
+        self.built = self.law.build(cfg)
+        self.active = cfg
+        if cfg.key() > self.latest.key():
+            self.latest = cfg
+        if cfg.origin != self.index:
+            self._out.adopted = cfg
+        self._log(
+            INFO,
+            f"constraint {cfg.name!r} ({cfg.kind}) active from t = {self.last_stamp_ns * 1e-9:.3f} s "
+            f"(version {cfg.version})",
+        )
+
+    def _forget_timeline(self, why: str) -> None:
+        self._log(WARN, why)
+        self.last_stamp_ns = -1
+        self._first_stamp_ns = None
+        self._pending = self._answered = None
+        for m in self.mates.values():
+            m.forget()
+        self.peer_lost, self.peer_age = False, 0.0
+        self.robot.reset()
+
+    def _log(self, level: int, text: str, now: float | None = None, key: str | None = None) -> None:
+        """A log line for the adapter; with `key`, at most one per THROTTLE of `now` per key."""
+        if key is not None and now is not None:
+            last = self._throttled.get(key)
+            if last is not None and now - last < THROTTLE:
+                return
+            self._throttled[key] = now
+        self._out.logs.append((level, text))
+
+
+def teammates_of(index: int, lengths: Iterable[float]) -> dict[int, float]:
+    """index -> path length of every member but `index` (members numbered in the order of `lengths`)."""
+    return {i: length for i, length in enumerate(lengths) if i != index}
