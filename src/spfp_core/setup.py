@@ -12,6 +12,7 @@ package_name = "spfp_core"
 COMPILED = [
     "vec", "parametric", "arclength", "curve", "implicit", "bump", "constraints", "sync_control",
     "unicycle", "unicycle_control", "arm_model", "arm_control", "disturbance_observer", "plants", "embedded",
+    "team/messages", "team/law", "team/robots", "team/session", "team/plant", "team/transport", "team/simulator",
 ]  # fmt: skip
 
 
@@ -19,7 +20,7 @@ def remove_compiled() -> None:
     """Every compiled module of an earlier build, beside the sources (colcon's --symlink-install builds in
     place) and beside setup.py (mypyc's shared library): none may shadow a source it was not built from."""
     here = os.path.dirname(os.path.abspath(__file__))
-    for path in glob(os.path.join(here, package_name, "*.so")) + glob(os.path.join(here, "*__mypyc*.so")):
+    for path in glob(os.path.join(here, package_name, "*.so")) + glob(os.path.join(here, package_name, "*", "*.so")) + glob(os.path.join(here, "*__mypyc*.so")):
         os.remove(path)
 
 

@@ -13,7 +13,7 @@ from ..sync_config import SyncConfig
 from ..unicycle_control import UnicycleController
 from .law import PairLaw
 from .plant import PlantSession
-from .robots import ArmRobot, UnicycleRobot
+from .robots import ARM_DEGRADED_SPEED, UNICYCLE_DEGRADED_SPEED, ArmRobot, UnicycleRobot
 from .session import MemberSession, SessionSettings, session_settings
 from .simulator import Fault, Listener, TeamSimulator
 from .transport import Transport
@@ -45,7 +45,7 @@ def pair_law(sc: Scenario) -> PairLaw:
 
 def pair_settings(sc: Scenario, mode: str, index: int, **overrides: Any) -> SessionSettings:
     """The settings of member `index` with the nodes' defaults; `overrides` are session_settings' arguments."""
-    degraded = UnicycleRobot.degraded_speed if index == 0 else ArmRobot.degraded_speed
+    degraded = UNICYCLE_DEGRADED_SPEED if index == 0 else ARM_DEGRADED_SPEED
     return session_settings(sc.control_rate, mode, overrides.pop("degraded_speed", degraded), **overrides)
 
 

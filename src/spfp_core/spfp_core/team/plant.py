@@ -13,6 +13,7 @@ Commands are saturated to the robots' limits (safety.py). Times `now` are passed
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -82,6 +83,7 @@ class PlantSession:
         self.names = nominal.joint_names
         self.hold = ArmHold(nominal)
         self.effort_limit = nominal.effort_limit
+        self._limits: list[float] = nominal.effort_limit.tolist()
         default = LOCKSTEP_COMMAND_WAIT if mode == "lockstep" else REALTIME_COMMAND_AGE
         self.command_timeout = command_timeout or default
         self.republish_period = republish_period
@@ -123,8 +125,12 @@ class PlantSession:
         return self._commanded(0, ns, now)
 
     def on_arm_command(self, ns: int, tau: np.ndarray, now: float) -> PlantStates | None:
-        self.cmd_b, clipped = saturate_efforts(tau, self.effort_limit)
-        self.clipped += clipped
+        values = tau.tolist()
+        if all(-m <= t <= m for t, m in zip(values, self._limits)):
+            self.cmd_b = tau
+        else:
+            self.cmd_b, _ = saturate_efforts(tau, self.effort_limit)
+            self.clipped += 1
         return self._commanded(1, ns, now)
 
     def on_clock(self, ns: int) -> None:
@@ -260,7 +266,7 @@ class PlantSession:
     def _states(self, now: float) -> PlantStates | None:
         """Step k's states to send; None (and the run failed) if the integration blew up."""
         values = [*self.x, *self.arm.q.tolist(), *self.arm.v.tolist(), *self.applied_b]
-        if not all(v == v and abs(v) != float("inf") for v in values):
+        if not all(map(math.isfinite, values)):
             self.logs.append((2, f"plant state not finite at t = {self.k * self.dt_ns * 1e-9:.3f} s: stopping"))
             self.finished = self.failed = True
             return None

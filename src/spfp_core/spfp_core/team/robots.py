@@ -15,7 +15,10 @@ from ..unicycle import UnicycleInput, UnicycleState
 from ..unicycle_control import MODE_NORMAL_FORM, MODE_STARTUP, UnicycleController, UnicycleGains, UnicyclePath
 from .messages import PeerState
 
-UNICYCLE_DEGRADED_SPEED = 0.01  # [m/s], far outside M_delta (radius 3e-4) and a third of the start-up speed
+# [m/s] the motion along the path while degraded: the unicycle creeps (its transversal feedback is singular
+# at rest, M_delta of radius 3e-4; a third of the start-up speed), the arm comes to rest
+UNICYCLE_DEGRADED_SPEED = 0.01
+ARM_DEGRADED_SPEED = 0.0
 
 
 class PathValues(NamedTuple):
@@ -31,7 +34,6 @@ class UnicycleRobot:
     State: UnicycleState; command: UnicycleInput (u1 [m/s^2], u2 [rad/s])."""
 
     index = 0
-    degraded_speed = UNICYCLE_DEGRADED_SPEED  # a creep, not rest: its transversal feedback is singular at rest
 
     def __init__(self, curve: ClosedCurve, gains: UnicycleGains, ctrl: UnicycleController | None = None) -> None:
         self.curve, self.gains = curve, gains
@@ -86,7 +88,6 @@ class ArmRobot:
     synchronizes alone with follower_sync, as during the unicycle's start-up. Command: joint torques [N m]."""
 
     index = 1
-    degraded_speed = 0.0
 
     def __init__(self, ctrl: ArmController, path_length: float, follow_peer: bool = False) -> None:
         self.ctrl, self.length, self.follow_peer = ctrl, path_length, follow_peer

@@ -185,7 +185,7 @@ class MemberSession:
             self._log(ERROR, f"no control at t = {ns * 1e-9:.3f} s: {err}", now, "observe")
             return out
         v = self.robot.path_values(obs)
-        if not all(math.isfinite(x) for x in (v.eta1, v.eta2, v.distance, *v.xi)):
+        if not all(map(math.isfinite, (v.eta1, v.eta2, v.distance, *v.xi))):
             self._log(ERROR, f"no path state at t = {ns * 1e-9:.3f} s: not finite", now, "path")
             return out  # nothing goes out (the plant's command timeout takes over)
         path = PathOut(PeerState(ns, v.eta1, v.eta2, self.robot.length, v.xi, v.distance, v.mode), self.latest)
@@ -200,9 +200,10 @@ class MemberSession:
         """A teammate's path state with its config; dropped and counted if it cannot be used."""
         out = self._out = Outbox()
         mate = self.mates.get(member)
-        why = None if mate is not None else f"path state from member {member}, not a teammate"
-        if mate is not None:
-            why = self._invalid(mate, peer, cfg)
+        if mate is None:
+            self.reject(f"path state from member {member}, not a teammate", now)
+            return out
+        why = self._invalid(mate, peer, cfg)
         if why is not None:
             self.reject(why, now)
             return out
@@ -212,7 +213,8 @@ class MemberSession:
         mate.stalled = False  # it sends again: lockstep waits for its path states again
         mate.seen = True
         mate.states[ns] = (peer, cfg)
-        mate.latest = newest(cfg, mate.latest)
+        if cfg is not mate.latest:
+            mate.latest = newest(cfg, mate.latest)
         if len(mate.states) > PEER_HISTORY:
             for k in sorted(mate.states)[: -PEER_HISTORY // 2]:
                 del mate.states[k]
@@ -339,10 +341,11 @@ class MemberSession:
         self._set_peer_lost(missing or age_ns > self.s.peer_timeout_ns, ns)  # nobody to sync with
         self.peer_age = age_ns * 1e-9
         if not missing:
-            chosen = self.active
+            chosen = active = self.active
             for _, cfg in got:
-                chosen = select_active(chosen, own.config, cfg, ns)
-            if chosen != self.active:
+                if cfg is not active or own.config is not active:
+                    chosen = select_active(chosen, own.config, cfg, ns)
+            if chosen is not active and chosen != active:
                 self._switch_to(chosen)
         own_eta = self.robot.own_eta(obs)
         t = self._time(ns)

@@ -10,6 +10,7 @@ period of `now` with the latest commands.
 from __future__ import annotations
 
 import heapq
+from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
@@ -58,6 +59,7 @@ class _Process:
         self.alive = True
         self.stalled_until = 0.0
         self.wake_token = 0
+        self.wake_at: float | None = None  # the watchdog poll in the queue (a later one is pushed when it fires)
         self.generation = 0  # realtime plant: ticks of an earlier life are void
 
 
@@ -82,11 +84,15 @@ class TeamSimulator:
         self.members = {i: f() for i, f in member_factories.items()}
         self.procs: dict[str | int, _Process] = {PLANT: _Process(), **{i: _Process() for i in self.members}}
         self.period = self.plant.dt_ns * 1e-9
+        # lockstep through an ideal transport with no step time and no faults: `now` never leaves 0, so no
+        # watchdog can come due and none is scheduled (a step nobody answers ends the run)
+        self._timeless = self.mode == "lockstep" and self.transport.ideal and step_time == 0.0 and not faults
         self.now = 0.0
         self._queue: list[tuple[float, int, int, Any, Any]] = []
+        self._now_queue: deque[tuple[int, Any, Any]] = deque()  # events due at `now`, in the order sent
         self._seq = 0
         self._last_path_at: dict[int, float] = {}  # realtime: arrival of the newest teammate path state
-        self._deadline_missed: dict[int, int] = {}
+        self._deadline_missed: dict[int, float] = {}
         self.deadline_misses: dict[int, int] = {i: 0 for i in self.members}
         # (switch time [s], member, version-less config): requested of the member SWITCH_LEAD_S (simulated)
         # before it takes effect, with switch_time set, as the launcher does through the parameter service
@@ -101,15 +107,19 @@ class TeamSimulator:
         self._send_states(self.plant.start(0.0), 0.0)
         if self.mode == "realtime":
             self._push(self.period, _TICK, 0, None)
-        q = self._queue
-        pop = heapq.heappop
+        q, nq = self._queue, self._now_queue
+        pop, take = heapq.heappop, nq.popleft
         for _ in range(max_events):
-            if not q:
+            if nq:
+                kind, a, b = take()
+                t = self.now
+            elif q:
+                t, _, kind, a, b = pop(q)
+                if until is not None and t > until:
+                    return
+                self.now = t
+            else:
                 return
-            t, _, kind, a, b = pop(q)
-            if until is not None and t > until:
-                return
-            self.now = t
             if kind == _DELIVER:
                 self._deliver(t, a, b)
             elif kind == _WAKE:
@@ -126,6 +136,9 @@ class TeamSimulator:
         raise RuntimeError(f"the simulation did not end within {max_events} events")
 
     def _push(self, t: float, kind: int, a: Any, b: Any) -> None:
+        if t <= self.now:
+            self._now_queue.append((kind, a, b))
+            return
         self._seq += 1
         heapq.heappush(self._queue, (t, self._seq, kind, a, b))
 
@@ -155,14 +168,15 @@ class TeamSimulator:
                 self._send_states(states, t + self.step_time)
             self._schedule_plant_wake()
             return
+        assert isinstance(dst, int)
         session = self.members[dst]
         if msg[0] == "state":
-            states: PlantStates = msg[1]
+            st: PlantStates = msg[1]
             if dst == 0:
-                out = session.on_plant_state(states.stamp_ns, states.unicycle, t)
+                out = session.on_plant_state(st.stamp_ns, st.unicycle, t)
             else:
-                applied = np.array(states.applied) if len(states.applied) == len(states.q) else None
-                out = session.on_plant_state(states.stamp_ns, ArmState(states.q, states.v, applied), t)
+                applied = np.array(st.applied) if len(st.applied) == len(st.q) else None
+                out = session.on_plant_state(st.stamp_ns, ArmState(st.q, st.v, applied), t)
         else:
             _, src, path = msg
             self._last_path_at[dst] = t
@@ -191,9 +205,9 @@ class TeamSimulator:
         if states is None:
             return
         while self.requests and states.stamp_ns * 1e-9 + self.switch_lead + 1e-12 >= self.requests[0][0]:
-            at, member, cfg = self.requests.pop(0)
-            if self.procs[member].alive:
-                self.members[member].request(cfg, switch_time=at)
+            switch_at, asked, cfg = self.requests.pop(0)
+            if self.procs[asked].alive:
+                self.members[asked].request(cfg, switch_time=switch_at)
         if self.listener is not None and not states.republished:
             self.listener.on_states(t, states)
         for member in self.members:
@@ -204,30 +218,39 @@ class TeamSimulator:
 
     # --- watchdogs and ticks ------------------------------------------------------------------------
     def _schedule_wake(self, member: int) -> None:
+        """A poll of the member's watchdogs when they are due; one in the queue at a time (a wake that finds
+        nothing due pushes the next)."""
+        if self._timeless:
+            return
         w = self.members[member].next_wake()
         p = self.procs[member]
-        p.wake_token += 1
-        if w is not None:
-            self._push(max(w + WAKE_SLACK, self.now), _WAKE, member, p.wake_token)
+        if w is not None and (p.wake_at is None or w + WAKE_SLACK < p.wake_at):
+            p.wake_token += 1
+            p.wake_at = max(w + WAKE_SLACK, self.now)
+            self._push(p.wake_at, _WAKE, member, p.wake_token)
 
     def _wake(self, t: float, member: int, token: int) -> None:
         p = self.procs[member]
         if token != p.wake_token or self._deferred(member, t, _WAKE, member, token):
             return
+        p.wake_at = None
         self._emit(member, self.members[member].poll(t), t)
 
     def _schedule_plant_wake(self) -> None:
-        if self.plant is None:
+        if self.plant is None or self._timeless:
             return
         w = self.plant.next_wake()
         p = self.procs[PLANT]
-        p.wake_token += 1
-        if w is not None:
-            self._push(max(w + WAKE_SLACK, self.now), _PLANT_WAKE, p.wake_token, None)
+        if w is not None and (p.wake_at is None or w + WAKE_SLACK < p.wake_at):
+            p.wake_token += 1
+            p.wake_at = max(w + WAKE_SLACK, self.now)
+            self._push(p.wake_at, _PLANT_WAKE, p.wake_token, None)
 
     def _plant_wake(self, t: float, token: int) -> None:
-        if token != self.procs[PLANT].wake_token or self._deferred(PLANT, t, _PLANT_WAKE, token, None):
+        p = self.procs[PLANT]
+        if token != p.wake_token or self._deferred(PLANT, t, _PLANT_WAKE, token, None):
             return
+        p.wake_at = None
         states = self.plant.poll(t)
         self._drain_logs(PLANT)
         self._send_states(states, t)
@@ -265,11 +288,11 @@ class TeamSimulator:
         if f.kind == "stall":
             p.stalled_until = max(p.stalled_until, t + f.duration)
         elif f.kind == "kill":
-            p.alive = False
+            p.alive, p.wake_at = False, None
             p.wake_token += 1
             p.generation += 1
         elif f.who == PLANT:
-            p.alive, p.stalled_until = True, 0.0
+            p.alive, p.stalled_until, p.wake_at = True, 0.0, None
             p.wake_token += 1
             p.generation += 1
             self.plant = self.plant_factory()
@@ -278,9 +301,11 @@ class TeamSimulator:
                 self._push(t + self.period, _TICK, p.generation, None)
             self._schedule_plant_wake()
         else:
-            p.alive, p.stalled_until = True, 0.0
-            self.members[f.who] = self.member_factories[f.who]()
-            self._last_path_at.pop(f.who, None)
+            who = int(f.who)
+            p.alive, p.stalled_until, p.wake_at = True, 0.0, None
+            p.wake_token += 1
+            self.members[who] = self.member_factories[who]()
+            self._last_path_at.pop(who, None)
 
     def _drain_logs(self, who: str | int) -> None:
         plant = self.plant
