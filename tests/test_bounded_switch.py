@@ -13,7 +13,7 @@ import pytest
 
 from spfp_core.constraints import Periodic
 from spfp_core.embedded import EmbeddedRun
-from spfp_core.errors import ConfigError, SpfpError
+from spfp_core.errors import ConfigError
 from spfp_core.scenario import Uncertainty, parse_scenario
 from spfp_core.sync_control import SyncGains, VelocityProfile, bound_commands, position_sync, tangential_commands
 
@@ -49,9 +49,13 @@ def test_near_a_critical_point_the_commands_are_scaled_to_the_bound_keeping_thei
     assert calm.scale == 1.0 and calm == position_sync(c, (a, 0.05), (f, 0.05), 0.05, 0.0, SyncGains())
 
 
-def test_without_the_bound_a_switch_near_a_critical_point_throws_the_unicycle_off_its_path(paper):
-    with pytest.raises(SpfpError, match="outside the tube"):
-        EmbeddedRun(_switched(paper, max_accel=1e12)).run()
+def test_without_the_bound_a_switch_near_a_critical_point_throws_the_arm_off_its_path(paper):
+    """(19) asks for hundreds of m/s^2; the plant clips the inputs to the actuators' limits (as the plant node
+    does), the transversal loop is no longer exact and the arm leaves its path by millimetres."""
+    log = EmbeddedRun(_switched(paper, max_accel=1e12)).run()
+    after = log.t >= SWITCH
+    assert np.max(np.abs(log.u[after, 0])) > 100.0 and np.max(np.abs(log.tau[after])) > 1000.0
+    assert np.max(log.dist_b[after]) > 1e-3, np.max(log.dist_b[after])
 
 
 @pytest.mark.parametrize("at", [12.765, SWITCH, 12.78])

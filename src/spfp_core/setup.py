@@ -12,7 +12,7 @@ package_name = "spfp_core"
 COMPILED = [
     "vec", "parametric", "arclength", "curve", "implicit", "bump", "constraints", "sync_control",
     "unicycle", "unicycle_control", "arm_model", "arm_control", "disturbance_observer", "plants", "embedded",
-    "team/messages", "team/law", "team/robots", "team/session", "team/plant", "team/transport", "team/simulator",
+    "team.messages", "team.law", "team.robots", "team.session", "team.plant", "team.transport", "team.simulator",
 ]  # fmt: skip
 
 
@@ -20,7 +20,11 @@ def remove_compiled() -> None:
     """Every compiled module of an earlier build, beside the sources (colcon's --symlink-install builds in
     place) and beside setup.py (mypyc's shared library): none may shadow a source it was not built from."""
     here = os.path.dirname(os.path.abspath(__file__))
-    for path in glob(os.path.join(here, package_name, "*.so")) + glob(os.path.join(here, package_name, "*", "*.so")) + glob(os.path.join(here, "*__mypyc*.so")):
+    for path in (
+        glob(os.path.join(here, package_name, "*.so"))
+        + glob(os.path.join(here, package_name, "*", "*.so"))
+        + glob(os.path.join(here, "*__mypyc*.so"))
+    ):
         os.remove(path)
 
 
@@ -33,7 +37,7 @@ if building and os.environ.get("SPFP_COMPILE") == "1":
 
     # the other modules (and numpy, pinocchio, yaml) are type-checked silently, not compiled
     flags = ["--ignore-missing-imports", "--follow-imports=silent"]
-    ext_modules = mypycify([*flags, *(f"{package_name}/{m}.py" for m in COMPILED)], opt_level="3")
+    ext_modules = mypycify([*flags, *(f"{package_name}/{m.replace('.', '/')}.py" for m in COMPILED)], opt_level="3")
     # the arm plant's ABA and RK4 in C (serial_chain.py); IEEE arithmetic as in Python: no -ffast-math, no
     # fused multiply-adds (GCC contracts a*b+c where the target has them)
     ext_modules.append(

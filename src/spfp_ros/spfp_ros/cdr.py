@@ -19,6 +19,7 @@ from typing import NamedTuple
 import numpy as np
 
 from spfp_core.sync_config import SyncConfig
+from spfp_core.team.messages import PeerState
 from spfp_core.unicycle import UnicycleState
 
 from .convert import MalformedMessageError
@@ -175,18 +176,6 @@ def unicycle_command(buf: bytes) -> tuple[int, float, float]:
     ns = r.header()
     u1, u2 = r.f64s(2)
     return ns, u1, u2
-
-
-class PeerState(NamedTuple):
-    """The fields of spfp_msgs/PathState a controller uses of its peer's."""
-
-    stamp_ns: int
-    eta1: float
-    eta2: float
-    path_length: float
-    xi: tuple[float, ...]
-    distance: float
-    mode: int
 
 
 def path_state(buf: bytes) -> tuple[PeerState, SyncConfig]:

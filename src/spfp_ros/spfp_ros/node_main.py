@@ -84,9 +84,10 @@ def run_nodes(factories: list, spin, name: str | None = None, args: list[str] | 
     """Build the nodes of `factories` in one process (in that order, on one executor), run `spin(executor,
     nodes)`, destroy them, shut down. Ctrl-C or SIGTERM is a normal stop (exit 0), also when it lands in the
     middle of a callback, whose next publish then raises rclpy's RCLError on the shut-down context; a
-    configuration error (SpfpError) is printed with the program's name and exits 2. The profile
-    (SPFP_PROFILE_DIR) is named `name`, by default the first node's."""
+    configuration error (SpfpError, or a parameter outside its descriptor's range) is printed with the
+    program's name and exits 2. The profile (SPFP_PROFILE_DIR) is named `name`, by default the first node's."""
     import rclpy
+    from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
 
     rclpy.init(args=args)
@@ -107,7 +108,7 @@ def run_nodes(factories: list, spin, name: str | None = None, args: list[str] | 
                 profile.dump_stats(os.path.join(os.environ["SPFP_PROFILE_DIR"], f"{label}.prof"))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except SpfpError as err:
+    except (SpfpError, ParameterException) as err:  # a bad scenario or parameter value (its name in the text)
         print(f"{os.path.basename(sys.argv[0])}: error: {err}", flush=True)
         raise SystemExit(2) from None
     except RuntimeError as err:  # rclpy's RCLError and InvalidHandle are RuntimeErrors

@@ -49,20 +49,28 @@ def pair_settings(sc: Scenario, mode: str, index: int, **overrides: Any) -> Sess
     return session_settings(sc.control_rate, mode, overrides.pop("degraded_speed", degraded), **overrides)
 
 
-def unicycle_member(sc: Scenario, settings: SessionSettings, ctrl: UnicycleController | None = None) -> MemberSession:
+def unicycle_member(
+    sc: Scenario, settings: SessionSettings, ctrl: UnicycleController | None = None, initial: SyncConfig | None = None
+) -> MemberSession:
+    """Member 0; `initial`: the config to start from (None: the scenario's, initial_config)."""
     ca, cb = sc.curves()
     robot = UnicycleRobot(ca, sc.unicycle_gains, ctrl)
-    return MemberSession(robot, pair_law(sc), settings, initial_config(sc), {1: cb.length})
+    return MemberSession(robot, pair_law(sc), settings, initial or initial_config(sc), {1: cb.length})
 
 
 def arm_member(
-    sc: Scenario, settings: SessionSettings, ctrl: ArmController | None = None, arm: ArmModel | None = None
+    sc: Scenario,
+    settings: SessionSettings,
+    ctrl: ArmController | None = None,
+    arm: ArmModel | None = None,
+    initial: SyncConfig | None = None,
 ) -> MemberSession:
+    """Member 1; without `ctrl`, the arm's controller of the scenario's gains on `arm` (None: its URDF's)."""
     ca, cb = sc.curves()
     if ctrl is None:
         ctrl = ArmController(arm or ArmModel.from_urdf(sc.urdf), cb, sc.arm_gains, sc.dt)
     robot = ArmRobot(ctrl, cb.length, settings.follow_peer)
-    return MemberSession(robot, pair_law(sc), settings, initial_config(sc), {0: ca.length})
+    return MemberSession(robot, pair_law(sc), settings, initial or initial_config(sc), {0: ca.length})
 
 
 def schedule_requests(sc: Scenario) -> list[tuple[float, int, SyncConfig]]:

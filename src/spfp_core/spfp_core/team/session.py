@@ -45,11 +45,12 @@ THROTTLE = 1.0  # [s of `now`] a repeated warning of one kind is logged at most 
 
 @dataclass(frozen=True)
 class SessionSettings:
-    """The fault behaviour of a member (README, "Faults"). mode: lockstep | realtime; period_ns and
-    period: the control period [ns] and [s]; peer_timeout_ns: a teammate path state older than this (simulated) degrades; peer_wait [s]:
-    lockstep, the wait for a teammate's path state of a step before commanding without it; plant_timeout [s]:
-    no plant state for this long, plant lost; degraded_speed [m/s] and degraded_gain [1/s]: the motion along
-    the path while degraded; follow_peer: the teammate's motion is given (a bag), its acceleration estimated."""
+    """The fault behaviour of a member (README, "Faults"). mode: lockstep | realtime; period_ns, period:
+    the control period [ns], [s]; peer_timeout_ns: a teammate path state older than this (simulated)
+    degrades; peer_wait [s]: lockstep, the wait for a teammate's path state of a step before commanding
+    without it; plant_timeout [s]: no plant state for this long, plant lost; degraded_speed [m/s] and
+    degraded_gain [1/s]: the motion along the path while degraded; follow_peer: the teammate's motion is
+    given (a bag), its acceleration estimated."""
 
     mode: str
     period_ns: int
@@ -201,12 +202,10 @@ class MemberSession:
         out = self._out = Outbox()
         mate = self.mates.get(member)
         if mate is None:
-            self.reject(f"path state from member {member}, not a teammate", now)
-            return out
+            return self.reject(f"path state from member {member}, not a teammate", now)
         why = self._invalid(mate, peer, cfg)
         if why is not None:
-            self.reject(why, now)
-            return out
+            return self.reject(why, now)
         ns = peer.stamp_ns
         if self.s.follow_peer:
             self._estimate_accel(mate, ns, peer.eta2)
@@ -221,10 +220,12 @@ class MemberSession:
         self._try_command(now)
         return out
 
-    def reject(self, why: str, now: float) -> None:
+    def reject(self, why: str, now: float) -> Outbox:
         """A malformed input (the adapter's decoder refused it, or the session did): dropped and counted."""
+        self._out = Outbox()
         self.dropped += 1
         self._log(WARN, f"dropped {why} ({self.dropped} so far)", now, "dropped")
+        return self._out
 
     def on_deadline_missed(self, total: int, now: float) -> Outbox:
         """Realtime: no teammate path state within peer_timeout (a QoS deadline, measured by the transport):
