@@ -71,11 +71,16 @@ def nodes():
     sent: list[tuple[type, bytes]] = []
     for pub in (uni.path_pub, uni.cmd_pub, arm.path_pub, arm.cmd_pub, arm.status_pub, plant.js_pub, plant.odom_pub):
         pub.publish = lambda m, t=pub.msg_type: sent.append((t, m))
-    plant.started = True
+    plant.plant.start(0.0)
     yield uni, arm, plant, sent
     for n in (uni, arm, plant):
         n.destroy_node()
     rclpy.try_shutdown()
+
+
+def dropped(uni, arm, plant) -> int:  # noqa: ANN001
+    """Messages the three nodes dropped so far."""
+    return uni.session.dropped + arm.session.dropped + plant.plant.dropped
 
 
 def _check_published(sent: list) -> None:
@@ -90,7 +95,14 @@ def _check_published(sent: list) -> None:
 @given(data=st.binary(max_size=900))
 def test_random_bytes_to_every_handler(nodes, data):
     uni, arm, plant, sent = nodes
-    for handler in (uni._on_odom, uni._on_peer, arm._on_joints, arm._on_peer, plant._on_cmd_a, plant._on_cmd_b):
+    for handler in (
+        uni.on_state_message,
+        uni.on_peer_message,
+        arm.on_state_message,
+        arm.on_peer_message,
+        plant.on_unicycle_command,
+        plant.on_arm_command,
+    ):
         handler(data)
     _check_published(sent)
 
@@ -114,7 +126,7 @@ def test_random_bytes_to_every_handler(nodes, data):
 def test_structured_messages_with_wild_values(nodes, stamp, pose, peer, joints, cmd, names, config):
     uni, arm, plant, sent = nodes
     for n in (uni, arm):  # each example starts a new timeline (otherwise most stamps would be "old")
-        n._last_stamp_ns, n._pending, n._answered = -1, None, None
+        n.session = n.make_session(n.session.s, n.session.active)
     odom = Odometry()
     _stamp(odom, stamp)
     p = odom.pose.pose
@@ -130,20 +142,20 @@ def test_structured_messages_with_wild_values(nodes, stamp, pose, peer, joints, 
     _stamp(uc, stamp)
     jc = JointState(name=names, effort=cmd[2 : 2 + len(names)])
     _stamp(jc, stamp)
-    before = uni.dropped + arm.dropped + plant.dropped
-    uni._on_peer(serialize_message(ps))
-    arm._on_peer(serialize_message(ps))
-    uni._on_odom(serialize_message(odom))
-    arm._on_joints(serialize_message(js))
-    plant._on_cmd_a(serialize_message(uc))
-    plant._on_cmd_b(serialize_message(jc))
-    if plant._have_commands():
-        plant._tick()  # integrate what was accepted (saturated) and publish the states
+    before = dropped(uni, arm, plant)
+    uni.on_peer_message(serialize_message(ps))
+    arm.on_peer_message(serialize_message(ps))
+    uni.on_state_message(serialize_message(odom))
+    arm.on_state_message(serialize_message(js))
+    plant.on_unicycle_command(serialize_message(uc))
+    plant.on_arm_command(serialize_message(jc))
+    plant.publish_states(plant.plant.tick(0.0))  # integrate what was accepted (saturated), publish the states
     _check_published(sent)
     bad = any(not math.isfinite(v) for v in (*pose, *cmd[:2]))
     if bad:
-        assert uni.dropped + arm.dropped + plant.dropped > before
-    assert all(math.isfinite(v) for v in (*plant.x, *plant.arm.q, *plant.arm.v))
+        assert dropped(uni, arm, plant) > before
+    p = plant.plant
+    assert all(math.isfinite(v) for v in (*p.x, *p.arm.q, *p.arm.v))
 
 
 # --- the parameter services of a running controller ---------------------------------------------------

@@ -13,6 +13,7 @@ from spfp_core.team.messages import TEAM_PEER_LOST, TEAM_SYNCHRONIZED
 from spfp_core.team.simulator import Fault
 from spfp_core.team.transport import LinkModel, Transport
 
+
 def path_links(model: LinkModel) -> dict:
     """The model on the links of the path states between the members (the plant's links stay ideal)."""
     return {(0, 1): model, (1, 0): model}

@@ -121,25 +121,25 @@ class PlantSimNode(StoppableNode):
                     next_check = now + 0.05
                     if self._ready():
                         self._t_start = time.monotonic()
-                        self._publish(plant.start(self._t_start))
+                        self.publish_states(plant.start(self._t_start))
                         next_tick = time.monotonic() + period
                         if plant.started:
                             self.get_logger().info(f"starting: {self.mode}, {self.sc.duration:g} s at "
                                                    f"{self.sc.control_rate:g} Hz")  # fmt: skip
                 executor.spin_once(timeout_sec=0.02)
             elif self.mode == "lockstep":
-                self._publish(plant.poll(now))
+                self.publish_states(plant.poll(now))
                 executor.spin_once(timeout_sec=0.02)
             elif plant.follow_clock:
                 for states in plant.follow(now):
-                    self._publish(states)
+                    self.publish_states(states)
                 executor.spin_once(timeout_sec=0.005)
             else:
                 if now >= next_tick:
                     next_tick += period
                     if next_tick < now:  # fell behind: do not try to catch up
                         next_tick = now + period
-                    self._publish(plant.tick(now))
+                    self.publish_states(plant.tick(now))
                 executor.spin_once(timeout_sec=max(0.0, min(next_tick - time.monotonic(), 0.01)))
         self._flush_logs()
         self._summarize()
@@ -203,7 +203,7 @@ class PlantSimNode(StoppableNode):
         except MalformedMessageError:
             self.plant.dropped += 1
             return
-        self._publish(self.plant.on_unicycle_command(ns, u1, u2, time.monotonic()))
+        self.publish_states(self.plant.on_unicycle_command(ns, u1, u2, time.monotonic()))
 
     def on_arm_command(self, buf: bytes) -> None:
         try:
@@ -211,13 +211,13 @@ class PlantSimNode(StoppableNode):
         except MalformedMessageError:
             self.plant.dropped += 1
             return
-        self._publish(self.plant.on_arm_command(ns, tau, time.monotonic()))
+        self.publish_states(self.plant.on_arm_command(ns, tau, time.monotonic()))
 
     def _report(self) -> list[tuple[str, int, str, dict]]:
         return [(name, LEVELS[level], msg, values) for name, level, msg, values in self.plant.report()]
 
     # --- states -------------------------------------------------------------------------------------
-    def _publish(self, st: PlantStates | None) -> None:
+    def publish_states(self, st: PlantStates | None) -> None:
         """Step k's states, serialized by spfp_ros.cdr_write (the same bytes as rclpy's, cheaper)."""
         self._flush_logs()
         if st is None:

@@ -2,10 +2,28 @@
 
 from __future__ import annotations
 
+from typing import Any, Protocol
+
 from ..constraints import Constraint
 from ..errors import ConfigError
 from ..sync_config import SyncConfig, build_constraint, build_profile
 from ..sync_control import SyncGains, SyncOutput, VelocityProfile, tangential_commands
+
+
+class Law(Protocol):
+    """What a session needs of a team's law: the team it accepts, the configs it accepts (ConfigError naming
+    the field otherwise), the objects it evaluates for a config, and the evaluation; `max_accel` [m/s^2]
+    bounds a teammate's estimated acceleration."""
+
+    max_accel: float
+
+    def check_team(self, index: int, teammates: dict[int, float]) -> None: ...
+    def check(self, cfg: SyncConfig) -> None: ...
+    def build(self, cfg: SyncConfig) -> Any: ...
+    def evaluate(
+        self, built: Any, index: int, own: tuple[float, float], teammates: dict[int, tuple[float, float]],
+        t: float, starting: bool, accel: float,
+    ) -> SyncOutput: ...  # fmt: skip
 
 
 class PairLaw:

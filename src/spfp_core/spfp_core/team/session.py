@@ -21,7 +21,7 @@ from typing import Any
 
 from ..errors import ConfigError, ControlError, SpfpError
 from ..sync_config import SyncConfig, newest, select_active
-from .law import PairLaw
+from .law import Law
 from .messages import (
     ERROR,
     INFO,
@@ -125,7 +125,7 @@ class MemberSession:
     law and the validation of configs; initial: the config all members start from (version 0)."""
 
     def __init__(
-        self, robot: Any, law: PairLaw, settings: SessionSettings, initial: SyncConfig, teammates: dict[int, float]
+        self, robot: Any, law: Law, settings: SessionSettings, initial: SyncConfig, teammates: dict[int, float]
     ) -> None:
         if not teammates or robot.index in teammates:
             raise ConfigError(
