@@ -1,6 +1,6 @@
-"""Faults (README, "Faults"): a controller or the plant SIGKILLed in the middle of a realtime run at 200 Hz,
-then restarted; a controller stalled (SIGSTOP) in the middle of a lockstep run. Real processes; what
-happened is read back from the bag of the run."""
+"""Faults with real processes (README, "Faults"): a controller SIGKILLed in the middle of a realtime run at
+200 Hz, then restarted; a controller stalled (SIGSTOP) in the middle of a lockstep run. What happened is
+read back from the bag of the run. Every other fault, and these two, in simulated time: test_team_faults.py."""
 
 from __future__ import annotations
 
@@ -190,79 +190,6 @@ def test_a_killed_manipulator_controller_leaves_the_unicycle_on_its_path_and_the
             g_after=max(abs(m.g) for _, m in late))  # fmt: skip
 
 
-def test_a_killed_unicycle_controller_brakes_the_unicycle_and_leaves_the_arm_on_its_path(tmp_path):
-    run, tr, _, db, (t_kill, t_back) = _kill_and_restart(tmp_path, "unicycle_controller", 14.0, at=4.0)
-    assert np.max(db[tr.joint_t > 1.0]) < 1e-3
-    # the unicycle's plant brakes to rest: no stale command drives it on (the restarted controller may have
-    # commanded a little before the recorder discovered its first path state: the minimum over the gap)
-    gap = (tr.odom_t > t_kill) & (tr.odom_t < t_back)
-    rest = float(np.min(np.abs(tr.odom[gap, 3])))
-    assert rest < 1e-3, f"unicycle never below {rest:.4f} m/s"
-    # the arm slowed down along its path while its peer was gone (degraded: to rest), from just after the kill
-    # until it synchronized again. That moment is read off the arm's own status: the recorder may discover the
-    # restarted controller's publisher well after the arm hears from it (a CI run: more than 0.5 s), so the
-    # bag's t_back can be late
-    status = _messages(run.bag, "/sync/status")
-    after_kill = [(s, m) for _, s, m in status if s > t_kill + 0.1]
-    t_sync = next((s for s, m in after_kill if m.team == 0), None)
-    assert t_sync is not None and t_sync - t_kill > 2.0, (t_kill, t_sync)  # the restart comes 3 s after the kill
-    assert t_sync < t_back + 1.0, (t_back, t_sync)
-    degraded = [m for s, m in after_kill if s < t_sync]
-    assert degraded and all(m.team == 1 for m in degraded), sorted({m.team for m in degraded})
-    arm = [m for _, s, m in _messages(run.bag, "/manipulator/path_state") if t_sync - 0.5 < s < t_sync]
-    assert max(abs(m.eta2) for m in arm) < 0.01
-    # back: the restarted unicycle controller takes its robot again, the status says synchronized
-    assert any(m.team == 0 for _, s, m in status if s > t_back + 1.0)
-    cmds = np.array([s for _, s, _ in _messages(run.bag, "/unicycle/cmd")])
-    assert np.sum(cmds > t_back) > 100
-    _report("unicycle_controller killed", t_kill=t_kill, t_back=t_back, arm_max_mm=np.max(db[tr.joint_t > 1.0]) * 1e3,
-            t_sync=t_sync, unicycle_min_speed=rest, arm_eta2_max=max(abs(m.eta2) for m in arm))  # fmt: skip
-
-
-def test_a_killed_plant_is_noticed_and_a_restarted_plant_is_followed(tmp_path):
-    # killed once its clock has reached 2 s (CI: after a fixed 4 s of wall time the plant had not yet sent a
-    # state); 20 s: the run goes on well past the kill whatever the host's speed
-    with ClockWaiter(2.0) as clock, FaultRun(tmp_path, duration=20.0) as run:
-        clock.wait()
-        run.assert_no_shared_memory()
-        args = run.kill("plant_sim")
-        kill_ns = time.time_ns()
-        time.sleep(3.0)  # the controllers' plant timeout is 0.5 s, their diagnostics 1 Hz
-        restart_ns = time.time_ns()
-        run.restart("plant_sim", [a.replace("duration:=20.0", "duration:=3.0") for a in args])
-        assert run.wait_plant(timeout=60) == 0
-    # both controllers reported the plant lost (their timeout: 0.5 s of wall time; diagnostics at 1 Hz)
-    diag = _messages(run.bag, "/diagnostics")
-    before = [log for log, _, _ in _messages(run.bag, "/unicycle/odom") if log < kill_ns]
-    assert before, "the plant had sent no state before it was killed (a slow start-up): nothing to lose"
-    reported = {}
-    for node in ("unicycle_controller", "manipulator_controller"):
-        lost = [log for log, _, m in diag for st in m.status if st.name.startswith(node) and st.level == 2]
-        seen = [((log - kill_ns) * 1e-9, st.level, st.message) for log, _, m in diag for st in m.status
-                if st.name.startswith(node) and kill_ns - 2e9 < log < restart_ns + 2e9]  # fmt: skip
-        assert lost, f"{node} did not report the plant lost; its statuses around the kill: {seen}"
-        assert kill_ns < lost[0] < kill_ns + 2.0e9, seen
-        reported[node] = lost[0]
-        _report(f"plant killed: {node}", reported_after_s=(lost[0] - kill_ns) * 1e-9)
-    # with the plant gone, a command only answers a state the plant sent before it died (one taken late on a
-    # stalled host is answered late: CI once logged one 0.1 s after the kill), and once a controller has
-    # reported the plant lost it sends none; then they follow the restarted plant, whose time starts at 0
-    for topic, node, state in (
-        ("/unicycle/cmd", "unicycle_controller", "/unicycle/odom"),
-        ("/manipulator/cmd", "manipulator_controller", "/manipulator/joint_states"),
-    ):
-        msgs = _messages(run.bag, topic)
-        sent = {round(s * 1e9) for log, s, _ in _messages(run.bag, state) if log < restart_ns}
-        gone = [s for log, s, _ in msgs if kill_ns < log < restart_ns]
-        assert all(round(s * 1e9) in sent for s in gone), (topic, gone)
-        assert not [s for log, s, _ in msgs if reported[node] < log < restart_ns], topic
-        after = [s for log, s, _ in msgs if log > restart_ns]
-        assert len(after) > 300 and min(after) < 0.1
-    status = _messages(run.bag, "/sync/status")
-    assert any(m.team == 2 for log, _, m in status if kill_ns < log < restart_ns)
-    assert status[-1][2].team == 0
-
-
 def _stall(
     tmp_path: Path, node: str, seconds: float, duration: float, **options: object
 ) -> tuple[FaultRun, dict, float]:
@@ -298,25 +225,3 @@ def test_lockstep_waits_for_a_stalled_controller_and_stays_equal_to_the_embedded
     assert np.max(np.abs(tr.joint_q - log.q)) <= 1e-9
     assert np.max(np.abs(tr.odom[:, :2] - log.x[:, :2])) <= 1e-9
     _report("manipulator_controller stalled (lockstep)", gap_s=gap, safe_steps=summary["safe_steps"])
-
-
-def test_lockstep_stops_waiting_after_its_timeouts_holds_the_silent_robot_and_takes_it_back(tmp_path):
-    """The same stall against short timeouts: the plant holds the arm (its safe input) and steps on, the
-    unicycle's controller goes on with the peer's newest path state (it waits less than the plant, so the
-    unicycle is never without a command); when the arm's controller answers again the plant waits for it
-    again and the team ends the run together."""
-    params = {"plant_sim": {"command_timeout": "0.6"}, "unicycle_controller": {"peer_wait": "0.3"}}
-    # (20 s: the clock waiter must see the run going; the unicycle goes on alone during the stall, and its 1 Hz
-    # diagnostics report the forced step)
-    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=20.0, node_params=params)
-    assert summary["safe_steps"][0] == 0 and summary["safe_steps"][1] > 0, summary
-    assert summary["steps"] == 20000
-    diag = [kv.value for _, _, m in _messages(run.bag, "/diagnostics") for st in m.status
-            if st.name.startswith("unicycle_controller") for kv in st.values if kv.key == "forced_steps"]  # fmt: skip
-    # one forced step: the next ones do not wait again, the peer timeout degrades the unicycle at once (a dead
-    # peer holds the team one peer_wait, not one per step until peer_timeout)
-    assert diag and max(int(v) for v in diag) == 1, diag
-    # the arm's controller commanded the last steps again (the plant waited for it once it answered)
-    stamps = np.array([s for _, s, _ in _messages(run.bag, "/manipulator/cmd")])
-    assert np.sum(stamps > 5.0) > 900, np.sum(stamps > 5.0)
-    _report("manipulator_controller stalled (lockstep, short timeouts)", gap_s=gap, safe_steps=summary["safe_steps"])

@@ -1,8 +1,8 @@
 """A lossy network (README, "Faults"): the three nodes on three test hosts (network namespaces made here,
 with their own addresses behind a bridge), realtime at 200 Hz, with random packet loss on every node's
-input (iptables' statistic match) or a delay of the peer's path states (the controllers' test-only
-delay injector: this kernel has no netem). A recorder on a fourth host, without loss, sees everything.
-Both robots must stay within 1 mm of their paths and G must stay bounded."""
+input (iptables' statistic match). A recorder on a fourth host, without loss, sees everything. Both robots
+must stay within 1 mm of their paths and G must stay bounded. (Delay, bursts and reordering, which this
+kernel cannot make without netem, in simulated time: test_team_faults.py.)"""
 
 from __future__ import annotations
 
@@ -41,12 +41,11 @@ def _scenario(tmp_path: Path, duration: float) -> Path:
     return path
 
 
-def run_on_test_network(tmp_path: Path, loss: float, delay: float, duration: float = 10.0) -> dict:
+def run_on_test_network(tmp_path: Path, loss: float, duration: float = 10.0) -> dict:
     sc_path = _scenario(tmp_path, duration)
     sc = load_scenario(sc_path)
     bag = tmp_path / "bag"
     opts = LaunchOptions(sc_path, mode="realtime", nominal=True, record=bag)
-    peer_timeout = max(0.05, 4 * delay)  # a delay is tolerated up to the peer timeout (then: degraded)
     procs: list[subprocess.Popen] = []
     with TestNetwork(["plant", "uni", "arm", "rec"]) as net:
         for host in ("plant", "uni", "arm"):
@@ -56,8 +55,6 @@ def run_on_test_network(tmp_path: Path, loss: float, delay: float, duration: flo
             procs.append(subprocess.Popen(net.command("rec", rec), env=ENV, preexec_fn=_die_with_parent))
             for node in ("unicycle_controller", "manipulator_controller", "plant_sim"):
                 args = _params(opts, sc, node)
-                if node != "plant_sim":
-                    args[1:1] = ["-p", f"test_peer_delay:={delay}", "-p", f"peer_timeout:={peer_timeout}"]
                 cmd = net.command(HOST[node], [executable(*NODES[node]), *args])
                 procs.append(subprocess.Popen(cmd, env=ENV, preexec_fn=_die_with_parent))
             assert procs[-1].wait(timeout=150) == 0, "plant_sim failed"
@@ -77,8 +74,6 @@ def run_on_test_network(tmp_path: Path, loss: float, delay: float, duration: flo
     late = tr.status_t > 5.0
     res = {
         "loss": loss,
-        "delay_s": delay,
-        "peer_timeout_s": peer_timeout,
         "unicycle_max_distance_m": float(np.max(da[tr.odom_t > 4.0])),
         "arm_max_distance_m": float(np.max(db[tr.joint_t > 1.0])),
         "max_abs_g": float(np.max(np.abs(tr.status_g[late]))),
@@ -90,9 +85,9 @@ def run_on_test_network(tmp_path: Path, loss: float, delay: float, duration: flo
     return res
 
 
-@pytest.mark.parametrize(("loss", "delay"), [(0.0, 0.0), (0.1, 0.0), (0.3, 0.0), (0.0, 0.02), (0.0, 0.05)])
-def test_both_robots_stay_on_their_paths_under_loss_and_delay(tmp_path, loss, delay):
-    res = run_on_test_network(tmp_path, loss, delay)
+@pytest.mark.parametrize("loss", [0.0, 0.3])
+def test_both_robots_stay_on_their_paths_under_loss(tmp_path, loss):
+    res = run_on_test_network(tmp_path, loss)
     assert res["states"] > 1500  # the run took place (10 s at 200 Hz, the recorder sees every state)
     if loss:
         assert min(res["packets_dropped"].values()) > 100, res  # the network did lose packets

@@ -32,13 +32,13 @@ print(",".join(sorted(heard)), any(t.startswith("dds.shm") for t in threads))
 """
 
 
-def test_udp_drops_shared_memory_and_still_talks_to_a_default_process():
+def test_udp_drops_shared_memory_and_still_talks_to_a_shared_memory_process():
     env = dict(os.environ)
     procs = {
         "udp": subprocess.Popen([sys.executable, "-c", NODE, "udp"], env=transport_env("udp", env),
                                 stdout=subprocess.PIPE, text=True),
-        "default": subprocess.Popen([sys.executable, "-c", NODE, "default"], env=transport_env("default", env),
-                                    stdout=subprocess.PIPE, text=True),
+        "shm": subprocess.Popen([sys.executable, "-c", NODE, "shm"], env=transport_env("shm", env),
+                                stdout=subprocess.PIPE, text=True),
     }  # fmt: skip
     out = {}
     try:
@@ -49,18 +49,18 @@ def test_udp_drops_shared_memory_and_still_talks_to_a_default_process():
         for p in procs.values():
             if p.poll() is None:
                 p.kill()
-    assert out["udp"] == ["default,udp", "False"], out  # heard both, no shared-memory threads
-    assert out["default"] == ["default,udp", "True"], out  # (with ./spfp's localhost range: shared memory)
+    assert out["udp"] == ["shm,udp", "False"], out  # heard both, no shared-memory threads
+    assert out["shm"] == ["shm,udp", "True"], out  # (with ./spfp's localhost range: shared memory)
 
 
 def test_transport_env_sets_the_profile_and_rejects_what_it_cannot_do():
     env = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_DOMAIN_ID": "7"}
-    assert transport_env("default", env) == env
+    assert transport_env("shm", env) == env
     udp = transport_env("udp", env)
     assert udp["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SUBNET" and udp["ROS_DOMAIN_ID"] == "7"
     assert udp["FASTRTPS_DEFAULT_PROFILES_FILE"] == str(profile_path()) and profile_path().is_file()
     assert "127.0.0.1" in profile_path().read_text()
-    with pytest.raises(ValueError, match="'tcp': not one of default, udp"):
+    with pytest.raises(ValueError, match="'tcp': not one of udp, shm"):
         transport_env("tcp", env)
     with pytest.raises(ValueError, match="RMW_IMPLEMENTATION is rmw_cyclonedds_cpp"):
         transport_env("udp", {**env, "RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"})
@@ -73,9 +73,10 @@ def test_transport_env_sets_the_profile_and_rejects_what_it_cannot_do():
 def test_launch_and_demo_take_the_option_and_refuse_it_before_making_anything(tmp_path):
     p = build_parser()
     assert p.parse_args(["launch", "--transport", "udp"]).transport == "udp"
-    assert p.parse_args(["demo"]).transport == "default"
+    assert p.parse_args(["launch", "--transport", "shm"]).transport == "shm"
+    assert p.parse_args(["demo"]).transport is None  # udp, and refused with --embedded only if given
     with pytest.raises(SystemExit):
-        p.parse_args(["launch", "--transport", "shm"])
+        p.parse_args(["launch", "--transport", "default"])
     out = tmp_path / "demo"
     # (not another RMW: rcl ends any rclpy process whose RMW_IMPLEMENTATION is not installed, with 102)
     env = {**os.environ, "FASTRTPS_DEFAULT_PROFILES_FILE": "/my.xml"}

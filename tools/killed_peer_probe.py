@@ -6,9 +6,9 @@ to the other's, as the two controllers do), the survivor also on /back. The vict
 at random moments and restarted 0.3 s later. The plant prints the longest gaps between the survivor's
 answers and its own longest publish(). Run inside the project's environment:
 
-    ./spfp _sh -c "python tools/killed_peer_probe.py [RATE] [KILLS] [default|udp]"
+    ./spfp _sh -c "python tools/killed_peer_probe.py [RATE] [KILLS] [udp|shm]"
 
-(`udp`: the profile of `./spfp launch --transport udp`.)
+(`udp`, the default: the profile of `./spfp launch`; `shm`: `--transport shm`, Fast DDS's shared memory.)
 """
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ def main(rate: float, kills: int, transport: str) -> None:
         p.wait(timeout=10)
     gaps = sorted((b - a for a, b in zip(answers, answers[1:])), reverse=True)
     print(f"{transport}: {kills} kills at {rate:g} Hz, {len(answers)} answers of the survivor")
-    print(f"  gaps over 0.1 s: {sum(1 for g in gaps if g > 0.1)}; longest [s]: {[round(g, 3) for g in gaps[:3]]}")
+    print(f"  gaps over 0.05 s: {sum(1 for g in gaps if g > 0.05)}; longest [s]: {[round(g, 3) for g in gaps[:3]]}")
     print(f"  the plant's longest publish(): {longest:.3f} s")
     rclpy.try_shutdown()
 
@@ -108,7 +108,7 @@ if __name__ == "__main__":
         peer(sys.argv[2], float(sys.argv[3]))
     else:
         a = sys.argv[1:]
-        transport = a[2] if len(a) > 2 else "default"
+        transport = a[2] if len(a) > 2 else "udp"
         from spfp_bringup.transport import transport_env
 
         os.environ.update(transport_env(transport, dict(os.environ)))  # all three processes

@@ -18,10 +18,10 @@ import numpy as np
 
 from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
 from spfp_core.embedded import EmbeddedRun
-from spfp_core.scenario import Scenario, active_constraint, load_scenario
-from spfp_core.sync_control import tangential_commands
-from spfp_core.unicycle import unicycle_step
-from spfp_core.unicycle_control import MODE_STARTUP
+from spfp_core.scenario import Scenario, load_scenario
+from spfp_core.team.pair import arm_member, pair_settings, schedule_requests, unicycle_member
+from spfp_core.team.plant import PlantSession
+from spfp_core.team.robots import ArmState
 
 from .bench_loops import projection_times, realtime_latency
 
@@ -34,33 +34,34 @@ TARGETS = {  # issue 6
 
 
 def controller_step_times(sc: Scenario, seconds: float = 10.0) -> dict[str, np.ndarray]:
-    """Per-step wall time [s] of each controller (observe + tangential law + command) over a run."""
-    run = EmbeddedRun(sc.with_options(duration=seconds))
-    x, plant, uc, ac = run.x, run.arm_plant, run.uc, run.ac
+    """Per-step wall time [s] of each member's session (its plant state in: observe, path state out; its
+    teammate's path state in: the tangential law and the command out), the code the nodes run, over a run."""
+    sc = sc.with_options(duration=seconds)
+    plant = PlantSession(sc)
+    members = [unicycle_member(sc, pair_settings(sc, "lockstep", 0)), arm_member(sc, pair_settings(sc, "lockstep", 1))]
+    requests = schedule_requests(sc)
     n = int(round(seconds * sc.control_rate))
-    dt_ns = round(sc.dt * 1e9)
     ta, tb = np.empty(n), np.empty(n)
     pc = time.perf_counter
+    states = plant.start(0.0)
     for k in range(n):
-        t = k * sc.dt
-        c = run.built[active_constraint(sc.schedule, t)]
+        assert states is not None
+        while requests and states.stamp_ns * 1e-9 + 1.0 >= requests[0][0]:  # as the launcher: 1 s ahead
+            at, who, cfg = requests.pop(0)
+            members[who].request(cfg, switch_time=at)
+        arm_state = ArmState(states.q, states.v, np.array(states.applied) if states.applied else None)
         t0 = pc()
-        pa = uc.observe(x)
+        a = members[0].on_plant_state(states.stamp_ns, states.unicycle, 0.0)
         t1 = pc()
-        pb = ac.observe(plant.q, plant.v)
+        b = members[1].on_plant_state(states.stamp_ns, arm_state, 0.0)
         t2 = pc()
-        so = tangential_commands(
-            c, (pa.eta1, pa.eta2), (pb.eta1, pb.eta2), t, sc.profile, sc.sync_gains, uc.mode == MODE_STARTUP
-        )
+        cb = members[1].on_teammate(0, a.path.state, a.path.config, 0.0)
         t3 = pc()
-        ua = uc.command(pa, so.va)
+        ca = members[0].on_teammate(1, b.path.state, b.path.config, 0.0)
         t4 = pc()
-        tau = ac.command(pb, plant.q, plant.v, so.vb, k * dt_ns)  # the observer's update too, where it is on
-        t5 = pc()
-        ta[k] = (t1 - t0) + (t4 - t3) + (t3 - t2)  # each controller evaluates the tangential law itself
-        tb[k] = (t2 - t1) + (t5 - t4) + (t3 - t2)
-        x = unicycle_step(x, ua, sc.dt, sc.plant_substeps)
-        plant.step(tau, sc.dt, sc.plant_substeps)
+        ta[k], tb[k] = (t1 - t0) + (t4 - t3), (t2 - t1) + (t3 - t2)
+        plant.on_unicycle_command(ca.command_stamp, ca.command.u1, ca.command.u2, 0.0)
+        states = plant.on_arm_command(cb.command_stamp, cb.command, 0.0)
     return {"unicycle": ta, "manipulator": tb}
 
 

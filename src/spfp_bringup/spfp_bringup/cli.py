@@ -14,7 +14,7 @@ from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH as OBSERVER_BANDWID
 from spfp_core.errors import SpfpError
 from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
 
-from .transport import TRANSPORTS
+from .transport import DEFAULT_TRANSPORT, TRANSPORTS
 
 
 def default_scenario() -> Path:
@@ -98,7 +98,7 @@ def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None)
         quiet=not getattr(args, "verbose", False),
         view_port=getattr(args, "view", None),
         composed=bool(getattr(args, "composed", False)),
-        transport=getattr(args, "transport", "default"),
+        transport=getattr(args, "transport", None) or DEFAULT_TRANSPORT,
     )
 
 
@@ -106,10 +106,10 @@ def _check_transport(args: argparse.Namespace) -> None:
     """The --transport asked for can be set up here: checked before any folder or process is made."""
     from .transport import transport_env
 
-    if getattr(args, "embedded", False) and args.transport != "default":
+    if getattr(args, "embedded", False) and args.transport is not None:
         raise UsageError("--transport is the nodes' DDS transport: the --embedded run uses no DDS")
     try:
-        transport_env(args.transport, dict(os.environ))
+        transport_env(args.transport or DEFAULT_TRANSPORT, dict(os.environ))
     except ValueError as err:
         raise UsageError(str(err)) from None
 
@@ -330,9 +330,10 @@ def _run_extras(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--transport",
         choices=TRANSPORTS,
-        default="default",
-        help="DDS transports of the nodes: default (shared memory and UDP), or udp (UDP on 127.0.0.1 only: a "
-        "stopped or killed node cannot block the others)",
+        default=None,
+        help="DDS transports of the nodes: udp (the default: UDP on 127.0.0.1 only, so a stopped or killed node "
+        "cannot block the others), or shm (Fast DDS's shared memory and UDP: a few percent faster, but a dead "
+        "node can block its peers for seconds)",
     )
 
 

@@ -62,7 +62,7 @@ class LaunchOptions:
     record_wall_clock: bool = False  # log times from the middleware's reception (a plant restart resets /clock)
     view_port: int | None = None  # also serve the live web view (./spfp view) on this port
     composed: bool = False  # the three nodes in one process (composed.py) instead of three
-    transport: str = "default"  # the DDS transports of the processes started (transport.py)
+    transport: str = "udp"  # the DDS transports of the processes started (transport.py)
     # more parameters per node ({"plant_sim": {"command_timeout": "0.5"}}; tests, developers), applied last
     node_params: dict[str, dict[str, str]] = field(default_factory=dict)
 

@@ -1,15 +1,18 @@
 """Which DDS transports the processes of a launch use (`./spfp launch --transport`).
 
-`default`: what the environment gives (with `./spfp`'s ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, rmw_fastrtps
-uses shared memory and UDP on the loopback interface). `udp`: UDP on the loopback interface only, no shared
-memory (share/spfp_bringup/config/fastdds_localhost_udp.xml): a stopped (SIGSTOP, a debugger) or killed
-process can then not block the publishers that write to it (README, "Status and known limits")."""
+`udp` (the default): UDP on the loopback interface only, no shared memory
+(share/spfp_bringup/config/fastdds_localhost_udp.xml): a stopped (SIGSTOP, a debugger) or killed process
+cannot block the publishers that write to it. `shm`: what the environment gives (with `./spfp`'s
+ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, rmw_fastrtps uses Fast DDS's shared memory and UDP on the loopback
+interface), a few percent faster, but a stopped or killed process can block its peers inside publish() for
+seconds (README, "Status and known limits")."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-TRANSPORTS = ("default", "udp")
+TRANSPORTS = ("udp", "shm")
+DEFAULT_TRANSPORT = "udp"
 PROFILE = "fastdds_localhost_udp.xml"
 PROFILE_VARS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")  # Fast DDS 2.x, 3
 
@@ -26,7 +29,7 @@ def transport_env(transport: str, env: dict[str, str]) -> dict[str, str]:
     profile's locators keep discovery and data on 127.0.0.1 all the same."""
     if transport not in TRANSPORTS:
         raise ValueError(f"transport {transport!r}: not one of {', '.join(TRANSPORTS)}")
-    if transport == "default":
+    if transport == "shm":
         return dict(env)
     rmw = env.get("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     if rmw != "rmw_fastrtps_cpp":
