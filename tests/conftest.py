@@ -41,7 +41,7 @@ def check_normal_frame(curve: ClosedCurve, points: int, atol1: float, second: bo
 # tier, runs in simulated time in this process (`./spfp test --fast` runs it alone).
 ROS_TIER = {
     "test_bags", "test_cdr", "test_cdr_write", "test_demo_cli", "test_distributed", "test_distributed_acceptance",
-    "test_faults", "test_follow_clock", "test_fuzz", "test_lockstep_safe_input", "test_lossy_network",
+    "test_faults", "test_fuzz", "test_lossy_network",
     "test_observer", "test_rviz", "test_transport", "test_view",
 }  # fmt: skip
 

@@ -1,35 +1,43 @@
-"""plant_sim in lockstep, driven by hand: a robot whose command timed out gets its safe input and is not
-waited for; as soon as its controller answers the step it missed (or a later one) the plant waits for it
-again, so a late controller catches up with the plant instead of chasing it (README, "Faults")."""
+"""The plant session in lockstep (what plant_sim runs), driven by hand: a robot whose command timed out gets
+its safe input and is not waited for; as soon as its controller answers the step it missed (or a later one)
+the plant waits for it again, so a late controller catches up with the plant instead of chasing it (README,
+"Faults"). `now` is passed in: the command timeout is 6 s of it."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
-import rclpy
-from rclpy.parameter import Parameter
-from spfp_sim.plant_sim_node import PlantSimNode
 
-from spfp_ros import cdr_write
+from spfp_core.team.plant import PlantSession
+
+
+class Plant:
+    """The session with a clock of its own: `wait(s)` lets `s` seconds of `now` pass and polls."""
+
+    def __init__(self, sc) -> None:  # noqa: ANN001
+        self.s = PlantSession(sc.with_options(duration=1.0), "lockstep")
+        self.now = 0.0
+        self.s.start(self.now)
+
+    def __getattr__(self, name: str):  # noqa: ANN204
+        return getattr(self.s, name)
+
+    def wait(self, seconds: float) -> None:
+        self.now += seconds
+        self.s.poll(self.now)
 
 
 @pytest.fixture
-def plant():
-    rclpy.init()
-    node = PlantSimNode(
-        parameter_overrides=[Parameter("mode", value="lockstep"), Parameter("duration", value=1.0)]
-    )  # fmt: skip
-    node.started = True
-    yield node
-    node.destroy_node()
-    rclpy.try_shutdown()
+def plant(paper):  # noqa: ANN001
+    return Plant(paper)
 
 
-def _answer(plant: PlantSimNode, robot: int, k: int) -> None:
+def _answer(plant: Plant, robot: int, k: int) -> None:
     ns = k * plant.dt_ns
     if robot == 0:
-        plant._on_cmd_a(cdr_write.unicycle_command(ns, "unicycle/base_link", 0.0, 0.0))
+        plant.s.on_unicycle_command(ns, 0.0, 0.0, plant.now)
     else:
-        plant._on_cmd_b(cdr_write.joint_state(ns, "", plant.names, effort=[0.0] * len(plant.names)))
+        plant.s.on_arm_command(ns, np.zeros(4), plant.now)
 
 
 def test_a_late_controller_is_waited_for_again_once_it_answers(plant):
@@ -38,7 +46,7 @@ def test_a_late_controller_is_waited_for_again_once_it_answers(plant):
     assert plant.k == 1  # both answered step 0: stepped
     _answer(plant, 0, 1)
     assert plant.k == 1  # the arm's command of step 1 is awaited
-    plant._command_timed_out()  # ... in vain: the arm gets its safe input, the plant steps without it
+    plant.wait(6.1)  # ... in vain: the arm gets its safe input, the plant steps without it
     assert plant.safe == [False, True] and plant.k == 2
     for k in (2, 3):  # not waited for while it is silent
         _answer(plant, 0, k)
@@ -58,7 +66,7 @@ def test_an_answer_older_than_the_missed_step_does_not_end_the_safe_input(plant)
     _answer(plant, 0, 0)
     _answer(plant, 1, 0)
     _answer(plant, 0, 1)
-    plant._command_timed_out()
+    plant.wait(6.1)
     assert plant.safe[1] and plant.k == 2
     _answer(plant, 1, 0)  # a duplicate of an answer from before the timeout
     assert plant.safe[1]

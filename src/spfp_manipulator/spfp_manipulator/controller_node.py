@@ -48,19 +48,24 @@ class ManipulatorControllerNode(SyncedControllerNode):
         self.desc_pub.publish(String(data=self.arm.urdf_text))
         self.create_subscription(JointState, ARM_JOINTS, self.on_state_message, loop_qos(self.mode), raw=True)
 
+    def declare_robot_parameters(self) -> None:
+        text = "[rad/s] the disturbance observer beyond the paper (0: the paper's controller)"
+        desc = ParameterDescriptor(read_only=True, description=text, floating_point_range=NON_NEGATIVE)
+        self.declare_parameter("observer_bandwidth", float(self.sc.arm_gains.observer_bandwidth), desc)
+        text = (
+            "the unicycle's motion is given, not commanded by (19) (a bag played into the arm: launch --replay): "
+            "the arm synchronizes alone, as during the unicycle's start-up"
+        )
+        self.declare_parameter("follow_peer", False, ParameterDescriptor(read_only=True, description=text))
+        self.arm = ArmModel.from_urdf(self.sc.urdf)
+        self.names = self.arm.joint_names
+
     def follows_peer(self) -> bool:
-        self.declare_parameter("follow_peer", False, ParameterDescriptor(
-            read_only=True, description="the unicycle's motion is given, not commanded by (19) (a bag played into "
-            "the arm: launch --replay): the arm synchronizes alone, as during the unicycle's start-up"))  # fmt: skip
         return bool(self.get_parameter("follow_peer").value)
 
     def make_session(self, settings: Any, initial: Any) -> MemberSession:
-        text = "[rad/s] the disturbance observer beyond the paper (0: the paper's controller)"
-        desc = ParameterDescriptor(read_only=True, description=text, floating_point_range=NON_NEGATIVE)
-        bw = self.declare_parameter("observer_bandwidth", float(self.sc.arm_gains.observer_bandwidth), desc).value
-        self.arm = ArmModel.from_urdf(self.sc.urdf)
-        self.names = self.arm.joint_names
-        gains = replace(self.sc.arm_gains, observer_bandwidth=float(bw))
+        bw = float(self.get_parameter("observer_bandwidth").value)
+        gains = replace(self.sc.arm_gains, observer_bandwidth=bw)
         ctrl = ArmController(self.arm, self.sc.curves()[1], gains, self.sc.dt)  # ConfigError above 1 / period
         return arm_member(self.sc, settings, ctrl, initial=initial)
 

@@ -27,7 +27,7 @@ from . import cdr, cdr_write, param_service, sync_params
 from .convert import MalformedMessageError
 from .diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
 from .rviz import RvizPublisher
-from .stoppable_node import StoppableNode
+from .stoppable_node import StoppableNode, log_line
 from .topics import STREAM_QOS, SYNC_STATUS, loop_qos
 
 LEVELS = {0: OK, 1: WARN, 2: ERROR}
@@ -73,6 +73,7 @@ class SyncedControllerNode(StoppableNode):
             "deadline (a bag player) then does not match: set false"))  # fmt: skip
         g = self.get_parameter
         self.sc: Scenario = load_scenario(g("scenario").value)
+        self.declare_robot_parameters()
         if g("control_rate").value > 0:
             self.sc = self.sc.with_options(control_rate=g("control_rate").value)
         self.mode = g("mode").value
@@ -103,7 +104,8 @@ class SyncedControllerNode(StoppableNode):
 
     # --- what a robot's node provides ---------------------------------------------------------------
     @abstractmethod
-    def make_session(self, settings: Any, initial: Any) -> MemberSession: ...
+    def make_session(self, settings: Any, initial: Any) -> MemberSession:
+        """A new session of this robot (called again for a fresh timeline: nothing is declared here)."""
 
     @abstractmethod
     def decode_state(self, buf: bytes) -> tuple[int, Any]:
@@ -115,6 +117,9 @@ class SyncedControllerNode(StoppableNode):
     @abstractmethod
     def marker_values(self, obs: Any) -> tuple[list[float], float, float | None]:
         """(robot position [m], eta1 [m], heading [rad] or None) for the markers."""
+
+    def declare_robot_parameters(self) -> None:
+        """The robot's own parameters (declared once, before its session is made)."""
 
     def degraded_speed(self) -> float:
         return 0.0
@@ -179,7 +184,7 @@ class SyncedControllerNode(StoppableNode):
     def _flush_logs(self, out: Outbox) -> None:
         log = self.get_logger()
         for level, text in out.logs:
-            (log.info, log.warning, log.error)[level](text)
+            log_line(log, level, text)
 
     def _path_qos(self, offered: bool) -> QoSProfile:
         """Path states in realtime carry a QoS deadline, the watchdog's second signal: the writer offers

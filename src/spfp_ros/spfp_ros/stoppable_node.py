@@ -26,3 +26,14 @@ class StoppableNode(Node):
                     raise
 
         return super().create_subscription(msg_type, topic, stoppable, qos_profile, **kwargs)
+
+
+def log_line(logger: Any, level: int, text: str) -> None:
+    """A session's log line (level 0 info, 1 warning, 2 error) on an rclpy logger. One call site per
+    severity: rclpy refuses a call site whose severity changes between calls."""
+    if level == 0:
+        logger.info(text)
+    elif level == 1:
+        logger.warning(text)
+    else:
+        logger.error(text)

@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 from spfp_ros.convert import MalformedMessageError, stamp_ns, yaw_to_quaternion
 from spfp_ros.diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
 from spfp_ros.node_main import run_node
-from spfp_ros.stoppable_node import StoppableNode
+from spfp_ros.stoppable_node import StoppableNode, log_line
 from spfp_ros.topics import (
     ARM_CMD,
     ARM_JOINTS,
@@ -239,7 +239,7 @@ class PlantSimNode(StoppableNode):
     def _flush_logs(self) -> None:
         log = self.get_logger()
         for level, text in self.plant.logs:
-            (log.info, log.warning, log.error)[level](text)
+            log_line(log, level, text)
         self.plant.logs.clear()
 
 
