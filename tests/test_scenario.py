@@ -57,6 +57,14 @@ def test_circle_outside_the_square_is_named(raw):
     _bad(raw, lambda d: d["constraints"]["circle"].update(radius=-0.1), "constraints.circle.radius")
 
 
+def test_a_degenerate_line_is_refused_at_load_not_mid_run(raw):
+    """One registry of constraint kinds (constraint_kinds.py) checks a constraint wherever it is built: the
+    scenario's, a node's parameter, a teammate's config."""
+    msg = _bad(raw, lambda d: d["constraints"]["line"].update(c1=0.0, c2=0.0), "constraints.line.c1")
+    assert "c1 = c2 = 0" in msg
+    _bad(raw, lambda d: d["constraints"]["line"].update(type="square"), "constraints.line.type")
+
+
 def test_path_out_of_the_arms_reach_is_named(raw):
     def far(d):
         d["manipulator"]["curve"]["b6"] = 1.2

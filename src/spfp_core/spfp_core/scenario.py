@@ -16,7 +16,8 @@ import numpy as np
 import yaml
 
 from .arm_control import ArmGains
-from .constraints import Circle, Constraint, Line, Periodic, VelocityRatio
+from .constraint_kinds import kind
+from .constraints import Constraint
 from .curve import ClosedCurve, closed_curve
 from .errors import ConfigError, ProjectionError
 from .parametric import Ellipse, Limacon, ParametricCurve
@@ -149,48 +150,20 @@ class ConstraintSpec:
 
     def flat_params(self) -> tuple[float, ...]:
         """Coefficients in the order of sync_config.SyncConfig.params."""
-        p = self.params
-        if self.kind == "circle":
-            return (p["center"][0], p["center"][1], p["radius"])
-        if self.kind == "velocity":
-            return tuple(p["weights"])
-        return (p["c1"], p["c2"])
+        return kind(self.kind, f"constraints.{self.name}.type").flatten(self.params)
 
     def build(self, la: float, lb: float) -> Constraint:
-        p = self.params
-        where = f"constraints.{self.name}"
-        try:
-            if self.kind == "line":
-                return Line(la, lb, p["c1"], p["c2"])
-            if self.kind == "periodic":
-                return Periodic(la, lb, p["c1"], p["c2"])
-            if self.kind == "circle":
-                c1, c2 = p["center"]
-                return Circle(la, lb, c1, c2, p["radius"])
-            if self.kind == "velocity":
-                return VelocityRatio(*p["weights"])
-        except ConfigError as err:
-            raise ConfigError(f"{where}.{err.field}", err.message) from None
-        raise ConfigError(f"{where}.type", f"unknown constraint type {self.kind!r}")
-
-
-CONSTRAINT_FIELDS: dict[str, dict[str, int]] = {
-    "line": {"c1": 0, "c2": 0},
-    "periodic": {"c1": 0, "c2": 0},
-    "circle": {"center": 2, "radius": 0},
-    "velocity": {"weights": 2},
-}
+        """The constraint on paths of lengths la, lb [m]; ConfigError naming the field if it cannot be."""
+        return kind(self.kind, f"constraints.{self.name}.type").build(self.name, la, lb, self.flat_params())
 
 
 def parse_constraint(name: str, f: _Fields) -> ConstraintSpec:
-    kind = f.string("type")
-    if kind not in CONSTRAINT_FIELDS:
-        raise ConfigError(f._name("type"), f"unknown constraint type {kind!r} (known: {sorted(CONSTRAINT_FIELDS)})")
+    k = kind(f.string("type"), f._name("type"))
     params: dict[str, Any] = {}
-    for key, n in CONSTRAINT_FIELDS[kind].items():
-        params[key] = f.vector(key, n) if n else f.number(key)
+    for fd in k.fields:
+        params[fd.name] = f.vector(fd.name, fd.size) if fd.size else f.number(fd.name)
     f.done()
-    return ConstraintSpec(name, kind, params)
+    return ConstraintSpec(name, k.name, params)
 
 
 # --- the scenario --------------------------------------------------------------------------------

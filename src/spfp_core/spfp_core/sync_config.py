@@ -15,12 +15,10 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-from .constraints import Circle, Constraint, Line, Periodic, VelocityRatio
+from .constraint_kinds import kind
+from .constraints import Constraint
 from .errors import ConfigError
 from .sync_control import VelocityProfile
-
-KINDS = ("line", "periodic", "circle", "velocity")
-PARAM_COUNT = {"line": 2, "periodic": 2, "circle": 3, "velocity": 2}
 
 
 class SyncConfig(NamedTuple):
@@ -41,29 +39,9 @@ class SyncConfig(NamedTuple):
 
 
 def build_constraint(cfg: SyncConfig, la: float, lb: float) -> Constraint:
-    """The constraint object of a config; ConfigError (field "constraints.<name>...") if invalid."""
-    if cfg.kind not in KINDS:
-        raise ConfigError("constraint", f"unknown constraint type {cfg.kind!r} (known: {list(KINDS)})")
-    p = cfg.params
-    if len(p) != PARAM_COUNT[cfg.kind] or not all(math.isfinite(x) for x in p):
-        raise ConfigError(
-            f"constraints.{cfg.name}", f"{cfg.kind} needs {PARAM_COUNT[cfg.kind]} finite numbers, got {p}"
-        )
-    if cfg.kind == "line":
-        if p[0] == 0.0 and p[1] == 0.0:
-            raise ConfigError(f"constraints.{cfg.name}.c1", "c1 = c2 = 0 makes dG = 0 on G^-1(0)")
-        return Line(la, lb, p[0], p[1])
-    if cfg.kind == "periodic":
-        return Periodic(la, lb, p[0], p[1])
-    if cfg.kind == "circle":
-        try:
-            return Circle(la, lb, p[0], p[1], p[2])
-        except ConfigError as err:
-            raise ConfigError(f"constraints.{cfg.name}.{err.field}", err.message) from None
-    try:
-        return VelocityRatio(p[0], p[1])
-    except ConfigError as err:
-        raise ConfigError(f"constraints.{cfg.name}.{err.field}", err.message) from None
+    """The constraint object of a config (constraint_kinds.KINDS); ConfigError naming the field
+    ("constraints.<name>...") if invalid."""
+    return kind(cfg.kind).build(cfg.name, la, lb, cfg.params)
 
 
 def build_profile(cfg: SyncConfig) -> VelocityProfile:

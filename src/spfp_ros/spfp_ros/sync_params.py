@@ -11,20 +11,13 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
+from spfp_core.constraint_kinds import KINDS
 from spfp_core.errors import ConfigError
 from spfp_core.scenario import Scenario
 from spfp_core.sync_config import SyncConfig, build_constraint, build_profile
 
-FIELDS = {"line": ("c1", "c2"), "periodic": ("c1", "c2"), "circle": ("center", "radius"), "velocity": ("weights",)}
-UNITS = {
-    ("line", "c1"): "c1 of (17) [-]",
-    ("line", "c2"): "c2 of (17) [-]",
-    ("periodic", "c1"): "c1 of (16) [m]",
-    ("periodic", "c2"): "c2 of (16) [rad]",
-    ("circle", "center"): "(c1, c2) of (18) [m]",
-    ("circle", "radius"): "r of (18) [m]",
-    ("velocity", "weights"): "(g_a, g_b) of the linear velocity constraint, (27) [1/s]",
-}
+FIELDS = {name: tuple(f.name for f in k.fields) for name, k in KINDS.items()}
+UNITS = {(name, f.name): f.text for name, k in KINDS.items() for f in k.fields}
 
 
 def declare(node: Node, sc: Scenario) -> dict[str, str]:
