@@ -143,7 +143,7 @@ class MemberSession:
         self._pending: tuple[int, Any, PathOut] | None = None  # (stamp, observation, our path state)
         self._answered: tuple[int, PathOut, Any] | None = None  # (stamp, path state, command)
         self._pending_since = 0.0
-        self._last_state_at = 0.0  # `now` of the newest plant state (0: none yet)
+        self._last_state_at: float | None = None  # `now` of the newest plant state
         self._throttled: dict[str, float] = {}
         self._out = Outbox()
         self.peer_lost = self.plant_lost = False
@@ -224,7 +224,7 @@ class MemberSession:
         """A malformed input (the adapter's decoder refused it, or the session did): dropped and counted."""
         self._out = Outbox()
         self.dropped += 1
-        self._log(WARN, f"dropped {why} ({self.dropped} so far)", now, "dropped")
+        self._log(WARN, f"dropped {why} ({self.dropped} so far)", now, "dropped " + why.split(":", 1)[0])
         return self._out
 
     def on_deadline_missed(self, total: int, now: float) -> Outbox:
@@ -235,7 +235,8 @@ class MemberSession:
         self.deadline_misses = total
         timeout = self.s.peer_timeout_ns * 1e-9
         fresh = min(timeout, max(0.5 * timeout, 2 * self.s.period_ns * 1e-9))
-        if not self.peer_lost and now - self._last_state_at < fresh and self._first_stamp_ns is not None:
+        last = self._last_state_at
+        if not self.peer_lost and last is not None and now - last < fresh and self._first_stamp_ns is not None:
             self._log(WARN, "QoS deadline: no peer path state within peer_timeout", now, "deadline")
             self._set_peer_lost(True, self.last_stamp_ns)
         return out
@@ -243,7 +244,8 @@ class MemberSession:
     def poll(self, now: float) -> Outbox:
         """The watchdogs: the plant lost after plant_timeout; lockstep, a step forced after peer_wait."""
         out = self._out = Outbox()
-        if not self.plant_lost and self._last_state_at and now - self._last_state_at > self.s.plant_timeout:
+        last = self._last_state_at
+        if not self.plant_lost and last is not None and now - last > self.s.plant_timeout:
             self.plant_lost = True
             self._log(
                 ERROR,
@@ -268,7 +270,7 @@ class MemberSession:
     def next_wake(self) -> float | None:
         """The `now` at which poll() has something to check (None: nothing until the next input)."""
         times = []
-        if not self.plant_lost and self._last_state_at:
+        if not self.plant_lost and self._last_state_at is not None:
             times.append(self._last_state_at + self.s.plant_timeout)
         if self._pending is not None and self.s.mode == "lockstep" and not self.plant_lost:
             times.append(self._pending_since + self.s.peer_wait)
@@ -302,7 +304,7 @@ class MemberSession:
             level, msg = ERROR, "plant lost: not commanding"
         elif self.peer_lost:
             level, msg = WARN, "peer lost: degraded (on its path, slowing down)"
-        elif not self._last_state_at:
+        elif self._last_state_at is None:
             level, msg = OK, "waiting for the plant"
         else:
             level, msg = OK, "synchronized"
