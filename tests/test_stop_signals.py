@@ -11,6 +11,18 @@ import pytest
 from spfp_bringup.stop_signals import stop_requests
 
 
+@pytest.fixture(autouse=True)
+def python_handlers():
+    """Python's own handlers, whatever an earlier test of the session left (a test that ran rclpy in this
+    process can leave SIGINT ignored), and the ones found put back after."""
+    found = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    yield
+    for sig, handler in found.items():
+        signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
+
+
 def test_signals_are_requests_inside_the_block_and_the_old_handlers_come_back():
     before = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
     with stop_requests() as stop:
