@@ -142,8 +142,9 @@ class EmbeddedRun:
         )
 
     def _run_observed(self, progress: Callable[[float], None] | None) -> RunLog:
-        """Other controllers (a `team`) drive the plants, or a disturbance acts on the unicycle: the paper's
-        controllers observe and evaluate the law on the same states without commanding (peers.py)."""
+        """Other controllers (a `team`) drive the plants, and the paper's controllers only observe and evaluate
+        the law on the same states; or a disturbance acts on the unicycle's input (peers.py). The central loop
+        of the pair, kept for these baselines."""
         sc = self.sc
         dt, sub = sc.dt, sc.plant_substeps
         dt_ns = round(dt * 1e9)

@@ -38,9 +38,9 @@ def initial_config(sc: Scenario) -> SyncConfig:
     return config_of(sc, sc.schedule[0][1])
 
 
-def pair_law(sc: Scenario) -> PairLaw:
-    ca, cb = sc.curves()
-    return PairLaw(sc.sync_gains, ca.length, cb.length, {n: s.kind for n, s in sc.constraints.items()})
+def pair_law(sc: Scenario, la: float, lb: float) -> PairLaw:
+    """The pair's law on paths of lengths la, lb [m] (the scenario's curves, built once by the caller)."""
+    return PairLaw(sc.sync_gains, la, lb, {n: s.kind for n, s in sc.constraints.items()})
 
 
 def pair_settings(sc: Scenario, mode: str, index: int, **overrides: Any) -> SessionSettings:
@@ -55,7 +55,9 @@ def unicycle_member(
     """Member 0; `initial`: the config to start from (None: the scenario's, initial_config)."""
     ca, cb = sc.curves()
     robot = UnicycleRobot(ca, sc.unicycle_gains, ctrl)
-    return MemberSession(robot, pair_law(sc), settings, initial or initial_config(sc), {1: cb.length})
+    return MemberSession(
+        robot, pair_law(sc, ca.length, cb.length), settings, initial or initial_config(sc), {1: cb.length}
+    )
 
 
 def arm_member(
@@ -70,7 +72,9 @@ def arm_member(
     if ctrl is None:
         ctrl = ArmController(arm or ArmModel.from_urdf(sc.urdf), cb, sc.arm_gains, sc.dt)
     robot = ArmRobot(ctrl, cb.length, settings.follow_peer)
-    return MemberSession(robot, pair_law(sc), settings, initial or initial_config(sc), {0: ca.length})
+    return MemberSession(
+        robot, pair_law(sc, ca.length, cb.length), settings, initial or initial_config(sc), {0: ca.length}
+    )
 
 
 def schedule_requests(sc: Scenario) -> list[tuple[float, int, SyncConfig]]:

@@ -15,7 +15,6 @@ only: peer_wait, plant_timeout. The session never reads a clock.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -488,8 +487,3 @@ class MemberSession:
                 return
             self._throttled[key] = now
         self._out.logs.append((level, text))
-
-
-def teammates_of(index: int, lengths: Iterable[float]) -> dict[int, float]:
-    """index -> path length of every member but `index` (members numbered in the order of `lengths`)."""
-    return {i: length for i, length in enumerate(lengths) if i != index}
