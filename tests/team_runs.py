@@ -13,6 +13,7 @@ from spfp_core.arm_model import ArmKinematics, ArmModel
 from spfp_core.scenario import Scenario, Uncertainty, parse_scenario
 from spfp_core.team.pair import pair_simulator
 from spfp_core.team.plant import PlantStates
+from spfp_core.team.simulator import Listener
 
 
 def scenario(duration: float, rate: float = 200.0) -> Scenario:
@@ -22,7 +23,7 @@ def scenario(duration: float, rate: float = 200.0) -> Scenario:
     return parse_scenario(data, str(paper_scenario_path())).with_options(uncertainty=Uncertainty())
 
 
-class Recorder:
+class Recorder(Listener):
     """Everything a run sent: the plant's states (first sending only), each member's commands, statuses
     and path states, and every log line, with the simulator's `now` [s]."""
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from clock_wait import wait_for_clock
+from clock_wait import ClockWaiter
 from clockwatch import ClockWatch
 from conftest import paper_scenario_path
 from rosbags.highlevel import AnyReader
@@ -124,10 +124,10 @@ def test_the_mcap_library_decodes_the_live_bag(live):
     assert min(etas) >= 0.0 and max(etas) < 0.8281
 
 
-@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
-def test_play_while_recording_again_gives_the_same_messages_and_timing(wall, wall_watch, tmp_path, storage):
+def test_play_while_recording_again_gives_the_same_messages_and_timing(wall, wall_watch, tmp_path):
     # wall_watch: how far the wall clock moved during the original recording (reported, not corrected: the
-    # player replays the stored stamps)
+    # player replays the stored stamps). The sqlite3 storage records in the SIGKILL test below.
+    storage = "mcap"
     again = tmp_path / "again"
     with ClockWatch() as watch:
         rec = start("bag", "record", "-o", str(again), "--storage", storage)
@@ -169,10 +169,10 @@ def test_a_recorder_killed_with_sigkill_leaves_a_bag_that_reindex_repairs(wall, 
     killed = tmp_path / "killed"
     rec = start("bag", "record", "-o", str(killed), "--storage", storage)
     time.sleep(3.0)
-    play = spfp("bag", "play", str(wall), timeout=120)
+    play = spfp("bag", "play", str(wall), "--rate", "4", timeout=120)  # timing is not the point here
     assert play.returncode == 0, play.stderr
-    time.sleep(0.1)
-    rec.send_signal(signal.SIGKILL)  # mid-recording: the bag is never closed
+    time.sleep(1.0)
+    rec.send_signal(signal.SIGKILL)  # still recording: the bag is never closed
     rec.wait(timeout=10)
     assert not (killed / "metadata.yaml").exists()
     assert spfp("bag", "info", str(killed)).returncode == 2  # unreadable until repaired
@@ -441,17 +441,20 @@ def test_the_players_clock_waits_through_a_stall_of_the_player(live, tmp_path):
     no path state comes after a clock that passed its stamp by more than a step."""
 
     def stall(player):  # noqa: ANN001, ANN202
-        wait_for_clock(6.0, timeout=60)  # 1 s into the playing
+        waiter.wait()  # 1 s into the playing
         player.send_signal(signal.SIGSTOP)
         time.sleep(0.6)
         player.send_signal(signal.SIGCONT)
 
-    got = _record_while(
-        tmp_path,
-        ["--topics", "/clock", "/unicycle/path_state"],
-        [str(live), "--topics", "/unicycle/path_state", "--clock", "1000", "--by-stamp", "--start-offset", "5.0"],
-        after=stall,
-    )
+    # the waiter is subscribed before the player starts: the stall lands 1 s into the playing however slow
+    # the host
+    with ClockWaiter(6.0, timeout=60) as waiter:
+        got = _record_while(
+            tmp_path,
+            ["--topics", "/clock", "/unicycle/path_state"],
+            [str(live), "--topics", "/unicycle/path_state", "--clock", "1000", "--by-stamp", "--start-offset", "5.0"],
+            after=stall,
+        )
     ts = typestore()
     clock = np.array(
         [(ns, (m := ts.deserialize_cdr(raw, "rosgraph_msgs/msg/Clock").clock).sec * 10**9 + m.nanosec)

@@ -1,12 +1,12 @@
 """Issue 3's acceptance on the full paper scenario: the distributed demo (three processes over DDS,
-recorded live). About three minutes of wall time.
+recorded live) in realtime at 200 Hz with the paper's uncertain plant (seed 1) meets every figure of issue 2
+for that plant. About a minute of wall time.
 
-- lockstep at 1 kHz, nominal plant: every figure of issue 2 (lockstep is deterministic: the figures are
-  those of the embedded run).
-- realtime at 200 Hz, the paper's uncertain plant (seed 1): every figure of issue 2 for that plant. With
-  the nominal plant the realtime run met the nominal limits in two of three runs on this machine; in the
-  third, a command arriving after its tick left |e_v| at 0.27 mm/s (limit 0.25), so the nominal realtime
-  figure is reported in the README, not asserted here."""
+Lockstep is not run here: it is deterministic and equals the embedded run to 1e-9
+(test_distributed.py::test_lockstep_equals_the_embedded_run_including_a_scheduled_switch), whose figures
+test_embedded.py checks. With the nominal plant the realtime run met the nominal limits in two of three runs
+on this machine; in the third, a command arriving after its tick left |e_v| at 0.27 mm/s (limit 0.25), so
+the nominal realtime figure is reported in the README, not asserted here."""
 
 from __future__ import annotations
 
@@ -14,19 +14,15 @@ import json
 import subprocess
 import sys
 
-import pytest
 
-
-@pytest.mark.parametrize(
-    "mode,extra",
-    [("lockstep", ["--nominal"]), ("realtime", ["--seed", "1", "--control-rate", "200"])],
-)
-def test_distributed_demo_meets_the_core_figures(tmp_path, mode, extra):
-    out = tmp_path / mode
-    cmd = [sys.executable, "-m", "spfp_bringup.cli", "demo", "--no-figures", "--mode", mode, *extra]
-    res = subprocess.run([*cmd, "--out", str(out)], capture_output=True, text=True, timeout=900)
+def test_the_realtime_distributed_demo_meets_the_figures_of_the_uncertain_plant(tmp_path):
+    out = tmp_path / "realtime"
+    cmd = [sys.executable, "-m", "spfp_bringup.cli", "demo", "--no-figures", "--mode", "realtime"]
+    res = subprocess.run(
+        [*cmd, "--seed", "1", "--control-rate", "200", "--out", str(out)], capture_output=True, text=True, timeout=900
+    )
     assert res.returncode == 0, res.stderr[-3000:]
     m = json.loads((out / "metrics.json").read_text())
     failed = [c for c in m["checks"] if not c["pass"]]
     assert not failed, failed
-    assert m["plant"] == ("nominal" if mode == "lockstep" else "uncertain")
+    assert m["plant"] == "uncertain"

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from clock_wait import ClockWaiter, wait_for_clock
+from clock_wait import ClockWaiter
 from conftest import paper_scenario_path
 from rosbags.highlevel import AnyReader
 
@@ -197,8 +197,11 @@ def _stall(
     passes 1 s (on UDP only, see FaultRun). Returns the run, the plant's summary and the longest gap between two
     of the arm's commands in the bag [s, wall]."""
     summary = tmp_path / "summary.json"
-    with FaultRun(tmp_path, duration=duration, mode="lockstep", summary_file=summary, **options) as run:
-        wait_for_clock(1.0)
+    with (
+        ClockWaiter(1.0) as clock,
+        FaultRun(tmp_path, duration=duration, mode="lockstep", summary_file=summary, **options) as run,
+    ):
+        clock.wait()
         pid = run.launch.procs[node].pid
         run.assert_no_shared_memory()
         os.kill(pid, signal.SIGSTOP)
@@ -214,14 +217,13 @@ def _stall(
 def test_lockstep_waits_for_a_stalled_controller_and_stays_equal_to_the_embedded_run(tmp_path):
     """A controller that does not answer for 2 s of wall time (a loaded host; CI saw over 1 s) is waited
     for: no safe input, no step forced without its path state, the run equals the embedded one."""
-    # 20 s: the clock waiter (a new process) must see the run still going, also on a slow host (CI: a 6 s run
-    # had ended before the waiter saw /clock, and the stall came after it)
-    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=20.0)
+    # 6 s: the clock waiter is subscribed before the plant starts, so the stall lands at t = 1 s
+    run, summary, gap = _stall(tmp_path, "manipulator_controller", 2.0, duration=6.0)
     assert gap > 1.9, f"the arm's commands never paused for the stall (longest gap {gap:.3f} s)"
     assert summary["safe_steps"] == [0, 0], summary
     tr = read_trace(run.bag)
     log = EmbeddedRun(run.sc.with_options(uncertainty=Uncertainty())).run()
-    assert len(tr.joint_t) == len(log.t) == 20001
+    assert len(tr.joint_t) == len(log.t) == 6001
     assert np.max(np.abs(tr.joint_q - log.q)) <= 1e-9
     assert np.max(np.abs(tr.odom[:, :2] - log.x[:, :2])) <= 1e-9
     _report("manipulator_controller stalled (lockstep)", gap_s=gap, safe_steps=summary["safe_steps"])

@@ -12,9 +12,10 @@ from spfp_core.errors import ConfigError
 from spfp_core.scenario import default_scenario_path, load_scenario
 from spfp_core.sync_config import SyncConfig
 from spfp_core.sync_control import SyncOutput
+from spfp_core.team.law import Law
 from spfp_core.team.messages import PeerState
 from spfp_core.team.pair import arm_member, config_of, initial_config, pair_settings, unicycle_member
-from spfp_core.team.robots import PathValues
+from spfp_core.team.robots import PathValues, Robot
 from spfp_core.team.session import MemberSession, session_settings
 from spfp_core.unicycle import UnicycleState
 
@@ -115,7 +116,7 @@ def test_a_requested_switch_takes_effect_on_both_members_at_the_same_step():
     assert a.active == b.active == sent
 
 
-class MeanLaw:
+class MeanLaw(Law):
     """A law for any team (a test double): every member to the mean of the team's speeds."""
 
     max_accel = 1.0
@@ -135,7 +136,7 @@ class MeanLaw:
         return SyncOutput(v, v, 0.0, 0.0, 0.0, 0.0, mean, 1.0, 1.0)
 
 
-class Point:
+class Point(Robot):
     """A robot that is its path coordinate (a test double): state (eta1, eta2), command = v_par."""
 
     def __init__(self, index: int) -> None:
@@ -163,6 +164,11 @@ class Point:
         pass
 
 
+def at(p: PeerState, stamp_ns: int) -> PeerState:
+    """`p` stamped `stamp_ns`."""
+    return PeerState(stamp_ns, p.eta1, p.eta2, p.path_length, p.xi, p.distance, p.mode)
+
+
 def test_a_member_with_two_teammates_waits_for_both_and_degrades_when_one_is_lost():
     settings = session_settings(1000.0, "lockstep", 0.0, plant_timeout=10.0, peer_wait=0.5)
     s = MemberSession(Point(0), MeanLaw(), settings, LINE._replace(origin=0), {1: 1.0, 2: 1.0})
@@ -172,17 +178,17 @@ def test_a_member_with_two_teammates_waits_for_both_and_degrades_when_one_is_los
     out = s.on_teammate(2, mate[2], LINE, 0.0)
     assert out.command == pytest.approx((0.02 + 0.04) / 3) and not s.peer_lost  # the mean of three speeds
     s.on_plant_state(DT, (0.0, 0.0), 0.1)
-    s.on_teammate(1, mate[1]._replace(stamp_ns=DT), LINE, 0.1)  # member 2 never answers step 1
+    s.on_teammate(1, at(mate[1], DT), LINE, 0.1)  # member 2 never answers step 1
     out = s.poll(0.7)  # forced after peer_wait, with member 2's state carried to the step
     assert out.command_stamp == DT and s.forced_steps == 1 and not s.peer_lost
     for k in range(2, 9):  # member 2 stays silent: 5 periods later (peer_timeout) the member degrades
         outs = [
             s.on_plant_state(k * DT, (0.0, 0.0), 0.8),
-            s.on_teammate(1, mate[1]._replace(stamp_ns=k * DT), LINE, 0.8),
+            s.on_teammate(1, at(mate[1], k * DT), LINE, 0.8),
         ]
         (out,) = [o for o in outs if o.command is not None]  # (degraded, it no longer waits for member 1 either)
     assert s.peer_lost and out.status.team == 1 and out.command == pytest.approx(0.0)  # degraded: to rest
-    s.on_teammate(2, mate[2]._replace(stamp_ns=9 * DT), LINE, 0.9)
-    s.on_teammate(1, mate[1]._replace(stamp_ns=9 * DT), LINE, 0.9)
+    s.on_teammate(2, at(mate[2], 9 * DT), LINE, 0.9)
+    s.on_teammate(1, at(mate[1], 9 * DT), LINE, 0.9)
     out = s.on_plant_state(9 * DT, (0.0, 0.0), 0.9)
     assert not s.peer_lost and out.status.team == 0  # member 2 back: synchronized again

@@ -12,7 +12,8 @@ package_name = "spfp_core"
 COMPILED = [
     "vec", "parametric", "arclength", "curve", "implicit", "bump", "constraints", "sync_control",
     "unicycle", "unicycle_control", "arm_model", "arm_control", "disturbance_observer", "plants", "embedded",
-    "team.messages", "team.law", "team.robots", "team.session", "team.plant", "team.transport", "team.simulator",
+    "sync_config", "safety", "team.messages", "team.law", "team.robots", "team.session", "team.plant",
+    "team.transport", "team.simulator",
 ]  # fmt: skip
 
 

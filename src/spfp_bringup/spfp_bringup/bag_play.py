@@ -219,7 +219,7 @@ def play(bag: Path, opts: PlayOptions) -> int:
         print(f"spfp bag play: {bag}, {len(pubs)} topics at rate {opts.rate:g}{paused}", file=sys.stderr)
     try:
         if opts.wait_for_node:
-            _wait_for_node(node, ex, opts.wait_for_node)
+            _wait_for_node(node, ex, opts.wait_for_node, [opts.remaps.get(t, t) for t in pubs])
         _wait_for_matching(node, ex, pubs, opts.remaps)
         # the services (pause, resume) are served by a thread; the timeline runs on sleeps alone: an executor
         # spin in this loop was seen to take up to 180 ms once in a while (rclpy's wait set)
@@ -313,15 +313,21 @@ def _serve(ex) -> None:  # noqa: ANN001
 WAIT_FOR_NODE_S = 30.0  # [s] at most, for --wait-for-node
 
 
-def _wait_for_node(node, ex, name: str) -> None:  # noqa: ANN001
-    """Until a node called `name` is on the graph (a recorder still starting on a busy host would otherwise
-    miss the first messages: a CI run lost 1.7 s of them), at most WAIT_FOR_NODE_S; then on regardless."""
+def _wait_for_node(node, ex, name: str, topics: list[str]) -> None:  # noqa: ANN001
+    """Until a node called `name` is on the graph and subscribes to one of `topics` (a recorder still starting
+    on a busy host, its node up but its subscriptions not yet, would otherwise miss the first seconds), at
+    most WAIT_FOR_NODE_S; then on regardless."""
     end = time.monotonic() + WAIT_FOR_NODE_S
+    wanted = set(topics)
     while time.monotonic() < end:
-        if name in node.get_node_names():
-            return
+        for n, ns in node.get_node_names_and_namespaces():
+            if n == name and any(t in wanted for t, _ in node.get_subscriber_names_and_types_by_node(n, ns)):
+                return
         ex.spin_once(timeout_sec=0.05)
-    print(f"spfp bag play: node {name!r} not seen after {WAIT_FOR_NODE_S:g} s; playing anyway", file=sys.stderr)
+    print(
+        f"spfp bag play: node {name!r} not subscribed to {sorted(wanted)} after {WAIT_FOR_NODE_S:g} s; playing anyway",
+        file=sys.stderr,
+    )
 
 
 def _wait_for_matching(node, ex, pubs: dict, remaps: dict[str, str], timeout: float = 3.0) -> None:  # noqa: ANN001

@@ -421,7 +421,9 @@ def build_parser() -> argparse.ArgumentParser:
     bp.add_argument("--remap", nargs="+", default=[], metavar="FROM:=TO", help="publish FROM's messages on TO")
     bp.add_argument("--start-paused", action="store_true", help="wait for /spfp_player/resume (std_srvs/Trigger)")
     bp.add_argument(
-        "--wait-for-node", metavar="NAME", help="before playing, wait (at most 30 s) for this node, e.g. a recorder"
+        "--wait-for-node",
+        metavar="NAME",
+        help="before playing, wait (at most 30 s) for this node, e.g. a recorder, to subscribe to a played topic",
     )
     bp.add_argument("--by-stamp", action="store_true", help="time each message by its header stamp, not its log time")
     bp.set_defaults(func=cmd_bag_play)

@@ -25,7 +25,7 @@ from .sync_control import tangential_commands
 from .team.messages import ERROR, Outbox
 from .team.pair import arm_member, pair_settings, schedule_requests, unicycle_member
 from .team.plant import PlantSession, PlantStates, build_plants
-from .team.simulator import TeamSimulator
+from .team.simulator import Listener, TeamSimulator
 from .unicycle import UnicycleInput, UnicycleState, unicycle_step
 from .unicycle_control import MODE_STARTUP, UnicycleController
 
@@ -195,7 +195,7 @@ def _given(obj: Any) -> Callable[[], Any]:
     return lambda: obj
 
 
-class _RunLogger:
+class _RunLogger(Listener):
     """Fills a RunLog's rows from the simulator's messages: row k when step k + 1's states go out."""
 
     def __init__(

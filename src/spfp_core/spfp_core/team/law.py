@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Any
+
+from mypy_extensions import mypyc_attr
 
 from ..constraints import Constraint
 from ..errors import ConfigError
@@ -10,23 +12,32 @@ from ..sync_config import SyncConfig, build_constraint, build_profile
 from ..sync_control import SyncGains, SyncOutput, VelocityProfile, tangential_commands
 
 
-class Law(Protocol):
+@mypyc_attr(allow_interpreted_subclasses=True)
+class Law:
     """What a session needs of a team's law: the team it accepts, the configs it accepts (ConfigError naming
     the field otherwise), the objects it evaluates for a config, and the evaluation; `max_accel` [m/s^2]
-    bounds a teammate's estimated acceleration."""
+    bounds a teammate's estimated acceleration. A base class, not a Protocol: compiled, the session calls a
+    subclass's methods directly."""
 
-    max_accel: float
+    max_accel: float = 0.0
 
-    def check_team(self, index: int, teammates: dict[int, float]) -> None: ...
-    def check(self, cfg: SyncConfig) -> None: ...
-    def build(self, cfg: SyncConfig) -> Any: ...
+    def check_team(self, index: int, teammates: dict[int, float]) -> None:
+        raise NotImplementedError
+
+    def check(self, cfg: SyncConfig) -> None:
+        raise NotImplementedError
+
+    def build(self, cfg: SyncConfig) -> Any:
+        raise NotImplementedError
+
     def evaluate(
         self, built: Any, index: int, own: tuple[float, float], teammates: dict[int, tuple[float, float]],
         t: float, starting: bool, accel: float,
-    ) -> SyncOutput: ...  # fmt: skip
+    ) -> SyncOutput:  # fmt: skip
+        raise NotImplementedError
 
 
-class PairLaw:
+class PairLaw(Law):
     """(19)+(26) for position constraints, (27) for velocity ones (sync_control.tangential_commands), between
     member 0 (robot a, path length la) and member 1 (robot b, lb). `kinds`: constraint name -> kind of the
     scenario's constraints, the only ones a config may name."""
@@ -51,7 +62,7 @@ class PairLaw:
 
     def evaluate(
         self,
-        built: tuple[Constraint, VelocityProfile],
+        built: Any,
         index: int,
         own: tuple[float, float],
         teammates: dict[int, tuple[float, float]],

@@ -14,7 +14,6 @@ Commands are saturated to the robots' limits (safety.py). Times `now` are passed
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
 import numpy as np
 
@@ -45,17 +44,18 @@ def build_plants(sc: Scenario) -> tuple[UnicycleState, ArmPlant, ArmModel]:
     return sc.unicycle_initial, ArmPlant(plant_model, q0, np.asarray(sc.arm_qdot_initial)), nominal
 
 
-class PlantStates(NamedTuple):
+class PlantStates:
     """Step k's states: the unicycle (and its turn rate u2 [rad/s] held, for the odometry's twist), the
     arm's joints and the torque it held over the last period [N m] (empty before the first step)."""
 
-    stamp_ns: int
-    unicycle: UnicycleState
-    u2: float
-    q: np.ndarray
-    v: np.ndarray
-    applied: list[float]
-    republished: bool
+    __slots__ = ("applied", "q", "republished", "stamp_ns", "u2", "unicycle", "v")
+
+    def __init__(
+        self, stamp_ns: int, unicycle: UnicycleState, u2: float, q: np.ndarray, v: np.ndarray, applied: list[float],
+        republished: bool,
+    ) -> None:  # fmt: skip
+        self.stamp_ns, self.unicycle, self.u2, self.q, self.v = stamp_ns, unicycle, u2, q, v
+        self.applied, self.republished = applied, republished
 
 
 class PlantSession:
@@ -88,6 +88,7 @@ class PlantSession:
         self.command_timeout = command_timeout or default
         self.republish_period = republish_period
         self.dt_ns = int(round(1e9 / sc.control_rate))
+        self.dt, self.substeps = sc.dt, sc.plant_substeps
         self.steps = int(round(sc.duration * sc.control_rate))
         self.k = self.k_start = 0
         self.k_end = self.steps
@@ -239,7 +240,7 @@ class PlantSession:
         return (not a or self.cmd_a is not None) and (not b or self.cmd_b is not None)
 
     def _advance(self) -> None:
-        dt, sub = self.sc.dt, self.sc.plant_substeps
+        dt, sub = self.dt, self.substeps
         if self.mode == "realtime":  # a command older than the timeout (simulated time) is not used
             stamp = self.k * self.dt_ns
             for r, on in enumerate(self.robots):

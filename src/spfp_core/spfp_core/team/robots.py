@@ -4,9 +4,10 @@ plant input. One class per kind of robot; the session (session.py) is the same f
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any
 
 import numpy as np
+from mypy_extensions import mypyc_attr
 
 from ..arm_control import ArmController, ArmPath
 from ..curve import ClosedCurve
@@ -21,22 +22,52 @@ UNICYCLE_DEGRADED_SPEED = 0.01
 ARM_DEGRADED_SPEED = 0.0
 
 
-class PathValues(NamedTuple):
-    eta1: float
-    eta2: float
-    xi: tuple[float, ...]
-    distance: float
-    mode: int
+class PathValues:
+    __slots__ = ("distance", "eta1", "eta2", "mode", "xi")
+
+    def __init__(self, eta1: float, eta2: float, xi: tuple[float, ...], distance: float, mode: int) -> None:
+        self.eta1, self.eta2, self.xi, self.distance, self.mode = eta1, eta2, xi, distance, mode
 
 
-class UnicycleRobot:
+@mypyc_attr(allow_interpreted_subclasses=True)
+class Robot:
+    """What a session needs of its robot (member `index`, path of `length` [m]): a plant state observed
+    (an observation of the robot's own type), its path values, its (eta1, eta2), whether it starts up, its
+    tangential input picked from the law's output, the command for an input v_par [m/s] along its path, and
+    a reset after a restarted plant. A base class, not a Protocol: compiled, the session calls a subclass's
+    methods directly."""
+
+    index: int = 0
+    length: float = 0.0
+
+    def observe(self, state: Any) -> Any:
+        raise NotImplementedError
+
+    def path_values(self, obs: Any) -> PathValues:
+        raise NotImplementedError
+
+    def own_eta(self, obs: Any) -> tuple[float, float]:
+        raise NotImplementedError
+
+    def starting(self, obs: Any, teammates: list[PeerState]) -> bool:
+        raise NotImplementedError
+
+    def pick(self, so: SyncOutput) -> float:
+        raise NotImplementedError
+
+    def command(self, obs: Any, v_par: float, stamp_ns: int) -> Any:
+        raise NotImplementedError
+
+    def reset(self) -> None:
+        raise NotImplementedError
+
+
+class UnicycleRobot(Robot):
     """Member 0 of the paper's pair: path following (6)-(14), its tangential input v_a of (19)-(27).
     State: UnicycleState; command: UnicycleInput (u1 [m/s^2], u2 [rad/s])."""
 
-    index = 0
-
     def __init__(self, curve: ClosedCurve, gains: UnicycleGains, ctrl: UnicycleController | None = None) -> None:
-        self.curve, self.gains = curve, gains
+        self.index, self.curve, self.gains = 0, curve, gains
         self.length = curve.length
         self.ctrl = ctrl if ctrl is not None else UnicycleController(curve, gains)
 
@@ -66,31 +97,30 @@ class UnicycleRobot:
         self.ctrl = UnicycleController(self.curve, self.gains)
 
 
-class ArmState(NamedTuple):
+class ArmState:
     """The arm's plant state: joint angles [rad] and rates [rad/s], and the torque [N m] the plant held over
     the last period (None: the one commanded)."""
 
-    q: np.ndarray
-    v: np.ndarray
-    applied: np.ndarray | None = None
+    __slots__ = ("applied", "q", "v")
+
+    def __init__(self, q: np.ndarray, v: np.ndarray, applied: np.ndarray | None = None) -> None:
+        self.q, self.v, self.applied = q, v, applied
 
 
-class ArmObservation(NamedTuple):
-    path: ArmPath
-    q: np.ndarray
-    v: np.ndarray
-    applied: np.ndarray | None
+class ArmObservation:
+    __slots__ = ("applied", "path", "q", "v")
+
+    def __init__(self, path: ArmPath, q: np.ndarray, v: np.ndarray, applied: np.ndarray | None) -> None:
+        self.path, self.q, self.v, self.applied = path, q, v, applied
 
 
-class ArmRobot:
+class ArmRobot(Robot):
     """Member 1 of the paper's pair: transverse feedback linearization (7), its tangential input v_b of
     (19)-(27). With `follow_peer` the teammate's motion is given (a bag played into the loop), so the arm
     synchronizes alone with follower_sync, as during the unicycle's start-up. Command: joint torques [N m]."""
 
-    index = 1
-
     def __init__(self, ctrl: ArmController, path_length: float, follow_peer: bool = False) -> None:
-        self.ctrl, self.length, self.follow_peer = ctrl, path_length, follow_peer
+        self.index, self.ctrl, self.length, self.follow_peer = 1, ctrl, path_length, follow_peer
 
     def observe(self, s: ArmState) -> ArmObservation:
         return ArmObservation(self.ctrl.observe(s.q, s.v), s.q, s.v, s.applied)

@@ -34,6 +34,7 @@ from .messages import (
     PeerState,
     StatusOut,
 )
+from .robots import Robot
 
 RESTART_JUMP_NS = 1_000_000_000  # plant states this far back in time: the plant was restarted
 ACCEL_BASE_NS = 2_000_000  # follow_peer: the teammate's acceleration is differenced over at least 2 ms
@@ -120,11 +121,11 @@ class Teammate:
 class MemberSession:
     """The protocol of member `robot.index` with `teammates` (index -> its path's length [m]).
 
-    robot: team.robots (observe, path_values, own_eta, starting, pick, command, reset); law: the tangential
-    law and the validation of configs; initial: the config all members start from (version 0)."""
+    robot: its team.robots.Robot; law: the tangential law and the validation of configs (team.law.Law);
+    initial: the config all members start from (version 0)."""
 
     def __init__(
-        self, robot: Any, law: Law, settings: SessionSettings, initial: SyncConfig, teammates: dict[int, float]
+        self, robot: Robot, law: Law, settings: SessionSettings, initial: SyncConfig, teammates: dict[int, float]
     ) -> None:
         if not teammates or robot.index in teammates:
             raise ConfigError(
@@ -372,7 +373,10 @@ class MemberSession:
                 self.bounded_steps += 1
         # degraded (peer lost): the transversal loop stays as it is, the motion along the path slows down
         s = self.s
-        v_par = s.degraded_gain * (s.degraded_speed - own_eta[1]) if self.peer_lost else self.robot.pick(so)
+        if self.peer_lost or so is None:  # (so is None only when a teammate is missing: then peer_lost)
+            v_par = s.degraded_gain * (s.degraded_speed - own_eta[1])
+        else:
+            v_par = self.robot.pick(so)
         try:
             cmd = self.robot.command(obs, v_par, ns)
         except ValueError as err:  # a non-finite command is never sent

@@ -13,9 +13,10 @@ import heapq
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
+from mypy_extensions import mypyc_attr
 
 from ..errors import ConfigError
 from .messages import Outbox
@@ -48,10 +49,19 @@ class Fault:
             raise ConfigError("fault.at", f"times must be >= 0 s, got at={self.at!r}, duration={self.duration!r}")
 
 
-class Listener(Protocol):
-    def on_states(self, now: float, states: PlantStates) -> None: ...
-    def on_output(self, now: float, member: int, out: Outbox) -> None: ...
-    def on_log(self, now: float, who: str | int, level: int, text: str) -> None: ...
+@mypyc_attr(allow_interpreted_subclasses=True)
+class Listener:
+    """What a run shows its observer (nothing by default): the plant's states as they go out, each member's
+    output and every log line, with the simulator's `now` [s]."""
+
+    def on_states(self, now: float, states: PlantStates) -> None:
+        pass
+
+    def on_output(self, now: float, member: int, out: Outbox) -> None:
+        pass
+
+    def on_log(self, now: float, who: str | int, level: int, text: str) -> None:
+        pass
 
 
 class _Process:
