@@ -19,14 +19,15 @@ import numpy as np
 from mypy_extensions import mypyc_attr
 
 from ..errors import ConfigError
-from .messages import Outbox
+from .messages import Outbox, PathOut
 from .plant import PlantSession, PlantStates
 from .robots import ArmState
 from .session import MemberSession
 from .transport import Transport
 
-PLANT = "plant"
-_DELIVER, _WAKE, _PLANT_WAKE, _TICK, _FAULT = range(5)
+PLANT = "plant"  # the plant's name in faults, logs and the transport's links
+_P = -1  # the plant's index among the processes
+_STATE, _PATH, _CMD, _WAKE, _PLANT_WAKE, _TICK, _FAULT = range(7)
 WAKE_SLACK = 1e-6  # [s] a watchdog is polled this long after it is due (its comparisons are strict)
 
 
@@ -73,6 +74,29 @@ class _Process:
         self.generation = 0  # realtime plant: ticks of an earlier life are void
 
 
+class _Event:
+    """What happens to process `dst` (a member's index, or _P): a delivery (_STATE of the plant's `states`,
+    _PATH of member `src`'s `path`, _CMD of member `src`'s command `value` stamped `stamp`), a watchdog poll
+    or a realtime tick (`token`: the poll's or the plant's life's), a fault."""
+
+    __slots__ = ("dst", "fault", "kind", "path", "src", "stamp", "states", "token", "value")
+
+    def __init__(
+        self, kind: int, dst: int, src: int = 0, states: PlantStates | None = None, path: PathOut | None = None,
+        stamp: int = 0, value: Any = None, token: int = 0, fault: Fault | None = None,
+    ) -> None:  # fmt: skip
+        self.kind, self.dst, self.src, self.states, self.path = kind, dst, src, states, path
+        self.stamp, self.value, self.token, self.fault = stamp, value, token, fault
+
+
+def _index(who: str | int) -> int:
+    return _P if who == PLANT else int(who)
+
+
+def _name(index: int) -> str | int:
+    return PLANT if index == _P else index
+
+
 class TeamSimulator:
     """plant_factory() -> PlantSession; member_factories[i]() -> the MemberSession of member i (called again
     for a restart). The plant's robot r is member r's (0 the unicycle, 1 the arm)."""
@@ -89,17 +113,18 @@ class TeamSimulator:
         self.plant_factory, self.member_factories = plant_factory, member_factories
         self.transport = transport or Transport()
         self.faults, self.step_time, self.listener = sorted(faults, key=lambda f: f.at), step_time, listener
-        self.plant = plant_factory()
+        self.plant: PlantSession = plant_factory()
         self.mode = self.plant.mode
-        self.members = {i: f() for i, f in member_factories.items()}
-        self.procs: dict[str | int, _Process] = {PLANT: _Process(), **{i: _Process() for i in self.members}}
+        self.members: dict[int, MemberSession] = {i: f() for i, f in member_factories.items()}
+        self.procs: dict[int, _Process] = {_P: _Process(), **{i: _Process() for i in self.members}}
         self.period = self.plant.dt_ns * 1e-9
         # lockstep through an ideal transport with no step time and no faults: `now` never leaves 0, so no
         # watchdog can come due and none is scheduled (a step nobody answers ends the run)
         self._timeless = self.mode == "lockstep" and self.transport.ideal and step_time == 0.0 and not faults
+        self._ideal = self.transport.ideal
         self.now = 0.0
-        self._queue: list[tuple[float, int, int, Any, Any]] = []
-        self._now_queue: deque[tuple[int, Any, Any]] = deque()  # events due at `now`, in the order sent
+        self._queue: list[tuple[float, int, _Event]] = []
+        self._now_queue: deque[_Event] = deque()  # events due at `now`, in the order sent
         self._seq = 0
         self._last_path_at: dict[int, float] = {}  # realtime: arrival of the newest teammate path state
         self._deadline_missed: dict[int, float] = {}
@@ -113,103 +138,118 @@ class TeamSimulator:
     def run(self, until: float | None = None, max_events: int = 50_000_000) -> None:
         """Run until the plant's run is over (or `until` [s of now]; or `max_events`, then RuntimeError)."""
         for f in self.faults:
-            self._push(f.at, _FAULT, f, None)
+            self._push(f.at, _Event(_FAULT, _index(f.who), fault=f))
         self._send_states(self.plant.start(0.0), 0.0)
         if self.mode == "realtime":
-            self._push(self.period, _TICK, 0, None)
+            self._push(self.period, _Event(_TICK, _P, token=0))
         q, nq = self._queue, self._now_queue
-        pop, take = heapq.heappop, nq.popleft
+        plant_proc = self.procs[_P]
         for _ in range(max_events):
             if nq:
-                kind, a, b = take()
+                ev = nq.popleft()
                 t = self.now
             elif q:
-                t, _, kind, a, b = pop(q)
+                t, _, ev = heapq.heappop(q)
                 if until is not None and t > until:
                     return
                 self.now = t
             else:
                 return
-            if kind == _DELIVER:
-                self._deliver(t, a, b)
+            kind = ev.kind
+            if kind == _STATE or kind == _PATH:
+                self._deliver(t, ev)
+            elif kind == _CMD:
+                self._command(t, ev)
             elif kind == _WAKE:
-                self._wake(t, a, b)
+                self._wake(t, ev)
             elif kind == _PLANT_WAKE:
-                self._plant_wake(t, a)
+                self._plant_wake(t, ev)
             elif kind == _TICK:
-                self._tick(t, a)
+                self._tick(t, ev)
             else:
-                self._fault(t, a)
-            if self.plant is not None and self.plant.finished and self.procs[PLANT].alive:
-                self._drain_logs(PLANT)
+                self._fault(t, ev)
+            if self.plant.finished and plant_proc.alive:
+                self._drain_logs()
                 return
         raise RuntimeError(f"the simulation did not end within {max_events} events")
 
-    def _push(self, t: float, kind: int, a: Any, b: Any) -> None:
+    def _push(self, t: float, ev: _Event) -> None:
         if t <= self.now:
-            self._now_queue.append((kind, a, b))
+            self._now_queue.append(ev)
             return
         self._seq += 1
-        heapq.heappush(self._queue, (t, self._seq, kind, a, b))
+        heapq.heappush(self._queue, (t, self._seq, ev))
 
-    def _deferred(self, who: str | int, t: float, kind: int, a: Any, b: Any) -> bool:
+    def _deferred(self, t: float, ev: _Event) -> bool:
         """A stalled process takes its input when the stall ends; a dead one never."""
-        p = self.procs[who]
+        p = self.procs[ev.dst]
         if not p.alive:
             return True
         if t < p.stalled_until:
-            self._push(p.stalled_until, kind, a, b)
+            self._push(p.stalled_until, ev)
             return True
         return False
 
+    def _arrival(self, sender: int, receiver: int, t: float) -> float | None:
+        if self._ideal:  # (what Transport.arrival answers, without its generic keys)
+            self.transport.sent += 1
+            return t
+        return self.transport.arrival(_name(sender), _name(receiver), t)
+
     # --- deliveries ---------------------------------------------------------------------------------
-    def _deliver(self, t: float, dst: str | int, msg: tuple) -> None:
-        if self._deferred(dst, t, _DELIVER, dst, msg):
+    def _command(self, t: float, ev: _Event) -> None:
+        if self._deferred(t, ev):
             return
-        if dst == PLANT:
-            _, member, stamp, value = msg
-            plant = self.plant
-            if member == 0:
-                states = plant.on_unicycle_command(stamp, float(value.u1), float(value.u2), t)
-            else:
-                states = plant.on_arm_command(stamp, value, t)
-            self._drain_logs(PLANT)
-            if states is not None:
-                self._send_states(states, t + self.step_time)
-            self._schedule_plant_wake()
+        plant = self.plant
+        value = ev.value
+        if ev.src == 0:
+            states = plant.on_unicycle_command(ev.stamp, float(value.u1), float(value.u2), t)
+        else:
+            states = plant.on_arm_command(ev.stamp, value, t)
+        self._drain_logs()
+        if states is not None:
+            self._send_states(states, t + self.step_time)
+        self._schedule_plant_wake()
+
+    def _deliver(self, t: float, ev: _Event) -> None:
+        if self._deferred(t, ev):
             return
-        assert isinstance(dst, int)
+        dst = ev.dst
         session = self.members[dst]
-        if msg[0] == "state":
-            st: PlantStates = msg[1]
+        if ev.kind == _STATE:
+            st = ev.states
+            assert st is not None
             if dst == 0:
                 out = session.on_plant_state(st.stamp_ns, st.unicycle, t)
             else:
                 applied = np.array(st.applied) if len(st.applied) == len(st.q) else None
                 out = session.on_plant_state(st.stamp_ns, ArmState(st.q, st.v, applied), t)
         else:
-            _, src, path = msg
+            path = ev.path
+            assert path is not None
             self._last_path_at[dst] = t
-            out = session.on_teammate(src, path.state, path.config, t)
+            out = session.on_teammate(ev.src, path.state, path.config, t)
         self._emit(dst, out, t)
 
     def _emit(self, member: int, out: Outbox, t: float) -> None:
-        if self.listener is not None:
-            self.listener.on_output(t, member, out)
+        listener = self.listener
+        if listener is not None:
+            listener.on_output(t, member, out)
             for level, text in out.logs:
-                self.listener.on_log(t, member, level, text)
-        tr = self.transport
-        if out.path is not None:
+                listener.on_log(t, member, level, text)
+        path = out.path
+        if path is not None:
             for other in self.members:
                 if other != member:
-                    at = tr.arrival(member, other, t)
+                    at = self._arrival(member, other, t)
                     if at is not None:
-                        self._push(at, _DELIVER, other, ("path", member, out.path))
+                        self._push(at, _Event(_PATH, other, src=member, path=path))
         if out.command is not None:
-            at = tr.arrival(member, PLANT, t)
+            at = self._arrival(member, _P, t)
             if at is not None:
-                self._push(at, _DELIVER, PLANT, ("cmd", member, out.command_stamp, out.command))
-        self._schedule_wake(member)
+                self._push(at, _Event(_CMD, _P, src=member, stamp=out.command_stamp, value=out.command))
+        if not self._timeless:
+            self._schedule_wake(member)
 
     def _send_states(self, states: PlantStates | None, t: float) -> None:
         if states is None:
@@ -220,63 +260,63 @@ class TeamSimulator:
                 self.members[asked].request(cfg, switch_time=switch_at)
         if self.listener is not None and not states.republished:
             self.listener.on_states(t, states)
+        robots = self.plant.robots
         for member in self.members:
-            if self.plant.robots[member]:
-                at = self.transport.arrival(PLANT, member, t)
+            if robots[member]:
+                at = self._arrival(_P, member, t)
                 if at is not None:
-                    self._push(at, _DELIVER, member, ("state", states))
+                    self._push(at, _Event(_STATE, member, states=states))
 
     # --- watchdogs and ticks ------------------------------------------------------------------------
     def _schedule_wake(self, member: int) -> None:
         """A poll of the member's watchdogs when they are due; one in the queue at a time (a wake that finds
         nothing due pushes the next)."""
-        if self._timeless:
-            return
         w = self.members[member].next_wake()
         p = self.procs[member]
         if w is not None and (p.wake_at is None or w + WAKE_SLACK < p.wake_at):
             p.wake_token += 1
             p.wake_at = max(w + WAKE_SLACK, self.now)
-            self._push(p.wake_at, _WAKE, member, p.wake_token)
+            self._push(p.wake_at, _Event(_WAKE, member, token=p.wake_token))
 
-    def _wake(self, t: float, member: int, token: int) -> None:
+    def _wake(self, t: float, ev: _Event) -> None:
+        member = ev.dst
         p = self.procs[member]
-        if token != p.wake_token or self._deferred(member, t, _WAKE, member, token):
+        if ev.token != p.wake_token or self._deferred(t, ev):
             return
         p.wake_at = None
         self._emit(member, self.members[member].poll(t), t)
 
     def _schedule_plant_wake(self) -> None:
-        if self.plant is None or self._timeless:
+        if self._timeless:
             return
         w = self.plant.next_wake()
-        p = self.procs[PLANT]
+        p = self.procs[_P]
         if w is not None and (p.wake_at is None or w + WAKE_SLACK < p.wake_at):
             p.wake_token += 1
             p.wake_at = max(w + WAKE_SLACK, self.now)
-            self._push(p.wake_at, _PLANT_WAKE, p.wake_token, None)
+            self._push(p.wake_at, _Event(_PLANT_WAKE, _P, token=p.wake_token))
 
-    def _plant_wake(self, t: float, token: int) -> None:
-        p = self.procs[PLANT]
-        if token != p.wake_token or self._deferred(PLANT, t, _PLANT_WAKE, token, None):
+    def _plant_wake(self, t: float, ev: _Event) -> None:
+        p = self.procs[_P]
+        if ev.token != p.wake_token or self._deferred(t, ev):
             return
         p.wake_at = None
         states = self.plant.poll(t)
-        self._drain_logs(PLANT)
+        self._drain_logs()
         self._send_states(states, t)
         self._schedule_plant_wake()
 
-    def _tick(self, t: float, generation: int) -> None:
-        p = self.procs[PLANT]
-        if generation != p.generation or not p.alive:
+    def _tick(self, t: float, ev: _Event) -> None:
+        p = self.procs[_P]
+        if ev.token != p.generation or not p.alive:
             return
         if t < p.stalled_until:  # a stalled plant does not catch up: it ticks on from the stall's end
-            self._push(p.stalled_until, _TICK, generation, None)
+            self._push(p.stalled_until, ev)
             return
         self._send_states(self.plant.tick(t), t)
-        self._drain_logs(PLANT)
+        self._drain_logs()
         self._check_deadlines(t)
-        self._push(t + self.period, _TICK, generation, None)
+        self._push(t + self.period, _Event(_TICK, _P, token=ev.token))
 
     def _check_deadlines(self, t: float) -> None:
         """Realtime: the readers' QoS deadline on teammates' path states (peer_timeout of `now`)."""
@@ -291,8 +331,10 @@ class TeamSimulator:
                 self._emit(i, session.on_deadline_missed(self.deadline_misses[i], t), t)
 
     # --- faults -------------------------------------------------------------------------------------
-    def _fault(self, t: float, f: Fault) -> None:
-        p = self.procs[f.who]
+    def _fault(self, t: float, ev: _Event) -> None:
+        f = ev.fault
+        assert f is not None
+        p = self.procs[ev.dst]
         if self.listener is not None:
             self.listener.on_log(t, f.who, 1, f"fault: {f.kind} {f.who}")
         if f.kind == "stall":
@@ -301,27 +343,27 @@ class TeamSimulator:
             p.alive, p.wake_at = False, None
             p.wake_token += 1
             p.generation += 1
-        elif f.who == PLANT:
+        elif ev.dst == _P:
             p.alive, p.stalled_until, p.wake_at = True, 0.0, None
             p.wake_token += 1
             p.generation += 1
             self.plant = self.plant_factory()
             self._send_states(self.plant.start(t), t)
             if self.mode == "realtime":
-                self._push(t + self.period, _TICK, p.generation, None)
+                self._push(t + self.period, _Event(_TICK, _P, token=p.generation))
             self._schedule_plant_wake()
         else:
-            who = int(f.who)
+            who = ev.dst
             p.alive, p.stalled_until, p.wake_at = True, 0.0, None
             p.wake_token += 1
             self.members[who] = self.member_factories[who]()
             self._last_path_at.pop(who, None)
 
-    def _drain_logs(self, who: str | int) -> None:
+    def _drain_logs(self) -> None:
         plant = self.plant
-        if plant is None or not plant.logs:
+        if not plant.logs:
             return
         if self.listener is not None:
             for level, text in plant.logs:
-                self.listener.on_log(self.now, who, level, text)
+                self.listener.on_log(self.now, PLANT, level, text)
         plant.logs.clear()
