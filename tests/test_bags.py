@@ -37,6 +37,11 @@ STREAMS = [
 ]
 
 
+# the player starts once the test's recorder (`bag record`'s node) subscribes to what it plays: a recorder of
+# a topic not yet on the graph subscribes only when the player's publisher appears
+WAIT_FOR_RECORDER = ("--wait-for-node", "spfp_recorder")
+
+
 def spfp(*args, timeout=240):
     return subprocess.run(
         [sys.executable, "-m", "spfp_bringup.cli", *args], capture_output=True, text=True, timeout=timeout
@@ -133,7 +138,7 @@ def test_play_while_recording_again_gives_the_same_messages_and_timing(wall, wal
         rec = start("bag", "record", "-o", str(again), "--storage", storage)
         try:
             time.sleep(3.0)  # the recorder subscribes to the contract topics at once; let discovery settle
-            play = spfp("bag", "play", str(wall), "--rate", "1", timeout=120)
+            play = spfp("bag", "play", str(wall), "--rate", "1", *WAIT_FOR_RECORDER, timeout=120)
             assert play.returncode == 0, play.stderr
             time.sleep(1.0)
         finally:
@@ -169,7 +174,7 @@ def test_a_recorder_killed_with_sigkill_leaves_a_bag_that_reindex_repairs(wall, 
     killed = tmp_path / "killed"
     rec = start("bag", "record", "-o", str(killed), "--storage", storage)
     time.sleep(3.0)
-    play = spfp("bag", "play", str(wall), "--rate", "4", timeout=120)  # timing is not the point here
+    play = spfp("bag", "play", str(wall), *WAIT_FOR_RECORDER, timeout=120)  # (faster, the recorder falls behind)
     assert play.returncode == 0, play.stderr
     time.sleep(1.0)
     rec.send_signal(signal.SIGKILL)  # still recording: the bag is never closed
@@ -317,7 +322,7 @@ def _record_while(tmp_path: Path, record_args: list[str], play_args: list[str], 
     rec = start("bag", "record", "-o", str(out), *record_args)
     try:
         time.sleep(3.0)
-        player = start("bag", "play", *play_args)
+        player = start("bag", "play", *play_args, *WAIT_FOR_RECORDER)
         if after is not None:
             after(player)
         assert player.wait(timeout=60) == 0, player.stderr.read()

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ import pytest
 from spfp_core.constraints import Periodic
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import Uncertainty, parse_scenario
+from spfp_core.scenario import Uncertainty, load_scenario, parse_scenario
 from spfp_core.sync_control import SyncGains, VelocityProfile, bound_commands, position_sync, tangential_commands
 
 LA, LB = 0.41386, 0.82809
@@ -74,12 +75,22 @@ def test_with_the_bound_both_robots_stay_on_their_paths_and_the_team_converges(p
     assert np.max(g[log.t > at + 6.0]) < 1e-3, np.max(g[log.t > at + 6.0])
 
 
-def test_the_bound_never_acts_on_the_paper_scenario(paper):
-    """The paper's run asks for at most 0.26 m/s^2: bounded or not, the same run to the bit."""
-    sc = paper.with_options(uncertainty=Uncertainty())
-    bounded = EmbeddedRun(sc).run()
-    free = EmbeddedRun(sc.with_options(sync_gains=dataclasses.replace(sc.sync_gains, max_accel=1e12))).run()
-    assert np.array_equal(bounded.data, free.data)
+def _nominal_paper_run(max_accel: float | None) -> np.ndarray:
+    """The nominal paper run's log (with the scenario's bound, or `max_accel`), in a worker process."""
+    from conftest import paper_scenario_path
+
+    sc = load_scenario(paper_scenario_path()).with_options(uncertainty=Uncertainty())
+    if max_accel is not None:
+        sc = sc.with_options(sync_gains=dataclasses.replace(sc.sync_gains, max_accel=max_accel))
+    return EmbeddedRun(sc).run().data
+
+
+def test_the_bound_never_acts_on_the_paper_scenario():
+    """The paper's run asks for at most 0.26 m/s^2: bounded or not, the same run to the bit (the two runs
+    side by side on this host's two cores)."""
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        bounded, free = ex.map(_nominal_paper_run, [None, 1e12])
+    assert np.array_equal(bounded, free)
 
 
 def test_a_bound_that_is_not_positive_is_refused(paper):

@@ -5,6 +5,7 @@ nominal paper run, seed 1 of its uncertainty, the disturbance observer on, and t
 from __future__ import annotations
 
 import sys
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -18,10 +19,23 @@ from record_golden_logs import DATA, STRIDE, golden_cases  # noqa: E402
 CASES = golden_cases()
 
 
+def _data(name: str) -> np.ndarray:
+    """One case's whole log, in a worker process."""
+    return EmbeddedRun(golden_cases()[name]).run().data
+
+
+@pytest.fixture(scope="module")
+def logs() -> dict[str, np.ndarray]:
+    """Every case's log, two at a time (the runs are independent; this host has two cores)."""
+    names = sorted(CASES)
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        return dict(zip(names, ex.map(_data, names), strict=True))
+
+
 @pytest.mark.parametrize("name", sorted(CASES))
-def test_the_embedded_run_reproduces_its_recorded_log(name):
+def test_the_embedded_run_reproduces_its_recorded_log(name, logs):
     want = np.load(DATA / f"golden_{name}.npz")
-    data = EmbeddedRun(CASES[name]).run().data
+    data = logs[name]
     assert len(data) == int(want["n"])
     rows = data[::STRIDE]
     bad = np.argwhere(np.abs(rows - want["rows"]) > 1e-12)

@@ -175,7 +175,7 @@ def default_output() -> Path:
 
 
 DRAIN_QUIET_S = 0.2  # on a stop signal: record on until nothing has come for this long ...
-DRAIN_MAX_S = 2.0  # ... and at most this long
+DRAIN_MAX_S = 5.0  # ... and at most this long (the launcher waits 10 s before it kills)
 
 
 def _drain(ex, node: BagRecorder) -> None:  # noqa: ANN001

@@ -160,7 +160,7 @@ class SyncedControllerNode(StoppableNode):
 
     def _send(self, out: Outbox) -> None:
         if out.path is not None:
-            st, cfg = out.path
+            st, cfg = out.path.state, out.path.config
             try:
                 msg = cdr_write.path_state(
                     st.stamp_ns, self.FRAME, st.eta1, st.eta2, st.path_length, st.xi, st.distance, st.mode, cfg
