@@ -156,7 +156,7 @@ class TeamSimulator:
             else:
                 return
             kind = ev.kind
-            if kind == _STATE or kind == _PATH:
+            if kind in (_STATE, _PATH):
                 self._deliver(t, ev)
             elif kind == _CMD:
                 self._command(t, ev)
