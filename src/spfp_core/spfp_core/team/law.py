@@ -4,10 +4,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from mypy_extensions import mypyc_attr
-
 from ..constraints import Constraint
 from ..errors import ConfigError
+from ..subclassable import mypyc_attr
 from ..sync_config import SyncConfig, build_constraint, build_profile
 from ..sync_control import SyncGains, SyncOutput, VelocityProfile, tangential_commands
 

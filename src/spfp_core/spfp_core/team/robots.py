@@ -7,10 +7,10 @@ import math
 from typing import Any
 
 import numpy as np
-from mypy_extensions import mypyc_attr
 
 from ..arm_control import ArmController, ArmPath
 from ..curve import ClosedCurve
+from ..subclassable import mypyc_attr
 from ..sync_control import SyncOutput
 from ..unicycle import UnicycleInput, UnicycleState
 from ..unicycle_control import MODE_NORMAL_FORM, MODE_STARTUP, UnicycleController, UnicycleGains, UnicyclePath

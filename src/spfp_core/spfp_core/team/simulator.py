@@ -16,9 +16,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from mypy_extensions import mypyc_attr
 
 from ..errors import ConfigError
+from ..subclassable import mypyc_attr
 from .messages import Outbox, PathOut
 from .plant import PlantSession, PlantStates
 from .robots import ArmState
