@@ -24,6 +24,29 @@ sys.exit(0 if seen and seen[-1] >= float(sys.argv[1]) else 1)
 """
 
 
+CLOCK_NOW = """
+import sys, time, rclpy
+from rclpy.qos import qos_profile_sensor_data
+from rosgraph_msgs.msg import Clock
+rclpy.init(); node = rclpy.create_node("clock_reader"); seen = []
+node.create_subscription(Clock, "/clock", lambda m: seen.append(m.clock.sec + 1e-9 * m.clock.nanosec),
+                         qos_profile_sensor_data)
+end = time.monotonic() + float(sys.argv[1])
+while time.monotonic() < end and not seen:
+    rclpy.spin_once(node, timeout_sec=0.05)
+print(seen[-1] if seen else "none", flush=True)
+"""
+
+
+def clock_now(timeout: float = 60.0) -> float:
+    """The running launch's simulated time [s] (/clock) as a new subscriber first hears it."""
+    out = subprocess.run(
+        [sys.executable, "-c", CLOCK_NOW, str(timeout)], capture_output=True, text=True, timeout=timeout + 30
+    ).stdout.strip()
+    assert out and out != "none", f"no /clock within {timeout} s"
+    return float(out.splitlines()[-1])
+
+
 def wait_for_clock(t: float, timeout: float = 90.0) -> None:
     """Return once /clock has reached `t` [s]; AssertionError after `timeout` s of wall time."""
     with ClockWaiter(t, timeout) as waiter:

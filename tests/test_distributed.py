@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from clock_wait import wait_for_clock
+from clock_wait import clock_now, wait_for_clock
 from conftest import paper_scenario_path
 
 from spfp_bringup.bag_read import read_trace
@@ -198,7 +198,7 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
         while _get("/manipulator_controller", ["constraint"]) != ["periodic"]:
             assert time.monotonic() < end, "the manipulator controller never took the switch"
             time.sleep(0.5)
-        time.sleep(9.0)  # down to 0.35x real time
+        wait_for_clock(clock_now() + 3.5, timeout=120)  # 3.5 s of simulated time after the switch, at least
         assert nodes.stop() == 0
         err = nodes.proc.stderr.read()
         assert "Traceback" not in err, err  # a Ctrl-C in the middle of a callback is a normal stop too
