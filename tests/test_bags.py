@@ -176,7 +176,7 @@ def test_a_recorder_killed_with_sigkill_leaves_a_bag_that_reindex_repairs(wall, 
     time.sleep(3.0)
     play = spfp("bag", "play", str(wall), *WAIT_FOR_RECORDER, timeout=120)  # (faster, the recorder falls behind)
     assert play.returncode == 0, play.stderr
-    time.sleep(1.0)
+    time.sleep(0.1)
     rec.send_signal(signal.SIGKILL)  # still recording: the bag is never closed
     rec.wait(timeout=10)
     assert not (killed / "metadata.yaml").exists()
