@@ -1,8 +1,9 @@
 """Issue 4: record, replay and repair rosbags with real processes over DDS on this machine.
 
 One 10 s lockstep run at 1 kHz, recorded live (module fixture), serves the acceptance checks: no loss,
-readable by rosbags and by the mcap library; played back while recorded again (MCAP and sqlite3); a
-recorder killed with SIGKILL, repaired by `bag reindex`; replayed into a live arm with no unicycle."""
+readable by rosbags and by the mcap library; replayed into a live arm with no unicycle. Bags written by
+the embedded run are played while recorded again (MCAP) and into a recorder killed with SIGKILL (MCAP and
+sqlite3), then repaired by `bag reindex`."""
 
 from __future__ import annotations
 
@@ -55,26 +56,24 @@ def start(*args) -> subprocess.Popen:
 
 
 @pytest.fixture(scope="module")
-def run(tmp_path_factory) -> tuple[Path, Path, ClockWatch]:
+def run(tmp_path_factory) -> tuple[Path, Path]:
     """A 10 s lockstep run of the paper scenario at 1 kHz with a switch to the circle at 7 s, recorded
     twice at the same time: by `launch --record` (the bag's time is simulated time, from /clock) and by
-    a user's `bag record` beside it (wall-clock reception times, as ros2 bag record), with the wall clock
-    watched against the monotonic clock meanwhile."""
+    a user's `bag record` beside it (wall-clock reception times, as ros2 bag record)."""
     tmp = tmp_path_factory.mktemp("live")
     data = yaml.safe_load(paper_scenario_path().read_text())
     data.update(duration=10.0, schedule=[{"time": 0.0, "constraint": "line"}, {"time": 7.0, "constraint": "circle"}])
     sc = tmp / "scenario.yaml"
     sc.write_text(yaml.safe_dump(data))
-    with ClockWatch() as watch:
-        user = start("bag", "record", "-o", str(tmp / "user"))
-        try:
-            time.sleep(3.0)
-            res = spfp("launch", "--scenario", str(sc), "--nominal", "--record", str(tmp / "bag"), timeout=300)
-            assert res.returncode == 0, res.stderr
-        finally:
-            user.send_signal(signal.SIGINT)
-            assert user.wait(timeout=60) == 0
-    return tmp / "bag", tmp / "user", watch
+    user = start("bag", "record", "-o", str(tmp / "user"))
+    try:
+        time.sleep(3.0)
+        res = spfp("launch", "--scenario", str(sc), "--nominal", "--record", str(tmp / "bag"), timeout=300)
+        assert res.returncode == 0, res.stderr
+    finally:
+        user.send_signal(signal.SIGINT)
+        assert user.wait(timeout=60) == 0
+    return tmp / "bag", tmp / "user"
 
 
 @pytest.fixture(scope="module")
@@ -85,11 +84,6 @@ def live(run) -> Path:
 @pytest.fixture(scope="module")
 def wall(run) -> Path:
     return run[1]
-
-
-@pytest.fixture(scope="module")
-def wall_watch(run) -> ClockWatch:
-    return run[2]
 
 
 def test_a_live_10s_lockstep_recording_holds_every_message(live):
@@ -129,27 +123,25 @@ def test_the_mcap_library_decodes_the_live_bag(live):
     assert min(etas) >= 0.0 and max(etas) < 0.8281
 
 
-def test_play_while_recording_again_gives_the_same_messages_and_timing(wall, wall_watch, tmp_path):
-    # wall_watch: how far the wall clock moved during the original recording (reported, not corrected: the
-    # player replays the stored stamps). The sqlite3 storage records in the SIGKILL test below.
+def test_play_while_recording_again_gives_the_same_messages_and_timing(medium, tmp_path):
+    # the sqlite3 storage records in the SIGKILL test below
     storage = "mcap"
     again = tmp_path / "again"
     with ClockWatch() as watch:
         rec = start("bag", "record", "-o", str(again), "--storage", storage)
         try:
             time.sleep(3.0)  # the recorder subscribes to the contract topics at once; let discovery settle
-            play = spfp("bag", "play", str(wall), "--rate", "1", *WAIT_FOR_RECORDER, timeout=120)
+            play = spfp("bag", "play", str(medium), "--rate", "1", *WAIT_FOR_RECORDER, timeout=120)
             assert play.returncode == 0, play.stderr
             time.sleep(1.0)
         finally:
             rec.send_signal(signal.SIGTERM)  # a clean close by SIGTERM, as a service manager would stop it
             assert rec.wait(timeout=60) == 0, rec.stderr.read()
     assert (again / ("again.mcap" if storage == "mcap" else "again.db3")).is_file()
-    # the player follows the original's stored stamps on the monotonic clock, whatever they meant; the new
-    # recording stamps on the wall clock: put it on the monotonic clock before comparing (a CI run once failed
-    # here with a steady 90 ms ramp over the 10 s, the same in both replays: the shape of a wall clock that
-    # runs fast against the monotonic one while being set; the figures below say how far it moved)
-    a, b = messages(wall), watch.on_monotonic(messages(again))
+    # the player follows the original's stored stamps on the monotonic clock; the new recording stamps on the
+    # wall clock: put on the monotonic clock before comparing (the figures below say how far the wall clock
+    # moved against it meanwhile)
+    a, b = messages(medium), watch.on_monotonic(messages(again))
     differ, dt = compare(a, b)
     assert differ == [], f"count or payloads differ on {differ}"
     assert len(dt) == sum(map(len, a.values()))
@@ -158,8 +150,8 @@ def test_play_while_recording_again_gives_the_same_messages_and_timing(wall, wal
     drift = np.polyfit(np.arange(len(dt)) / len(dt), dt[order], 1)[0]  # over the whole bag
     print(
         f"{storage}: {len(dt)} messages; timing p99 {np.percentile(late, 99) * 1e3:.2f} ms, "
-        f"max {late.max() * 1e3:.1f} ms, drift {drift * 1e3:.2f} ms; wall clock moved {wall_watch.wander_ms:.2f} ms "
-        f"(recording) and {watch.wander_ms:.2f} ms (replay); player: {play.stderr.strip().splitlines()[-1]}"
+        f"max {late.max() * 1e3:.1f} ms, drift {drift * 1e3:.2f} ms; wall clock moved {watch.wander_ms:.2f} ms; "
+        f"player: {play.stderr.strip().splitlines()[-1]}"
     )
     # the p99 <= 5 ms figure is the benchmark's (`./spfp bench --bag`, README), not this test's: this host
     # stalls a process for tens of ms now and then (a CI run: the player itself up to 74 ms late, p99 10.8 ms),
@@ -170,11 +162,11 @@ def test_play_while_recording_again_gives_the_same_messages_and_timing(wall, wal
 
 
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
-def test_a_recorder_killed_with_sigkill_leaves_a_bag_that_reindex_repairs(wall, tmp_path, storage):
+def test_a_recorder_killed_with_sigkill_leaves_a_bag_that_reindex_repairs(medium, tmp_path, storage):
     killed = tmp_path / "killed"
     rec = start("bag", "record", "-o", str(killed), "--storage", storage)
     time.sleep(3.0)
-    play = spfp("bag", "play", str(wall), *WAIT_FOR_RECORDER, timeout=120)  # (faster, the recorder falls behind)
+    play = spfp("bag", "play", str(medium), *WAIT_FOR_RECORDER, timeout=120)
     assert play.returncode == 0, play.stderr
     time.sleep(0.1)
     rec.send_signal(signal.SIGKILL)  # still recording: the bag is never closed
@@ -184,7 +176,7 @@ def test_a_recorder_killed_with_sigkill_leaves_a_bag_that_reindex_repairs(wall, 
     res = spfp("bag", "reindex", str(killed))
     assert res.returncode == 0, res.stderr
     assert "recovered" in res.stdout
-    src, got = messages(wall), messages(killed)
+    src, got = messages(medium), messages(killed)
     end = max(m[-1][0] for m in src.values())
     for topic, msgs in src.items():
         # a prefix of what was played, and at least everything up to one second before the end
@@ -304,17 +296,27 @@ def test_replay_in_the_loop_synchronizes_a_live_arm_to_the_recorded_unicycle(liv
     print(json.dumps(summary))
 
 
-@pytest.fixture(scope="module")
-def small(tmp_path_factory) -> Path:
-    """2 s of the paper scenario written by the embedded run, every 10th step (100 Hz, 8 topics)."""
+def _embedded_bag(out: Path, duration: float, every: int) -> Path:
+    """`duration` s of the paper scenario written by the embedded run, every `every`-th step (8 topics)."""
     from spfp_bringup.bag_write import write_bag
     from spfp_core.embedded import EmbeddedRun
     from spfp_core.scenario import load_scenario
 
-    sc = load_scenario(paper_scenario_path()).with_options(duration=2.0)
-    out = tmp_path_factory.mktemp("small") / "bag"
-    write_bag(EmbeddedRun(sc).run(), out, paper_scenario_path().read_text(), every=10)
+    sc = load_scenario(paper_scenario_path()).with_options(duration=duration)
+    write_bag(EmbeddedRun(sc).run(), out, paper_scenario_path().read_text(), every=every)
     return out
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory) -> Path:
+    """2 s at 100 Hz."""
+    return _embedded_bag(tmp_path_factory.mktemp("small") / "bag", 2.0, 10)
+
+
+@pytest.fixture(scope="module")
+def medium(tmp_path_factory) -> Path:
+    """4 s at 250 Hz: 8,000 messages, 2,000 a second (about the live run's rate on the wall clock)."""
+    return _embedded_bag(tmp_path_factory.mktemp("medium") / "bag", 4.0, 4)
 
 
 def _record_while(tmp_path: Path, record_args: list[str], play_args: list[str], after=None) -> dict:  # noqa: ANN001

@@ -8,6 +8,7 @@ realtime mode runs."""
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -102,9 +103,18 @@ class Nodes:
 
 
 def _left_over() -> str:
-    """Our processes still running (pgrep's output)."""
+    """Our processes on this test's DDS domain still running (pgrep's output)."""
     pattern = "lib/spfp_(sim|unicycle|manipulator)/|spfp_bringup.(bag_record|composed)"
-    return subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout
+    pids = subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout.split()
+    ours = f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}".encode()
+    return "".join(f"{p}\n" for p in pids if ours in _environ(p))
+
+
+def _environ(pid: str) -> list[bytes]:
+    try:
+        return Path(f"/proc/{pid}/environ").read_bytes().split(b"\0")
+    except OSError:  # ended meanwhile
+        return []
 
 
 def test_ctrl_c_stops_a_composed_lockstep_launch_cleanly(tmp_path):
