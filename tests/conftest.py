@@ -7,13 +7,8 @@ from pathlib import Path
 
 # The tests' nodes talk on a DDS domain of their own (unless ROS_DOMAIN_ID is set), so that a test run never
 # mixes with other ROS 2 processes on this machine, another test run included (two /unicycle_controller
-# nodes on one graph answer each other's service calls and read each other's states). Under pytest-xdist
-# each worker, a child of the run's process, takes domain 1 + 4 k + its number (k from the run's pid).
-os.environ["ROS_DOMAIN_ID"] = (
-    str(1 + 4 * (os.getppid() % 25) + int(os.environ["PYTEST_XDIST_WORKER"][2:]) % 4)
-    if os.environ.get("PYTEST_XDIST_WORKER", "").startswith("gw")
-    else os.environ.get("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
-)
+# nodes on one graph answer each other's service calls and read each other's states).
+os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
 
 import numpy as np
 import pytest
@@ -53,18 +48,8 @@ ROS_TIER = {
 
 def pytest_collection_modifyitems(config, items) -> None:  # noqa: ANN001
     for item in items:
-        module = item.module.__name__.rsplit(".", 1)[-1]
-        if module in ROS_TIER:
+        if item.module.__name__.rsplit(".", 1)[-1] in ROS_TIER:
             item.add_marker(pytest.mark.ros)
-        # under `pytest -n N --dist loadgroup` (./spfp test), the tests that share a module-scoped fixture run
-        # on one worker, so that the fixture runs once; the others go wherever a worker is free
-        shared = sorted(
-            name
-            for name, defs in getattr(item, "_fixtureinfo", None).name2fixturedefs.items()
-            if defs and defs[-1].scope == "module"
-        )
-        if shared:
-            item.add_marker(pytest.mark.xdist_group(f"{module}:{','.join(shared)}"))
 
 
 def paper_scenario_path() -> Path:

@@ -1,7 +1,8 @@
 """Issue 4: record, replay and repair rosbags with real processes over DDS on this machine.
 
 One 10 s lockstep run at 1 kHz, recorded live (module fixture), serves the acceptance checks: no loss,
-readable by rosbags and by the mcap library; replayed into a live arm with no unicycle. Bags written by
+readable by rosbags and by the mcap library; equal to the embedded run to 1e-9; replayed into a live arm
+with no unicycle. Bags written by
 the embedded run are played while recorded again (MCAP) and into a recorder killed with SIGKILL (MCAP and
 sqlite3), then repaired by `bag reindex`."""
 
@@ -21,6 +22,7 @@ import yaml
 from clock_wait import ClockWaiter
 from clockwatch import ClockWatch
 from conftest import paper_scenario_path
+from lockstep_check import assert_lockstep_equals_embedded
 from rosbags.highlevel import AnyReader
 
 from spfp_bringup.bag_compare import compare, header_stamps, messages, missing_steps
@@ -104,6 +106,11 @@ def test_a_live_10s_lockstep_recording_holds_every_message(live):
         assert msg.path_length == pytest.approx(0.41386, abs=1e-4)
         qos = conn.ext.offered_qos_profiles[0]
         assert qos.reliability.name == "RELIABLE" and qos.depth == 1000
+
+
+def test_the_live_lockstep_run_of_three_processes_equals_the_embedded_run(live):
+    # the switch to the circle at 7 s takes effect at step 7000 on both sides (test_distributed.py: composed)
+    assert_lockstep_equals_embedded(live, live.parent / "scenario.yaml", (7000, "circle"))
 
 
 def test_the_mcap_library_decodes_the_live_bag(live):

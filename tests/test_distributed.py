@@ -1,7 +1,7 @@
 """System tests of the distributed nodes (issue 3): real processes over DDS on this machine.
 
-Short scenarios keep them quick: lockstep equals the embedded run, a scheduled switch through the
-parameter service happens at the same step as in the embedded run, an arbitrary switch by parameter
+Short scenarios keep them quick: composed lockstep equals the embedded run, a scheduled switch through
+the parameter service happens at the same step as in the embedded run, an arbitrary switch by parameter
 brings the team onto the new constraint, rejected parameters change nothing on either node, and the
 realtime mode runs."""
 
@@ -16,13 +16,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-import pytest
 import yaml
 from clock_wait import clock_now, wait_for_clock
 from conftest import paper_scenario_path
+from lockstep_check import assert_lockstep_equals_embedded
 
 from spfp_bringup.bag_read import read_trace
-from spfp_core.embedded import EmbeddedRun
 from spfp_core.scenario import Uncertainty, load_scenario
 
 
@@ -40,30 +39,16 @@ def _scenario(tmp_path, **changes) -> Path:
     return path
 
 
-@pytest.mark.parametrize("composed", [False, True], ids=["three_processes", "composed"])
-def test_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path, composed):
+def test_composed_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path):
+    """The paper's first 10 s with a switch to the circle at 7 s, the three nodes in one process. The same
+    with three processes: test_bags.py's live recording."""
     sc_path = _scenario(
-        tmp_path, duration=2.0, schedule=[{"time": 0.0, "constraint": "line"}, {"time": 1.5, "constraint": "periodic"}]
+        tmp_path, duration=10.0, schedule=[{"time": 0.0, "constraint": "line"}, {"time": 7.0, "constraint": "circle"}]
     )
-    extra = ["--composed"] if composed else []
-    res = spfp("launch", "--scenario", str(sc_path), "--nominal", "--record", str(tmp_path / "bag"), *extra)
+    res = spfp("launch", "--scenario", str(sc_path), "--nominal", "--record", str(tmp_path / "bag"), "--composed")
     assert res.returncode == 0, res.stderr
-    tr = read_trace(tmp_path / "bag")
-    sc = load_scenario(sc_path).with_options(uncertainty=Uncertainty())
-    log = EmbeddedRun(sc).run()
-    assert len(tr.odom_t) == len(log.t) == 2001 and len(tr.joint_t) == 2001
-    assert len(tr.status_g) == 2001, "the last step's status is in the bag (the plant ends once it is answered)"
-    # the scheduled step, on the distributed side too (a CI run: at 1680, the first request to the parameter
-    # service lost to discovery and repeated late; launch now makes one empty call first, and says so when
-    # a switch was answered after its time)
-    switched = [c == "periodic" for c in tr.status_constraint]
-    assert switched.index(True) == 1500, res.stderr[-3000:]
     assert "taken effect late" not in res.stderr, res.stderr[-3000:]
-    assert np.allclose(tr.odom_t, log.t, atol=1e-12)
-    assert np.max(np.abs(tr.odom[:, :2] - log.x[:, :2])) <= 1e-9
-    assert np.max(np.abs(tr.odom[:, 3] - log.x[:, 3])) <= 1e-9
-    assert np.max(np.abs(tr.joint_q - log.q)) <= 1e-9
-    assert np.max(np.abs(tr.status_g - log.sync[:, 0])) <= 1e-9
+    assert_lockstep_equals_embedded(tmp_path / "bag", sc_path, (7000, "circle"), res.stderr[-3000:])
 
 
 class Nodes:
