@@ -12,7 +12,7 @@ import time
 import numpy as np
 import pytest
 import rclpy
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import Parameter as ParameterMsg
@@ -228,6 +228,8 @@ def controller_process():
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@example(changes=[("", ParameterType.PARAMETER_DOUBLE, math.inf)])  # rclpy alone declares the empty name
+@example(changes=[("", ParameterType.PARAMETER_DOUBLE, 1.0), ("peer_wait", ParameterType.PARAMETER_DOUBLE, 1.0)])
 @given(
     changes=st.lists(
         st.tuples(st.one_of(st.sampled_from(SHARED), st.text(max_size=30)), param_kinds, param_values),

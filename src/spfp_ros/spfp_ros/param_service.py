@@ -1,12 +1,13 @@
 """The standard parameter services (rcl_interfaces/srv/*Parameters*, what `ros2 param` calls), hardened:
 rclpy's own ParameterService lets a malformed request raise inside the service callback (a ParameterValue
 whose type is not a ParameterType: ValueError), which ends the node's executor. Here every such request is
-answered with successful = false and a reason naming the parameter; nothing is changed."""
+answered with successful = false and a reason naming the parameter; nothing is changed. A name the node has
+not declared is refused here too (rclpy's own check lets the empty name through and declares it)."""
 
 from __future__ import annotations
 
 from rcl_interfaces.msg import SetParametersResult
-from rclpy.exceptions import ParameterException
+from rclpy.exceptions import ParameterException, ParameterNotDeclaredException
 from rclpy.parameter import Parameter
 from rclpy.parameter_service import ParameterService
 
@@ -15,11 +16,17 @@ def _reason(p, err: Exception) -> str:  # noqa: ANN001
     return f"parameter {p.name!r}: {err}"
 
 
+def _declared(node, p) -> None:  # noqa: ANN001
+    if not node.has_parameter(p.name):
+        raise ParameterNotDeclaredException([p.name])
+
+
 class RobustParameterService(ParameterService):
     def _set_parameters_callback(self, request, response):  # noqa: ANN001, ANN202
         node = self._get_node()
         for p in request.parameters:
             try:
+                _declared(node, p)
                 result = node.set_parameters_atomically([Parameter.from_parameter_msg(p)])
             except (ParameterException, ValueError, TypeError, OverflowError) as err:
                 result = SetParametersResult(successful=False, reason=_reason(p, err))
@@ -31,8 +38,9 @@ class RobustParameterService(ParameterService):
         params = []
         for p in request.parameters:
             try:
+                _declared(node, p)
                 params.append(Parameter.from_parameter_msg(p))
-            except (ValueError, TypeError) as err:
+            except (ParameterException, ValueError, TypeError) as err:
                 response.result = SetParametersResult(successful=False, reason=_reason(p, err))
                 return response
         try:
