@@ -1,8 +1,10 @@
 import os
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from glob import glob
 
 from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
 
 package_name = "spfp_core"
 
@@ -38,7 +40,9 @@ if building and os.environ.get("SPFP_COMPILE") == "1":
 
     # the other modules (and numpy, pinocchio, yaml) are type-checked silently, not compiled
     flags = ["--ignore-missing-imports", "--follow-imports=silent"]
-    ext_modules = mypycify([*flags, *(f"{package_name}/{m.replace('.', '/')}.py" for m in COMPILED)], opt_level="3")
+    ext_modules = mypycify(
+        [*flags, *(f"{package_name}/{m.replace('.', '/')}.py" for m in COMPILED)], opt_level="3", multi_file=True
+    )
     # the arm plant's ABA and RK4 in C (serial_chain.py); IEEE arithmetic as in Python: no -ffast-math, no
     # fused multiply-adds (GCC contracts a*b+c where the target has them)
     ext_modules.append(
@@ -49,7 +53,30 @@ if building and os.environ.get("SPFP_COMPILE") == "1":
         )  # fmt: skip
     )
 
+
+class ParallelBuildExt(build_ext):
+    """Compiles the C files of one extension in parallel, a compiler process a core, the largest first
+    (mypyc's multi_file output is a C file a module); the objects are linked in the sources' order."""
+
+    def build_extension(self, ext: Extension) -> None:
+        compile_serially = self.compiler.compile
+
+        def compile_parallel(sources: list[str], *args: object, **kwargs: object) -> list[str]:
+            by_size = sorted(sources, key=os.path.getsize, reverse=True)
+            with ThreadPoolExecutor(os.cpu_count() or 1) as pool:
+                objects = pool.map(lambda src: compile_serially([src], *args, **kwargs), by_size)
+                made = dict(zip(by_size, objects, strict=True))
+            return [obj for src in sources for obj in made[src]]
+
+        self.compiler.compile = compile_parallel
+        try:
+            super().build_extension(ext)
+        finally:
+            del self.compiler.compile
+
+
 setup(
+    cmdclass={"build_ext": ParallelBuildExt},
     name=package_name,
     version="0.1.0",
     packages=[package_name, f"{package_name}.team"],
