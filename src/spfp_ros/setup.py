@@ -20,7 +20,9 @@ def remove_compiled() -> None:
 
 
 ext_modules = []
-building = "--dry-run" not in sys.argv  # colcon's metadata query is a --dry-run: its stdout must stay the data
+# colcon asks setup.py for its metadata (--dry-run: its stdout must stay the data) and its commands and options
+# (--help-commands, --help develop) before it builds: none of these compiles anything or removes a module
+building = not {"--dry-run", "-n", "--help", "-h", "--help-commands"} & set(sys.argv[1:])
 if building:
     remove_compiled()
 if building and os.environ.get("SPFP_COMPILE") == "1":
