@@ -121,3 +121,13 @@ def test_ctrl_c_on_a_distributed_demo_keeps_the_bag_and_writes_no_metrics(tmp_pa
     assert "spfp demo: interrupted" in err and "checks" not in stdout, (stdout, err)
     assert (out / "bag" / "metadata.yaml").is_file()
     assert not (out / "metrics.json").exists()
+
+
+def test_the_command_line_parses_without_importing_the_core():
+    # `spfp param set` and the other inspection commands start without numpy and spfp_core (0.5 s here)
+    code = (
+        "import sys; import spfp_bringup.cli as c; c.build_parser().parse_args(['param', 'set', 'n', 'x', '1'])\n"
+        "print(sorted(m for m in ('numpy', 'spfp_core', 'pinocchio') if m in sys.modules))"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0 and res.stdout.strip() == "[]", (res.stdout, res.stderr)

@@ -127,17 +127,24 @@ def test_ctrl_c_stops_a_composed_lockstep_launch_cleanly(tmp_path):
 
 
 def _get(node: str, names: list[str]) -> list:
+    return _get_each([node], names)[0]
+
+
+def _get_each(nodes: list[str], names: list[str]) -> list[list]:
+    """The parameters `names` of each node, through one client process."""
     code = (
-        "import rclpy, sys\n"
+        "import rclpy, sys, json\n"
         "from rclpy.node import Node\n"
         "from rcl_interfaces.srv import GetParameters\n"
         "from rclpy.parameter import parameter_value_to_python\n"
-        "rclpy.init(); n = Node('getter')\n"
-        f"c = n.create_client(GetParameters, '{node}/get_parameters'); c.wait_for_service(timeout_sec=10)\n"
-        f"f = c.call_async(GetParameters.Request(names={names!r}))\n"
-        "rclpy.spin_until_future_complete(n, f, timeout_sec=10)\n"
-        "import json; print(json.dumps([list(x) if not isinstance(x, (str, int, float, bool)) else x\n"
-        "    for x in (parameter_value_to_python(v) for v in f.result().values)]))\n"
+        "rclpy.init(); n = Node('getter'); out = []\n"
+        f"for node in {nodes!r}:\n"
+        "    c = n.create_client(GetParameters, node + '/get_parameters'); c.wait_for_service(timeout_sec=10)\n"
+        f"    f = c.call_async(GetParameters.Request(names={names!r}))\n"
+        "    rclpy.spin_until_future_complete(n, f, timeout_sec=10)\n"
+        "    out.append([list(x) if not isinstance(x, (str, int, float, bool)) else x\n"
+        "                for x in (parameter_value_to_python(v) for v in f.result().values)])\n"
+        "print(json.dumps(out))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60).stdout
     return json.loads(out.strip().splitlines()[-1])
@@ -168,7 +175,7 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
         _wait_for_service("/manipulator_controller")
         _wait_for_service("/unicycle_controller")
         names = ["constraint", "constraints.circle.center", "constraints.circle.radius", "velocity_profile.mean"]
-        before = [_get(n, names) for n in ("/manipulator_controller", "/unicycle_controller")]
+        before = _get_each(["/manipulator_controller", "/unicycle_controller"], names)
         bad = [
             ("/manipulator_controller", "constraint", "square", "unknown constraint"),
             ("/unicycle_controller", "constraints.circle.center", "[0.35, 0.4]", "L_a"),
@@ -182,7 +189,7 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
             assert res.returncode == 2, (name, value, res.stdout, res.stderr)
             assert res.stdout.startswith("Setting parameter failed"), res.stdout
             assert why in res.stdout, res.stdout
-        after = [_get(n, names) for n in ("/manipulator_controller", "/unicycle_controller")]
+        after = _get_each(["/manipulator_controller", "/unicycle_controller"], names)
         assert after == before
         # an arbitrary moment (not a scheduled one): switch the team to the periodic constraint (16)
         time.sleep(2.0)

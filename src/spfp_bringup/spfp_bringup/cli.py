@@ -10,14 +10,15 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH as OBSERVER_BANDWIDTH
-from spfp_core.errors import SpfpError
-from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
-
 from .transport import DEFAULT_TRANSPORT, TRANSPORTS
+
+# spfp_core (and numpy with it) is imported by the commands that need it, not by the parser: `param set`
+# and the other inspection commands start in a third of the time
 
 
 def default_scenario() -> Path:
+    from spfp_core.scenario import default_scenario_path
+
     return default_scenario_path()
 
 
@@ -35,9 +36,15 @@ def _fresh_dir(path: Path) -> Path:
 
 
 REALTIME_RATE = 200.0  # [Hz] the control rate of realtime mode unless --control-rate says otherwise
+# --observer without a value: spfp_core's DEFAULT_BANDWIDTH; this very object (argparse passes a non-string const
+# as it is, and a value typed by the user is a float of its own), told apart by identity
+OBSERVER_DEFAULT = float("nan")
 
 
 def _load(args: argparse.Namespace):  # noqa: ANN202
+    from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
+    from spfp_core.scenario import Uncertainty, load_scenario
+
     path = Path(args.scenario) if args.scenario else default_scenario()
     if getattr(args, "mode", None) == "realtime" and getattr(args, "control_rate", None) is None:
         args.control_rate = REALTIME_RATE
@@ -55,6 +62,8 @@ def _load(args: argparse.Namespace):  # noqa: ANN202
         if not args.control_rate > 0:
             raise UsageError(f"--control-rate must be > 0, got {args.control_rate}")
         sc = sc.with_options(control_rate=args.control_rate, record_rate=min(sc.record_rate, args.control_rate))
+    if getattr(args, "observer", None) is OBSERVER_DEFAULT:
+        args.observer = DEFAULT_BANDWIDTH
     if getattr(args, "observer", None) is not None:
         if not (args.observer > 0 and args.observer * sc.dt <= 1.0):  # math.isfinite implied by the second
             raise UsageError(f"--observer must be in (0, {sc.control_rate:g}] rad/s, got {args.observer}")
@@ -315,7 +324,7 @@ def _run_extras(p: argparse.ArgumentParser) -> None:
         "--observer",
         type=float,
         nargs="?",
-        const=OBSERVER_BANDWIDTH,
+        const=OBSERVER_DEFAULT,
         metavar="RAD_S",
         help="the arm's disturbance observer (beyond the paper) at this bandwidth [rad/s]; 100 if none given",
     )
@@ -461,12 +470,20 @@ def main(argv: list[str] | None = None) -> int:
     except UsageError as err:
         print(f"spfp {args.command}: error: {err}", file=sys.stderr)
         return 2
-    except SpfpError as err:
-        print(f"spfp {args.command}: error: {err}", file=sys.stderr)
-        return 2
     except KeyboardInterrupt:
         print(f"spfp {args.command}: interrupted", file=sys.stderr)
         return 130
+    except Exception as err:
+        if _is_spfp_error(err):
+            print(f"spfp {args.command}: error: {err}", file=sys.stderr)
+            return 2
+        raise
+
+
+def _is_spfp_error(err: Exception) -> bool:
+    from spfp_core.errors import SpfpError
+
+    return isinstance(err, SpfpError)
 
 
 if __name__ == "__main__":
