@@ -297,8 +297,15 @@ def test_replay_in_the_loop_synchronizes_a_live_arm_to_the_recorded_unicycle(liv
         assert np.abs(g[calm_circle]).max() <= 5e-3 * 0.1**2
     # and throughout, whatever stalled: the team stays near its constraint (the plant stopped for 0.3 s: 0.12)
     assert np.abs(g[line]).max() <= 0.3 and np.abs(g[circle]).max() <= 0.3 * 0.1**2
-    dist = np.array([m.distance for tt, m in rows["/manipulator/path_state"] if tt >= 5.0])
-    assert dist.max() <= 5e-5  # the arm stays within 0.05 mm of its path
+    # the arm within 0.05 mm of its path on the calm steps from 5 s; throughout within 5 mm (a run with one
+    # core kept busy: 6 stalls of the arm's processes, the arm 0.94 mm off meanwhile, holding a torque command
+    # for longer than a period)
+    pt = np.array([tt for tt, _ in rows["/manipulator/path_state"]])
+    dist = np.array([m.distance for _, m in rows["/manipulator/path_state"]])
+    stalled = np.searchsorted(marks, pt, side="right") - np.searchsorted(marks, pt - 2.5, side="left") > 0
+    assert np.count_nonzero((pt >= 5.0) & ~stalled) >= 100
+    assert dist[(pt >= 5.0) & ~stalled].max() <= 5e-5
+    assert dist[pt >= 5.0].max() <= 5e-3
     summary = {"g_line": float(np.abs(g[line]).max()), "g_circle": float(np.abs(g[circle]).max())}
     print(json.dumps(summary))
 

@@ -128,10 +128,14 @@ def test_the_page_renders_the_scene_and_the_robots_move(live, tmp_path):
 
 
 def test_the_page_shows_a_bag_being_replayed(tmp_path):
+    # a bag of the embedded run (10 s at 100 Hz, the 8 topics of a launch's recording, the scenario stored)
+    from spfp_bringup.bag_write import write_bag
+    from spfp_core.embedded import EmbeddedRun
+    from spfp_core.scenario import Uncertainty, load_scenario
+
     sc = _short_scenario(tmp_path, 10.0)
     bag = tmp_path / "bag"
-    rec = subprocess.run([*CLI, "launch", "--scenario", str(sc), "--nominal", "--record", str(bag)], timeout=240)
-    assert rec.returncode == 0
+    write_bag(EmbeddedRun(load_scenario(sc).with_options(uncertainty=Uncertainty())).run(), bag, sc.read_text(), 10)
     view = subprocess.Popen(
         [*CLI, "view", "--port", "0", "--bag", str(bag)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
