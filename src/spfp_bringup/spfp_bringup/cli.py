@@ -13,7 +13,7 @@ from pathlib import Path
 from .transport import DEFAULT_TRANSPORT, TRANSPORTS
 
 # spfp_core (and numpy with it) is imported by the commands that need it, not by the parser: `param set`
-# and the other inspection commands start in a third of the time
+# and the other commands that do not use it start without it (0.5 s less here)
 
 
 def default_scenario() -> Path:
