@@ -2,9 +2,8 @@
 
 One 10 s lockstep run at 1 kHz, recorded live (module fixture), serves the acceptance checks: no loss,
 readable by rosbags and by the mcap library; equal to the embedded run to 1e-9; replayed into a live arm
-with no unicycle. Bags written by
-the embedded run are played while recorded again (MCAP) and into a recorder killed with SIGKILL (MCAP and
-sqlite3), then repaired by `bag reindex`."""
+with no unicycle. Bags written by the embedded run are played while recorded again (MCAP) and into a
+recorder killed with SIGKILL (MCAP and sqlite3), then repaired by `bag reindex`."""
 
 from __future__ import annotations
 
