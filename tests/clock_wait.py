@@ -20,31 +20,15 @@ print("ready", flush=True)
 end = time.monotonic() + float(sys.argv[2])
 while time.monotonic() < end and not (seen and seen[-1] >= float(sys.argv[1])):
     rclpy.spin_once(node, timeout_sec=0.05)
-sys.exit(0 if seen and seen[-1] >= float(sys.argv[1]) else 1)
-"""
-
-
-CLOCK_NOW = """
-import sys, time, rclpy
-from rclpy.qos import qos_profile_sensor_data
-from rosgraph_msgs.msg import Clock
-rclpy.init(); node = rclpy.create_node("clock_reader"); seen = []
-node.create_subscription(Clock, "/clock", lambda m: seen.append(m.clock.sec + 1e-9 * m.clock.nanosec),
-                         qos_profile_sensor_data)
-end = time.monotonic() + float(sys.argv[1])
-while time.monotonic() < end and not seen:
-    rclpy.spin_once(node, timeout_sec=0.05)
 print(seen[-1] if seen else "none", flush=True)
+sys.exit(0 if seen and seen[-1] >= float(sys.argv[1]) else 1)
 """
 
 
 def clock_now(timeout: float = 60.0) -> float:
     """The running launch's simulated time [s] (/clock) as a new subscriber first hears it."""
-    out = subprocess.run(
-        [sys.executable, "-c", CLOCK_NOW, str(timeout)], capture_output=True, text=True, timeout=timeout + 30
-    ).stdout.strip()
-    assert out and out != "none", f"no /clock within {timeout} s"
-    return float(out.splitlines()[-1])
+    with ClockWaiter(0.0, timeout) as waiter:
+        return waiter.wait()
 
 
 def wait_for_clock(t: float, timeout: float = 90.0) -> None:
@@ -70,13 +54,14 @@ class ClockWaiter:
             self.__exit__()
             raise AssertionError(f"the clock waiter did not start within {START_TIMEOUT:g} s (it printed {line!r})")
 
-    def wait(self) -> None:
-        """Return once /clock has reached t; AssertionError after the timeout."""
+    def wait(self) -> float:
+        """The time of /clock once it has reached t; AssertionError after the timeout."""
         try:
             rc = self.proc.wait(timeout=self.timeout + 30)
         except subprocess.TimeoutExpired:
             rc = None
         assert rc == 0, f"the run never reached t = {self.t} s within {self.timeout} s"
+        return float(self.proc.stdout.readline())
 
     def __enter__(self) -> ClockWaiter:
         return self

@@ -474,16 +474,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"spfp {args.command}: interrupted", file=sys.stderr)
         return 130
     except Exception as err:
-        if _is_spfp_error(err):
+        from spfp_core.errors import SpfpError
+
+        if isinstance(err, SpfpError):
             print(f"spfp {args.command}: error: {err}", file=sys.stderr)
             return 2
         raise
-
-
-def _is_spfp_error(err: Exception) -> bool:
-    from spfp_core.errors import SpfpError
-
-    return isinstance(err, SpfpError)
 
 
 if __name__ == "__main__":
