@@ -1,5 +1,7 @@
-"""The arm plant's C dynamics (spfp_core/_serial_aba.c, built with SPFP_COMPILE=1) against Pinocchio: the
-same accelerations as pin.aba, the same RK4 steps as plants.py's Pinocchio path, the same embedded run."""
+"""The arm's C dynamics and kinematics (spfp_core/_serial_aba.c, built with SPFP_COMPILE=1) against
+Pinocchio: the same accelerations as pin.aba, the same RK4 steps as plants.py's Pinocchio path, the same
+inverse dynamics as pin.rnea, the same output point, Jacobian and dJ/dt qdot as Pinocchio's frame
+algorithms, the same embedded run."""
 
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from spfp_core.arm_model import ArmModel
+from spfp_core.arm_model import ArmDynamics, ArmKinematics, ArmModel
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.plants import ArmPlant
 from spfp_core.serial_chain import chain_params, serial_chain
@@ -61,6 +63,58 @@ def test_an_unaligned_revolute_joint_equals_pinocchio():
         q, v, tau = rng.uniform(-3, 3, 3), rng.uniform(-4, 4, 3), rng.uniform(-20, 20, 3)
         want = pin.aba(model, data, q, v, tau)
         assert np.allclose(chain.aba(q.tolist(), v.tolist(), tau.tolist()), want, rtol=1e-12, atol=1e-11)
+
+
+def _kinematics_pairs(m: ArmModel, monkeypatch) -> tuple:
+    """(C, Pinocchio) pairs of the kinematics and of the dynamics of `m`."""
+    fast = ArmKinematics(m), ArmDynamics(m)
+    monkeypatch.setenv("SPFP_PLANT", "pinocchio")
+    slow = ArmKinematics(m), ArmDynamics(m)
+    monkeypatch.delenv("SPFP_PLANT")
+    assert fast[0].chain is not None and fast[1].chain is not None and slow[0].chain is None and slow[1].chain is None
+    return fast, slow
+
+
+@built
+def test_the_output_point_and_the_inverse_dynamics_equal_pinocchio(models, monkeypatch):
+    """The paper's arm and its perturbed copies, and a chain with random placements, an unaligned axis and
+    the output point on a middle joint (the joints after it do not move it: zero columns)."""
+    rng = np.random.default_rng(5)
+    model = pin.Model()
+    parent = 0
+    unaligned = pin.JointModelRevoluteUnaligned(*(np.array([0.3, -1.0, 0.6]) / np.sqrt(1.45)))
+    for i, joint in enumerate([pin.JointModelRY(), unaligned, pin.JointModelRZ(), pin.JointModelRX()]):
+        parent = model.addJoint(parent, joint, pin.SE3.Random(), f"j{i}")
+        model.appendBodyToJoint(parent, pin.Inertia.Random(), pin.SE3.Random())
+    fid = model.addFrame(pin.Frame("point", 2, 0, pin.SE3.Random(), pin.FrameType.OP_FRAME))
+    model.armature = rng.uniform(0.0, 0.5, 4)
+    random_chain = ArmModel(model, rng.uniform(0.0, 1.0, 4), [f"j{i}" for i in range(4)], np.full(4, 10.0), fid, "")
+    for m in [*models, random_chain]:
+        (kin, dyn), (kin_p, dyn_p) = _kinematics_pairs(m, monkeypatch)
+        for _ in range(200):
+            q, v, a = rng.uniform(-3, 3, 4), rng.uniform(-4, 4, 4), rng.uniform(-20, 20, 4)
+            for got, want in zip(kin.output(q, v), kin_p.output(q, v), strict=True):
+                assert np.allclose(got, want, rtol=1e-12, atol=1e-12 * max(1.0, np.abs(want).max())), (q, v)
+            y, rows, acc = kin.output_lists(q.tolist(), v.tolist())
+            assert np.array_equal(np.array(rows), kin.output(q, v)[1]) and y == kin.output(q, v)[0].tolist()
+            want = dyn_p.inverse(q, v, a)
+            assert np.allclose(dyn.inverse(q, v, a), want, rtol=1e-12, atol=1e-12 * np.abs(want).max()), (q, v, a)
+    assert np.all(kin.output(q, v)[1][:, 2:] == 0.0)  # the random chain's point is on its second joint
+
+
+@built
+def test_a_point_is_asked_for_only_of_a_chain_that_has_one(arm):
+    from spfp_core._serial_aba import SerialChain
+
+    params, g, d = chain_params(arm), [0.0, 0.0, -9.81], [0.0] * 4
+    with pytest.raises(RuntimeError, match="no output point"):
+        SerialChain(params, g, d).point([0.0] * 4, [0.0] * 4)
+    with pytest.raises(ValueError, match="point_joint: 4 is not a joint of 4"):
+        SerialChain(params, g, d, point_joint=4, point=[0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match="without its point"):
+        SerialChain(params, g, d, point_joint=2)
+    with pytest.raises(ValueError, match="point: expected 3 values"):
+        SerialChain(params, g, d, point_joint=2, point=[0.0, 0.0])
 
 
 @built

@@ -33,6 +33,8 @@ typedef struct {
     double gravity[3];
     double damping[MAX_JOINTS];
     Joint j[MAX_JOINTS];
+    int frame_joint;   /* the output point's joint (0-based; -1: none given) */
+    double frame_p[3]; /* the point in that joint's frame */
 } Chain;
 
 static void cross3(const double *a, const double *b, double *out)
@@ -202,6 +204,106 @@ static void aba(const Chain *ch, const double *q, const double *v, const double 
     }
 }
 
+/* tau = RNEA(q, v, a) = M(q) a + C(q, v) v + G(q), armature included (M's diagonal), no damping: as
+ * pinocchio::rnea, a forward pass of velocities, accelerations and forces and a backward pass of torques */
+static void rnea(const Chain *ch, const double *q, const double *v, const double *acc, double *tau)
+{
+    int n = ch->n;
+    double R[MAX_JOINTS][9], f[MAX_JOINTS][6];
+    double vel[6] = {0, 0, 0, 0, 0, 0}, a6[6] = {-ch->gravity[0], -ch->gravity[1], -ch->gravity[2], 0, 0, 0};
+    for (int i = 0; i < n; i++) {
+        const Joint *jt = &ch->j[i];
+        const double *ax = jt->a;
+        double vi[6], ai[6], sq[3] = {ax[0] * v[i], ax[1] * v[i], ax[2] * v[i]}, c[6], h[6], g[6];
+        joint_transform(jt, q[i], R[i]);
+        motion_inv(R[i], jt->p, vel, vi);
+        motion_inv(R[i], jt->p, a6, ai);
+        for (int k = 0; k < 3; k++) vi[3 + k] += sq[k];
+        cross3(vi, sq, c); /* v x (S qd) */
+        cross3(vi + 3, sq, c + 3);
+        for (int k = 0; k < 6; k++) ai[k] += c[k];
+        for (int k = 0; k < 3; k++) ai[3 + k] += ax[k] * acc[i];
+        for (int r = 0; r < 6; r++) {
+            double sh = 0.0, sg = 0.0;
+            for (int k = 0; k < 6; k++) {
+                sh += jt->I6[6 * r + k] * vi[k];
+                sg += jt->I6[6 * r + k] * ai[k];
+            }
+            h[r] = sh;
+            g[r] = sg;
+        }
+        double wl[3], wa[3], vl[3]; /* f = I a + v x* (I v) */
+        cross3(vi + 3, h, wl);
+        cross3(vi + 3, h + 3, wa);
+        cross3(vi, h, vl);
+        for (int k = 0; k < 3; k++) {
+            f[i][k] = g[k] + wl[k];
+            f[i][3 + k] = g[3 + k] + wa[k] + vl[k];
+        }
+        memcpy(vel, vi, sizeof(vi));
+        memcpy(a6, ai, sizeof(ai));
+    }
+    for (int i = n - 1; i >= 0; i--) {
+        const double *ax = ch->j[i].a;
+        tau[i] = ax[0] * f[i][3] + ax[1] * f[i][4] + ax[2] * f[i][5] + ch->j[i].armature * acc[i];
+        if (i == 0) continue;
+        double fp[6];
+        force_act(R[i], ch->j[i].p, f[i], fp);
+        for (int k = 0; k < 6; k++) f[i - 1][k] += fp[k];
+    }
+}
+
+/* The output frame's origin y, its linear Jacobian J (3 x n, row-major; zero beyond its parent joint) and
+ * dJ/dt v, all in world coordinates: what pin.forwardKinematics with a = 0, computeFrameJacobian and
+ * getFrameClassicalAcceleration give in LOCAL_WORLD_ALIGNED. With the world axes z_j and origins p_j of
+ * the joints up to the frame's parent J: J_j = z_j x (y - p_j), and with the angular velocities w_j and the
+ * origins' velocities pd_j, dJ/dt v = sum_j v_j ((w_j x z_j) x (y - p_j) + z_j x (yd - pd_j)). */
+static void wrist(const Chain *ch, const double *q, const double *v, double *y, double *J, double *acc)
+{
+    int n = ch->n, last = ch->frame_joint;
+    double oR[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1}, op[3] = {0, 0, 0}, w[3] = {0, 0, 0}, vo[3] = {0, 0, 0};
+    double z[MAX_JOINTS][3], p[MAX_JOINTS][3], pd[MAX_JOINTS][3], zd[MAX_JOINTS][3];
+    for (int i = 0; i <= last; i++) {
+        const Joint *jt = &ch->j[i];
+        double Ri[9], t[3], wr[3], nR[9];
+        mul3(oR, jt->p, t);
+        for (int k = 0; k < 3; k++) p[i][k] = op[k] + t[k];
+        cross3(w, t, wr); /* the joint's origin is fixed on the parent link */
+        for (int k = 0; k < 3; k++) pd[i][k] = vo[k] + wr[k];
+        joint_transform(jt, q[i], Ri);
+        mm3(oR, Ri, nR);
+        memcpy(oR, nR, sizeof(nR));
+        mul3(oR, jt->a, z[i]);
+        for (int k = 0; k < 3; k++) w[k] += z[i][k] * v[i];
+        cross3(w, z[i], zd[i]);
+        memcpy(op, p[i], sizeof(op));
+        memcpy(vo, pd[i], sizeof(vo));
+    }
+    double t[3], yd[3], wr[3];
+    mul3(oR, ch->frame_p, t);
+    for (int k = 0; k < 3; k++) y[k] = op[k] + t[k];
+    cross3(w, t, wr);
+    for (int k = 0; k < 3; k++) {
+        yd[k] = vo[k] + wr[k];
+        acc[k] = 0.0;
+    }
+    for (int j = 0; j < n; j++) {
+        double r[3], col[3] = {0, 0, 0};
+        if (j <= last) {
+            double dr[3], a1[3], a2[3];
+            for (int k = 0; k < 3; k++) {
+                r[k] = y[k] - p[j][k];
+                dr[k] = yd[k] - pd[j][k];
+            }
+            cross3(z[j], r, col);
+            cross3(zd[j], r, a1);
+            cross3(z[j], dr, a2);
+            for (int k = 0; k < 3; k++) acc[k] += v[j] * (a1[k] + a2[k]);
+        }
+        for (int k = 0; k < 3; k++) J[n * k + j] = col[k];
+    }
+}
+
 /* the next RK4 stage's point from the last one's (velocity v_last, acceleration a_last), a step hs ahead:
  * velocity v = w + hs a_last, position qs = q + hs v_last, torque ts = tau - D v */
 static void next_stage(int n, const double *q, const double *w, const double *tau, const double *d, double hs,
@@ -277,9 +379,11 @@ static PyObject *to_tuple(const double *x, int n)
 
 static int Chain_init(Chain *self, PyObject *args, PyObject *kwds)
 {
-    static char *kwlist[] = {"params", "gravity", "damping", NULL};
-    PyObject *params, *gravity, *damping;
-    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOO", kwlist, &params, &gravity, &damping)) return -1;
+    static char *kwlist[] = {"params", "gravity", "damping", "point_joint", "point", NULL};
+    PyObject *params, *gravity, *damping, *point = NULL;
+    int point_joint = -1;
+    if (!PyArg_ParseTupleAndKeywords(args, kwds, "OOO|iO", kwlist, &params, &gravity, &damping, &point_joint, &point))
+        return -1;
     Py_ssize_t len = PySequence_Size(params);
     if (len < 0) return -1;
     if (len == 0 || len % PARAMS_PER_JOINT || len / PARAMS_PER_JOINT > MAX_JOINTS) {
@@ -288,10 +392,16 @@ static int Chain_init(Chain *self, PyObject *args, PyObject *kwds)
         return -1;
     }
     int n = (int)(len / PARAMS_PER_JOINT);
-    double flat[PARAMS_PER_JOINT * MAX_JOINTS], g[3], d[MAX_JOINTS];
+    if (point_joint < -1 || point_joint >= n || (point_joint >= 0) != (point != NULL)) {
+        PyErr_Format(PyExc_ValueError, "point_joint: %d is not a joint of %d, or given without its point", point_joint, n);
+        return -1;
+    }
+    double flat[PARAMS_PER_JOINT * MAX_JOINTS], g[3], d[MAX_JOINTS], pt[3] = {0, 0, 0};
     if (read_vector(params, (int)len, "params", flat) || read_vector(gravity, 3, "gravity", g) ||
-        read_vector(damping, n, "damping", d))
+        read_vector(damping, n, "damping", d) || (point && read_vector(point, 3, "point", pt)))
         return -1; /* nothing of self changed */
+    self->frame_joint = point_joint;
+    memcpy(self->frame_p, pt, sizeof(pt));
     memcpy(self->gravity, g, sizeof(g));
     memcpy(self->damping, d, n * sizeof(double));
     self->n = n;
@@ -356,12 +466,50 @@ static PyObject *Chain_rk4(Chain *self, PyObject *args)
     return to_tuple(x, 2 * n);
 }
 
+static PyObject *Chain_rnea(Chain *self, PyObject *args)
+{
+    PyObject *oq, *ov, *oa;
+    double q[MAX_JOINTS], v[MAX_JOINTS], a[MAX_JOINTS], tau[MAX_JOINTS];
+    if (!initialised(self) || !PyArg_ParseTuple(args, "OOO", &oq, &ov, &oa)) return NULL;
+    if (read_vector(oq, self->n, "q", q) || read_vector(ov, self->n, "v", v) || read_vector(oa, self->n, "a", a))
+        return NULL;
+    rnea(self, q, v, a, tau);
+    for (int i = 0; i < self->n; i++) tau[i] += self->damping[i] * v[i];
+    return to_tuple(tau, self->n);
+}
+
+static PyObject *Chain_point(Chain *self, PyObject *args)
+{
+    PyObject *oq, *ov;
+    double q[MAX_JOINTS], v[MAX_JOINTS], y[3], J[3 * MAX_JOINTS], acc[3];
+    if (!initialised(self) || !PyArg_ParseTuple(args, "OO", &oq, &ov)) return NULL;
+    if (self->frame_joint < 0) {
+        PyErr_SetString(PyExc_RuntimeError, "SerialChain: no output point (pass point_joint and point)");
+        return NULL;
+    }
+    if (read_vector(oq, self->n, "q", q) || read_vector(ov, self->n, "v", v)) return NULL;
+    wrist(self, q, v, y, J, acc);
+    PyObject *ty = to_tuple(y, 3), *tj = to_tuple(J, 3 * self->n), *ta = to_tuple(acc, 3);
+    if (!ty || !tj || !ta) {
+        Py_XDECREF(ty);
+        Py_XDECREF(tj);
+        Py_XDECREF(ta);
+        return NULL;
+    }
+    return Py_BuildValue("(NNN)", ty, tj, ta);
+}
+
 static PyMethodDef Chain_methods[] = {
     {"aba", (PyCFunction)Chain_aba, METH_VARARGS,
      "aba(q, v, tau) -> qdd: the joint accelerations [rad/s^2] under joint torques tau [N m] (no damping)."},
     {"rk4", (PyCFunction)Chain_rk4, METH_VARARGS,
      "rk4(q, v, tau, dt, substeps) -> q+ and v+ as one tuple: `substeps` RK4 steps over dt [s] of\n"
      "qdd = aba(q, v, tau - damping v), tau held constant."},
+    {"rnea", (PyCFunction)Chain_rnea, METH_VARARGS,
+     "rnea(q, v, a) -> tau: M(q) a + C(q, v) v + G(q) + damping v [N m], as pin.rnea plus the damping."},
+    {"point", (PyCFunction)Chain_point, METH_VARARGS,
+     "point(q, v) -> (y, J, dJ/dt v): the output point [m] in the base frame, its linear Jacobian (3 x n,\n"
+     "row-major) and its acceleration at zero joint accelerations [m/s^2]."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -98,14 +98,12 @@ class ArmController:
 
     def observe(self, q: np.ndarray, v: np.ndarray) -> ArmPath:
         """Path coordinates of (q, qdot) (updates the projection warm start)."""
-        y, jac, acc = self.kin.output(q, v)
-        j = jac[:, :3].tolist()
+        yl, rows, (ax, ay, az) = self.kin.output_lists(q.tolist(), v.tolist())
+        j = [r[:3] for r in rows]
         v0, v1, v2, v3 = v.tolist()
         ydot = [r[0] * v0 + r[1] * v1 + r[2] * v2 for r in j]
-        yl = y.tolist()
         po = path_output(self.curve, yl, ydot, self.warm.guess())
         self.warm.update(po.proj.lam)
-        ax, ay, az = acc.tolist()
         (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = j
         cj, b = [], []
         for (c0, c1, c2), quad in zip((po.grad_pi, po.ds[0], po.ds[1]), (po.pi_quad, *po.s_quad)):

@@ -106,20 +106,37 @@ class ArmModel:
 
 
 class ArmKinematics:
-    """Wrist point y_b = h_b(q) of (3), its Jacobian and dJ/dt qdot, on a Data of its own."""
+    """Wrist point y_b = h_b(q) of (3), its Jacobian and dJ/dt qdot, by the C chain of serial_chain.py where
+    it covers the model, else by Pinocchio on a Data of its own (both give the same to rounding)."""
 
     def __init__(self, arm: ArmModel) -> None:
+        from .serial_chain import serial_chain
+
         self.arm = arm
         self.data = arm.model.createData()
         self._zero = np.zeros(4)
+        chain = serial_chain(arm)
+        self.chain = chain if chain is not None and arm.model.frames[arm.frame_id].parentJoint > 0 else None
 
     def output(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(y [m], J (3, 4), dJ/dt v [m/s^2]), all in the base frame."""
+        if self.chain is not None:
+            y, jac, acc = self.chain.point(q.tolist(), v.tolist())
+            return np.array(y), np.array(jac).reshape(3, -1), np.array(acc)
         m, d, fid = self.arm.model, self.data, self.arm.frame_id
         pin.forwardKinematics(m, d, q, v, self._zero)
         acc = pin.getFrameClassicalAcceleration(m, d, fid, pin.LOCAL_WORLD_ALIGNED).linear
         jac = pin.computeFrameJacobian(m, d, q, fid, pin.LOCAL_WORLD_ALIGNED)[:3]
         return d.oMf[fid].translation.copy(), jac, acc.copy()
+
+    def output_lists(self, q: list[float], v: list[float]) -> tuple[list[float], list[list[float]], list[float]]:
+        """output's values as lists (y, the rows of J, dJ/dt v): the per-step path of the controller."""
+        if self.chain is not None:
+            y, jac, acc = self.chain.point(q, v)
+            n = len(v)
+            return list(y), [list(jac[0:n]), list(jac[n : 2 * n]), list(jac[2 * n : 3 * n])], list(acc)
+        ya, ja, aa = self.output(np.array(q), np.array(v))
+        return ya.tolist(), ja.tolist(), aa.tolist()
 
     def position(self, q: np.ndarray) -> np.ndarray:
         """y_b = h_b(q) [m]."""
@@ -128,14 +145,20 @@ class ArmKinematics:
 
 
 class ArmDynamics:
-    """Inverse and forward dynamics of (2) with damping, on a Data of its own."""
+    """Inverse and forward dynamics of (2) with damping, on a Data of its own; the inverse by the C chain of
+    serial_chain.py where it covers the model."""
 
     def __init__(self, arm: ArmModel) -> None:
+        from .serial_chain import serial_chain
+
         self.arm = arm
         self.data = arm.model.createData()
+        self.chain = serial_chain(arm)
 
     def inverse(self, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """tau = M(q) a + C(q, v) v + G(q) + D v [N m]."""
+        if self.chain is not None:
+            return np.array(self.chain.rnea(q.tolist(), v.tolist(), a.tolist()))
         return pin.rnea(self.arm.model, self.data, q, v, a) + self.arm.damping * v
 
     def forward(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:

@@ -31,9 +31,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pinocchio as pin
 
-from .arm_model import ArmModel
+from .arm_model import ArmDynamics, ArmModel
 from .errors import ConfigError
 
 DEFAULT_BANDWIDTH = 100.0  # [rad/s] (16 Hz): the paper's worst uncertainty corner then shows < 20 % in e_v
@@ -51,8 +50,7 @@ class DisturbanceObserver:
                 "manipulator.gains.observer_bandwidth",
                 f"{bandwidth} rad/s is above 1 / control period ({1.0 / period:.0f} rad/s): the filter would ring",
             )
-        self.model, self.data = arm.model, arm.model.createData()
-        self.damping = arm.damping
+        self.dyn = ArmDynamics(arm)
         self.bound = MAX_FRACTION * np.asarray(arm.effort_limit, dtype=float)
         self.bandwidth, self.period = bandwidth, period
         self.alpha = 1.0 - math.exp(-bandwidth * period)
@@ -79,7 +77,7 @@ class DisturbanceObserver:
             else:
                 tau = tau0 if applied is None else applied
                 qm, vm = 0.5 * (q + q0), 0.5 * (v + v0)
-                meas = pin.rnea(self.model, self.data, qm, vm, (v - v0) / h) + self.damping * vm - tau
+                meas = self.dyn.inverse(qm, vm, (v - v0) / h) - tau
                 if np.all(np.isfinite(meas)):
                     self.d_hat = np.clip(self.d_hat + self.alpha * (meas - self.d_hat), -self.bound, self.bound)
         self._prev = (stamp_ns, q.copy(), v.copy(), self._prev[3] if self._prev is not None else np.zeros(4))

@@ -1,20 +1,23 @@
-"""The C fast path of the arm plant (_serial_aba.c): its parameters read off a Pinocchio model.
+"""The C fast path of the arm (_serial_aba.c): its parameters read off a Pinocchio model.
 
-`serial_chain(arm)` gives a `SerialChain` evaluating the plant's dynamics (2) as pin.aba does, or None
+`serial_chain(arm)` gives a `SerialChain` evaluating the plant's dynamics (2) as pin.aba does, the inverse
+dynamics as pin.rnea does and the output point y_b = h_b(q) of (3) with its Jacobian and dJ/dt qdot as
+Pinocchio's frame algorithms do (the arm plant and the arm's controller use it), or None
 when the extension is not built (SPFP_COMPILE unset: a plain ROS 2 workspace) or the model is not a serial
 chain of at most MAX_JOINTS 1-DoF revolute joints under a purely linear gravity; ArmPlant then integrates
 with Pinocchio itself. The chain is a snapshot of the model and damping at its construction (nothing
 changes them afterwards: a perturbed arm is a new ArmModel, ArmModel.perturbed). SPFP_PLANT=pinocchio in
-the environment forces Pinocchio (tests compare the two)."""
+the environment forces Pinocchio for all of it (tests compare the two)."""
 
 from __future__ import annotations
 
 import os
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .arm_model import ArmModel
+if TYPE_CHECKING:
+    from .arm_model import ArmModel
 
 _AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0), "JointModelRZ": (0.0, 0.0, 1.0)}
 
@@ -61,4 +64,10 @@ def serial_chain(arm: ArmModel) -> Any:
     params = chain_params(arm)
     if params is None or arm.model.nv > MAX_JOINTS:
         return None
-    return SerialChain(params, np.asarray(arm.model.gravity.linear, dtype=float).tolist(), arm.damping.tolist())
+    frame = arm.model.frames[arm.frame_id]
+    joint = int(frame.parentJoint) - 1  # -1: a point on the base, which the chain does not evaluate
+    point = {"point_joint": joint, "point": np.asarray(frame.placement.translation, dtype=float).tolist()}
+    return SerialChain(
+        params, np.asarray(arm.model.gravity.linear, dtype=float).tolist(), arm.damping.tolist(),
+        **(point if joint >= 0 else {}),
+    )  # fmt: skip

@@ -56,10 +56,16 @@ def build_profile(cfg: SyncConfig) -> VelocityProfile:
 def select_active(active: SyncConfig, own: SyncConfig, peer: SyncConfig | None, stamp_ns: int) -> SyncConfig:
     """The config to use at the step stamped `stamp_ns`, from this step's two messages."""
     best = active
-    for cand in (own, peer):
-        if cand is not None and cand.effective_ns <= stamp_ns and cand.key() > best.key():
-            best = cand
+    if own.effective_ns <= stamp_ns and _newer(own, best):
+        best = own
+    if peer is not None and peer.effective_ns <= stamp_ns and _newer(peer, best):
+        best = peer
     return best
+
+
+def _newer(a: SyncConfig, b: SyncConfig) -> bool:
+    """a.key() > b.key(), without building the keys (every control step asks)."""
+    return a.version > b.version or (a.version == b.version and a.origin > b.origin)
 
 
 def newest(a: SyncConfig, b: SyncConfig | None) -> SyncConfig:

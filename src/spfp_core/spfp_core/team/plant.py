@@ -266,8 +266,11 @@ class PlantSession:
 
     def _states(self, now: float) -> PlantStates | None:
         """Step k's states to send; None (and the run failed) if the integration blew up."""
-        values = [*self.x, *self.arm.q.tolist(), *self.arm.v.tolist(), *self.applied_b]
-        if not all(map(math.isfinite, values)):
+        finite = True
+        for part in (self.x, self.arm.q.tolist(), self.arm.v.tolist(), self.applied_b):
+            for x in part:
+                finite = finite and math.isfinite(x)
+        if not finite:
             self.logs.append((2, f"plant state not finite at t = {self.k * self.dt_ns * 1e-9:.3f} s: stopping"))
             self.finished = self.failed = True
             return None

@@ -186,7 +186,10 @@ class MemberSession:
             self._log(ERROR, f"no control at t = {ns * 1e-9:.3f} s: {err}", now, "observe")
             return out
         v = self.robot.path_values(obs)
-        if not all(map(math.isfinite, (v.eta1, v.eta2, v.distance, *v.xi))):
+        finite = math.isfinite(v.eta1) and math.isfinite(v.eta2) and math.isfinite(v.distance)
+        for x in v.xi:
+            finite = finite and math.isfinite(x)
+        if not finite:
             self._log(ERROR, f"no path state at t = {ns * 1e-9:.3f} s: not finite", now, "path")
             return out  # nothing goes out (the plant's command timeout takes over)
         path = PathOut(PeerState(ns, v.eta1, v.eta2, self.robot.length, v.xi, v.distance, v.mode), self.latest)
@@ -340,7 +343,11 @@ class MemberSession:
             else:
                 got.append(g)
         self._pending = None
-        age_ns = max((ns - p.stamp_ns for p, _ in got), default=0) if not missing else ns - first
+        age_ns = ns - got[0][0].stamp_ns if got else 0  # the oldest teammate state's age (negative: ahead)
+        for p, _ in got:
+            age_ns = max(age_ns, ns - p.stamp_ns)
+        if missing:
+            age_ns = ns - first
         self._set_peer_lost(missing or age_ns > self.s.peer_timeout_ns, ns)  # nobody to sync with
         self.peer_age = age_ns * 1e-9
         if not missing:
