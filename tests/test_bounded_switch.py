@@ -16,7 +16,14 @@ from spfp_core.constraints import Periodic
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.errors import ConfigError
 from spfp_core.scenario import Uncertainty, load_scenario, parse_scenario
-from spfp_core.sync_control import SyncGains, VelocityProfile, bound_commands, position_sync, tangential_commands
+from spfp_core.sync_control import (
+    SyncGains,
+    SyncOutput,
+    VelocityProfile,
+    bound_commands,
+    position_sync,
+    tangential_commands,
+)
 
 LA, LB = 0.41386, 0.82809
 SWITCH = 12.775  # [s] a switch from (17) to (16) here finds the team next to a critical point of (16)
@@ -43,7 +50,8 @@ def test_near_a_critical_point_the_commands_are_scaled_to_the_bound_keeping_thei
     assert so.scale < 1.0 and so.va / so.vb == pytest.approx(raw.va / raw.vb, rel=1e-12)
     assert (so.g, so.e1, so.e2, so.e_v) == (raw.g, raw.e1, raw.e2, raw.e_v)
     # a non-finite pair is passed on as it is (the controllers refuse to publish it)
-    inf = bound_commands(raw._replace(va=math.inf), 2.0)
+    unbounded = SyncOutput(math.inf, raw.vb, raw.g, raw.e1, raw.e2, raw.e_v, raw.v_ref, raw.grad_norm)
+    inf = bound_commands(unbounded, 2.0)
     assert inf.va == math.inf and inf.vb == raw.vb and inf.scale == 1.0
     # away from it the bound does nothing
     calm = tangential_commands(c, (a, 0.05), (f, 0.05), 0.0, VelocityProfile(0.05, 0.0, 10.0), SyncGains())

@@ -14,7 +14,6 @@ The torque realizing qddot is tau = M qddot + C qdot + G + D qdot (nominal model
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
 
@@ -23,6 +22,7 @@ from .curve import ClosedCurve, WarmStart
 from .disturbance_observer import DisturbanceObserver
 from .errors import ConfigError, ControlError
 from .implicit import path_output
+from .records import record_eq, record_repr
 
 
 @dataclass(frozen=True)
@@ -36,20 +36,43 @@ class ArmGains:
     observer_bandwidth: float = 0.0
 
 
-class ArmPath(NamedTuple):
+ARMPATH_FIELDS = ("eta1", "eta2", "xi", "zeta", "distance", "cj", "b", "lam", "y")
+
+
+class ArmPath:
     """The arm in the coordinates of (7): eta1 [m], eta2 [m/s], xi = (s1, s2, ds1/dt, ds2/dt) [m, m/s],
     zeta = (phi - phi_ref, dphi/dt); distance of the wrist to the curve [m]; cj = C J[:, :3] (3 x 3 lists;
     J[:, 3] = 0 since the wrist does not depend on q4) and b (3) of the module docstring; y: wrist [m]."""
 
-    eta1: float
-    eta2: float
-    xi: tuple[float, float, float, float]
-    zeta: tuple[float, float]
-    distance: float
-    cj: list[list[float]]
-    b: list[float]
-    lam: float
-    y: list[float]
+    __slots__ = ("b", "cj", "distance", "eta1", "eta2", "lam", "xi", "y", "zeta")
+
+    def __init__(
+        self,
+        eta1: float,
+        eta2: float,
+        xi: tuple[float, float, float, float],
+        zeta: tuple[float, float],
+        distance: float,
+        cj: list[list[float]],
+        b: list[float],
+        lam: float,
+        y: list[float],
+    ) -> None:
+        self.eta1 = eta1
+        self.eta2 = eta2
+        self.xi = xi
+        self.zeta = zeta
+        self.distance = distance
+        self.cj = cj
+        self.b = b
+        self.lam = lam
+        self.y = y
+
+    def __repr__(self) -> str:
+        return record_repr(self, ARMPATH_FIELDS)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, ArmPath) and record_eq(self, other, ARMPATH_FIELDS)
 
     def decoupling(self) -> tuple[np.ndarray, np.ndarray]:
         """(A (4, 4), b (4)) with A qddot + b = d^2/dt^2 (eta1, s1, s2, phi)."""

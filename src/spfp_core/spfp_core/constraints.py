@@ -8,22 +8,35 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple, Protocol
+from typing import Protocol
 
 from .errors import ConfigError
+from .records import record_eq, record_repr
 
 _TWO_PI = 2.0 * math.pi
 
 
-class Jet2(NamedTuple):
+JET2_FIELDS = ("g", "ga", "gb", "gaa", "gab", "gbb")
+
+
+class Jet2:
     """G, dG = (G_a, G_b), Hess G = ((G_aa, G_ab), (G_ab, G_bb)) at one point."""
 
-    g: float
-    ga: float
-    gb: float
-    gaa: float
-    gab: float
-    gbb: float
+    __slots__ = ("g", "ga", "gaa", "gab", "gb", "gbb")
+
+    def __init__(self, g: float, ga: float, gb: float, gaa: float, gab: float, gbb: float) -> None:
+        self.g = g
+        self.ga = ga
+        self.gb = gb
+        self.gaa = gaa
+        self.gab = gab
+        self.gbb = gbb
+
+    def __repr__(self) -> str:
+        return record_repr(self, JET2_FIELDS)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Jet2) and record_eq(self, other, JET2_FIELDS)
 
 
 class Constraint(Protocol):

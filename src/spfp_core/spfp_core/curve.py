@@ -11,30 +11,42 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
-from typing import NamedTuple
 
 import numpy as np
 
 from .arclength import ArcLengthMap
 from .errors import ConfigError, ProjectionError
 from .parametric import Jet, ParametricCurve
+from .records import record_eq, record_repr
 from .vec import axpy, comb2, comb3, cross, dot, scale, sub
 
 _TWO_PI = 2.0 * math.pi
 
 
-class Projection(NamedTuple):
+PROJECTION_FIELDS = ("s", "lam", "jet", "r", "distance")
+
+
+class Projection:
     """Result of the projection (4) of a point y onto a curve.
 
     s: arc length of the closest point, in [0, L) [m]; lam: its raw parameter; jet: sigma, sigma',
     sigma'', sigma''' at s (lists); r = y - sigma(s) [m]; distance = |r| [m].
     """
 
-    s: float
-    lam: float
-    jet: Jet
-    r: list[float]
-    distance: float
+    __slots__ = ("distance", "jet", "lam", "r", "s")
+
+    def __init__(self, s: float, lam: float, jet: Jet, r: list[float], distance: float) -> None:
+        self.s = s
+        self.lam = lam
+        self.jet = jet
+        self.r = r
+        self.distance = distance
+
+    def __repr__(self) -> str:
+        return record_repr(self, PROJECTION_FIELDS)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Projection) and record_eq(self, other, PROJECTION_FIELDS)
 
 
 class WarmStart:

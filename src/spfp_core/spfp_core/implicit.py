@@ -17,16 +17,17 @@ gives the full matrices (tests check both against finite differences).
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
 from .curve import ClosedCurve, Projection
 from .errors import ProjectionError
+from .records import record_eq, record_repr
 from .vec import axpy, dot, scale
 
+PATHOUTPUT_FIELDS = ("proj", "s", "grad_pi", "ds", "pi_dot", "s_dot", "pi_quad", "s_quad")
 
-class PathOutput(NamedTuple):
+
+class PathOutput:
     """varpi(y), s(y), their gradients, and their second derivatives along a velocity ydot.
 
     proj: the projection (proj.s = varpi(y) [m]); s: p-1 values [m]; grad_pi: p; ds: p-1 rows of p;
@@ -35,14 +36,33 @@ class PathOutput(NamedTuple):
     d^2/dt^2 varpi(y(t)) = <grad varpi, yddot> + pi_quad, and likewise for s.
     """
 
-    proj: Projection
-    s: list[float]
-    grad_pi: list[float]
-    ds: list[list[float]]
-    pi_dot: float
-    s_dot: list[float]
-    pi_quad: float
-    s_quad: list[float]
+    __slots__ = ("ds", "grad_pi", "pi_dot", "pi_quad", "proj", "s", "s_dot", "s_quad")
+
+    def __init__(
+        self,
+        proj: Projection,
+        s: list[float],
+        grad_pi: list[float],
+        ds: list[list[float]],
+        pi_dot: float,
+        s_dot: list[float],
+        pi_quad: float,
+        s_quad: list[float],
+    ) -> None:
+        self.proj = proj
+        self.s = s
+        self.grad_pi = grad_pi
+        self.ds = ds
+        self.pi_dot = pi_dot
+        self.s_dot = s_dot
+        self.pi_quad = pi_quad
+        self.s_quad = s_quad
+
+    def __repr__(self) -> str:
+        return record_repr(self, PATHOUTPUT_FIELDS)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, PathOutput) and record_eq(self, other, PATHOUTPUT_FIELDS)
 
 
 def _denominator(curve: ClosedCurve, pr: Projection) -> float:

@@ -33,8 +33,10 @@ def saturate_unicycle(u1: float, u2: float) -> tuple[float, float, bool]:
 def saturate_efforts(tau: np.ndarray, limits: np.ndarray) -> tuple[np.ndarray, bool]:
     """Efforts clipped to +-limits [N m], and whether anything was clipped (on floats: numpy's clip costs
     several microseconds for 4 values, on the lockstep critical path)."""
-    raw = tau.tolist()
-    out = [min(max(t, -m), m) for t, m in zip(raw, limits.tolist(), strict=True)]
+    raw, lim = tau.tolist(), limits.tolist()
+    if len(raw) != len(lim):
+        raise ValueError(f"{len(raw)} efforts for {len(lim)} limits")
+    out = [min(max(t, -m), m) for t, m in zip(raw, lim)]
     return np.array(out, dtype=float), any(o != t for o, t in zip(out, raw))  # a NaN counts as clipped
 
 

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 from .constraints import Constraint
 from .errors import ControlError
+from .records import record_eq, record_repr
 
 
 @dataclass(frozen=True)
@@ -40,19 +40,42 @@ class SyncGains:
     max_accel: float = 1.0
 
 
-class SyncOutput(NamedTuple):
+SYNCOUTPUT_FIELDS = ("va", "vb", "g", "e1", "e2", "e_v", "v_ref", "grad_norm", "scale")
+
+
+class SyncOutput:
     """Tangential commands (v_a, v_b) [m/s^2] and the status: G, e = (e1, e2), e_v (24) [m/s],
     v(t) [m/s], |dG|, and the factor `bound_commands` scaled (v_a, v_b) by (1: not bounded)."""
 
-    va: float
-    vb: float
-    g: float
-    e1: float
-    e2: float
-    e_v: float
-    v_ref: float
-    grad_norm: float
-    scale: float = 1.0
+    __slots__ = ("e1", "e2", "e_v", "g", "grad_norm", "scale", "v_ref", "va", "vb")
+
+    def __init__(
+        self,
+        va: float,
+        vb: float,
+        g: float,
+        e1: float,
+        e2: float,
+        e_v: float,
+        v_ref: float,
+        grad_norm: float,
+        scale: float = 1.0,
+    ) -> None:
+        self.va = va
+        self.vb = vb
+        self.g = g
+        self.e1 = e1
+        self.e2 = e2
+        self.e_v = e_v
+        self.v_ref = v_ref
+        self.grad_norm = grad_norm
+        self.scale = scale
+
+    def __repr__(self) -> str:
+        return record_repr(self, SYNCOUTPUT_FIELDS)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, SyncOutput) and record_eq(self, other, SYNCOUTPUT_FIELDS)
 
 
 def position_sync(

@@ -21,10 +21,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
 
 from .bump import bump, sinc
 from .curve import ClosedCurve, WarmStart
+from .records import record_eq, record_repr
 from .unicycle import UnicycleInput, UnicycleState
 
 MODE_STARTUP = 0
@@ -57,24 +57,49 @@ class UnicycleGains:
     handover_heading: float = 0.01
 
 
-class UnicyclePath(NamedTuple):
+UNICYCLEPATH_FIELDS = ("eta1", "eta2", "l", "theta", "xi2", "kappa", "dkappa", "d", "x4", "lam", "distance")
+
+
+class UnicyclePath:
     """The unicycle in path coordinates (8) and normal form (6).
 
     eta1 [m], eta2 [m/s], l [m], theta [rad], xi = (l, x4 sin theta); kappa [1/m], dkappa [1/m^2] at eta1;
     d = 1 - kappa l; lam: raw curve parameter (warm start of the next projection); distance [m].
     """
 
-    eta1: float
-    eta2: float
-    l: float
-    theta: float
-    xi2: float
-    kappa: float
-    dkappa: float
-    d: float
-    x4: float
-    lam: float
-    distance: float
+    __slots__ = ("d", "distance", "dkappa", "eta1", "eta2", "kappa", "l", "lam", "theta", "x4", "xi2")
+
+    def __init__(
+        self,
+        eta1: float,
+        eta2: float,
+        l: float,
+        theta: float,
+        xi2: float,
+        kappa: float,
+        dkappa: float,
+        d: float,
+        x4: float,
+        lam: float,
+        distance: float,
+    ) -> None:
+        self.eta1 = eta1
+        self.eta2 = eta2
+        self.l = l
+        self.theta = theta
+        self.xi2 = xi2
+        self.kappa = kappa
+        self.dkappa = dkappa
+        self.d = d
+        self.x4 = x4
+        self.lam = lam
+        self.distance = distance
+
+    def __repr__(self) -> str:
+        return record_repr(self, UNICYCLEPATH_FIELDS)
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, UnicyclePath) and record_eq(self, other, UNICYCLEPATH_FIELDS)
 
 
 def unicycle_path_state(curve: ClosedCurve, x: UnicycleState, warm_lam: float | None = None) -> UnicyclePath:

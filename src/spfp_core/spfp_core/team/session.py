@@ -362,8 +362,8 @@ class MemberSession:
         so = None
         if not missing:
             etas: dict[int, tuple[float, float]] = {}
-            for (p, _), m in zip(got, self.mates.values(), strict=True):
-                eta = self._carried(m, p, ns)
+            for i, m in enumerate(self.mates.values()):  # got[i] is mate i's (none is missing)
+                eta = self._carried(m, got[i][0], ns)
                 if eta is None:
                     self.dropped += 1
                     self._log(WARN, f"peer path state unusable at t = {t:.3f} s", now, "unusable")
