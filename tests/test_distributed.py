@@ -132,32 +132,45 @@ def _get(node: str, names: list[str]) -> list:
 
 def _get_each(nodes: list[str], names: list[str]) -> list[list]:
     """The parameters `names` of each node, through one client process."""
-    code = (
-        "import rclpy, sys, json\n"
-        "from rclpy.node import Node\n"
-        "from rcl_interfaces.srv import GetParameters\n"
-        "from rclpy.parameter import parameter_value_to_python\n"
-        "rclpy.init(); n = Node('getter'); out = []\n"
-        f"for node in {nodes!r}:\n"
-        "    c = n.create_client(GetParameters, node + '/get_parameters'); c.wait_for_service(timeout_sec=10)\n"
-        f"    f = c.call_async(GetParameters.Request(names={names!r}))\n"
-        "    rclpy.spin_until_future_complete(n, f, timeout_sec=10)\n"
-        "    out.append([list(x) if not isinstance(x, (str, int, float, bool)) else x\n"
-        "                for x in (parameter_value_to_python(v) for v in f.result().values)])\n"
-        "print(json.dumps(out))\n"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60).stdout
-    return json.loads(out.strip().splitlines()[-1])
+    return _client(nodes, names)["before"]
 
 
-def _wait_for_service(node: str, timeout: float = 30.0) -> None:
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        res = spfp("param", "set", node, "switch_delay", "0.0", timeout=30)
-        if res.returncode == 0:
-            return
-        time.sleep(0.5)
-    raise AssertionError(f"{node} never answered")
+_CLIENT = """
+import json, sys
+import rclpy
+from rclpy.node import Node
+from rcl_interfaces.srv import GetParameters
+from rclpy.parameter import parameter_value_to_python
+from spfp_bringup.param_tool import set_parameter
+nodes, names, sets = json.loads(sys.argv[1])
+rclpy.init()
+n = Node("spfp_test_client")
+def get_all():
+    out = []
+    for node in nodes:
+        c = n.create_client(GetParameters, node + "/get_parameters")
+        assert c.wait_for_service(timeout_sec=30), node
+        f = c.call_async(GetParameters.Request(names=names))
+        rclpy.spin_until_future_complete(n, f, timeout_sec=10)
+        out.append([list(x) if not isinstance(x, (str, int, float, bool)) else x
+                    for x in (parameter_value_to_python(v) for v in f.result().values)])
+    return out
+res = {"before": get_all()}
+if sets:
+    res["sets"] = [set_parameter(node, name, value, timeout=10) for node, name, value in sets]
+    res["after"] = get_all()
+print(json.dumps(res))
+"""
+
+
+def _client(nodes: list[str], names: list[str], sets: list[tuple[str, str, str]] = ()) -> dict:
+    """One client process: the parameters `names` of each node ("before"); with `sets`, each (node, name,
+    value) set through the CLI's set_parameter ("sets": its exit code and message) and the parameters again
+    ("after"). It waits up to 30 s for each node's services."""
+    args = json.dumps([nodes, names, list(sets)])
+    res = subprocess.run([sys.executable, "-c", _CLIENT, args], capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    return json.loads(res.stdout.strip().splitlines()[-1])
 
 
 def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_switch_takes_both(tmp_path):
@@ -172,10 +185,7 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
     assert load_scenario(unscheduled).schedule == ((0.0, "line"),)
     nodes = Nodes(tmp_path, duration=120.0, scenario=unscheduled)
     try:
-        _wait_for_service("/manipulator_controller")
-        _wait_for_service("/unicycle_controller")
         names = ["constraint", "constraints.circle.center", "constraints.circle.radius", "velocity_profile.mean"]
-        before = _get_each(["/manipulator_controller", "/unicycle_controller"], names)
         bad = [
             ("/manipulator_controller", "constraint", "square", "unknown constraint"),
             ("/unicycle_controller", "constraints.circle.center", "[0.35, 0.4]", "L_a"),
@@ -184,15 +194,19 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
             ("/manipulator_controller", "velocity_profile.period", ".nan", "period"),
             ("/unicycle_controller", "no_such_parameter", "1.0", ""),
         ]
-        for node, name, value, why in bad:
-            res = spfp("param", "set", node, name, value, timeout=30)
-            assert res.returncode == 2, (name, value, res.stdout, res.stderr)
-            assert res.stdout.startswith("Setting parameter failed"), res.stdout
-            assert why in res.stdout, res.stdout
-        after = _get_each(["/manipulator_controller", "/unicycle_controller"], names)
-        assert after == before
-        # an arbitrary moment (not a scheduled one): switch the team to the periodic constraint (16)
-        time.sleep(2.0)
+        # the first through the command line (its exit code and output), all of them through one client
+        # process with the command's set_parameter, the parameters read before and after
+        res = _client(["/manipulator_controller", "/unicycle_controller"], names, [b[:3] for b in bad])
+        cli = spfp("param", "set", *bad[0][:3], timeout=30)
+        assert cli.returncode == 2 and cli.stdout.startswith("Setting parameter failed"), (cli.stdout, cli.stderr)
+        assert bad[0][3] in cli.stdout, cli.stdout
+        for (_node, name, value, why), (code, message) in zip(bad, res["sets"], strict=True):
+            assert code == 2 and message.startswith("Setting parameter failed"), (name, value, message)
+            assert why in message, message
+        assert res["after"] == res["before"]
+        # an arbitrary moment (not a scheduled one) after the unicycle's approach to its path (within 1 mm
+        # from about 3.5 s; the distances below are checked from the switch on): switch to the periodic (16)
+        wait_for_clock(5.0, timeout=120)
         res = spfp("constraint", "set", "periodic", "--node", "/unicycle_controller", timeout=30)
         assert res.returncode == 0 and res.stdout.strip() == "Set parameter successful", res.stdout
         # the other node mirrors it (bounded wait), then at least 3 s of simulated time after the switch
@@ -275,7 +289,6 @@ def test_nodes_take_a_standard_params_file(tmp_path):
         [str(exe), "--ros-args", "--params-file", str(mine)], stdout=subprocess.PIPE, stderr=subprocess.PIPE
     )
     try:
-        _wait_for_service("/manipulator_controller")
         assert _get("/manipulator_controller", ["constraints.circle.radius", "use_sim_time", "mode"]) == [
             0.08,
             True,
