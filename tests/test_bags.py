@@ -8,6 +8,7 @@ recorder killed with SIGKILL (MCAP and sqlite3), then repaired by `bag reindex`.
 from __future__ import annotations
 
 import json
+import select
 import signal
 import subprocess
 import sys
@@ -56,6 +57,22 @@ def start(*args) -> subprocess.Popen:
     )
 
 
+def _wait_for_line(proc: subprocess.Popen, text: str, timeout: float) -> None:
+    """Until a line of `proc`'s stderr holds `text` (AssertionError after `timeout` s or at its exit)."""
+    end = time.monotonic() + timeout
+    seen = []
+    while time.monotonic() < end:
+        if not select.select([proc.stderr], [], [], 0.5)[0]:
+            continue
+        line = proc.stderr.readline()
+        if not line:
+            break
+        seen.append(line)
+        if text in line:
+            return
+    raise AssertionError(f"no {text!r} from {proc.args} within {timeout} s: {seen}")
+
+
 @pytest.fixture(scope="module")
 def run(tmp_path_factory) -> tuple[Path, Path]:
     """A 10 s lockstep run of the paper scenario at 1 kHz with a switch to the circle at 7 s, recorded
@@ -68,7 +85,7 @@ def run(tmp_path_factory) -> tuple[Path, Path]:
     sc.write_text(yaml.safe_dump(data))
     user = start("bag", "record", "-o", str(tmp / "user"))
     try:
-        time.sleep(3.0)
+        _wait_for_line(user, "recording to", 30.0)  # its node is up: it subscribes as the topics appear
         res = spfp("launch", "--scenario", str(sc), "--nominal", "--record", str(tmp / "bag"), timeout=300)
         assert res.returncode == 0, res.stderr
     finally:
