@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 from collections import defaultdict
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -228,8 +229,9 @@ def test_bad_input_is_refused_with_exit_code_2_and_nothing_is_overwritten(live, 
         (("bag", "record", "-a", "--topics", "/clock"), "either --topics or -a"),
         (("plot", str(tmp_path / "missing"), "--out", str(tmp_path / "figs")), "not a rosbag2 folder"),
     ]
-    for args, why in cases:
-        res = spfp(*args, timeout=60)
+    with ThreadPoolExecutor(max_workers=3) as ex:  # independent commands: three at a time
+        results = list(ex.map(lambda case: spfp(*case[0], timeout=60), cases))
+    for (args, why), res in zip(cases, results, strict=True):
         assert res.returncode == 2, (args, res.stdout, res.stderr)
         assert why in res.stderr, (args, res.stderr)
     # a corrupt bag: metadata that is not rosbag2's, and a data file that is not MCAP

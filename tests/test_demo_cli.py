@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 from rosbags.highlevel import AnyReader
@@ -71,20 +72,20 @@ def test_an_existing_output_folder_is_never_overwritten(demo_out):
 def test_bad_scenario_and_bad_bag_give_exit_code_2(tmp_path):
     bad = tmp_path / "bad.yaml"
     bad.write_text("duration: -1\n")
-    res = spfp("demo", "--scenario", str(bad), "--out", str(tmp_path / "o"))
-    assert res.returncode == 2 and "duration" in res.stderr
-    assert not (tmp_path / "o").exists()
-    res = spfp("plot", str(tmp_path / "nothing"), "--out", str(tmp_path / "f"))
-    assert res.returncode == 2 and "metadata.yaml" in res.stderr
-    for args, why in (
-        (("--observer", "nan"), "--observer must be in"),
-        (("--observer", "5000"), "--observer must be in"),  # above 1 / control period
-        (("--embedded", "--view"), "publishes none"),
-        (("--embedded", "--composed"), "--embedded runs none"),
-    ):
-        res = spfp("demo", *args, "--out", str(tmp_path / "o"), "--duration", "1")
+    out = ("--out", str(tmp_path / "o"))
+    cases = [
+        (("demo", "--scenario", str(bad), *out), "duration"),
+        (("plot", str(tmp_path / "nothing"), "--out", str(tmp_path / "f")), "metadata.yaml"),
+        (("demo", "--observer", "nan", *out, "--duration", "1"), "--observer must be in"),
+        (("demo", "--observer", "5000", *out, "--duration", "1"), "--observer must be in"),  # above 1 / period
+        (("demo", "--embedded", "--view", *out, "--duration", "1"), "publishes none"),
+        (("demo", "--embedded", "--composed", *out, "--duration", "1"), "--embedded runs none"),
+    ]
+    with ThreadPoolExecutor(max_workers=3) as ex:  # independent commands: three at a time
+        results = list(ex.map(lambda case: spfp(*case[0]), cases))
+    for (args, why), res in zip(cases, results, strict=True):
         assert res.returncode == 2 and why in res.stderr, (args, res.stderr)
-        assert not (tmp_path / "o").exists()
+    assert not (tmp_path / "o").exists()
 
 
 def test_bag_info_reports_like_ros2_bag_info(demo_out, tmp_path):
