@@ -177,7 +177,7 @@ def test_play_while_recording_again_gives_the_same_messages_and_timing(medium, t
         f"max {late.max() * 1e3:.1f} ms, drift {drift * 1e3:.2f} ms; wall clock moved {watch.wander_ms:.2f} ms; "
         f"player: {play.stderr.strip().splitlines()[-1]}"
     )
-    # the p99 <= 5 ms figure is the benchmark's (`./spfp bench --bag`, README), not this test's: this host
+    # the p99 <= 5 ms figure is the benchmark's (`./spfp bench --bag`, docs/performance.md), not this test's: this host
     # stalls a process for tens of ms now and then (a CI run: the player itself up to 74 ms late, p99 10.8 ms),
     # so the test bounds the bulk of the timeline and the catch-up after a stall
     assert np.median(late) <= 0.002

@@ -1,6 +1,6 @@
 """A constraint switched on near a critical point of G (dG = 0): the bounded tangential commands
-(sync_control.bound_commands, our addition) keep both robots on their paths (README, "What the paper
-leaves open"). Found by CI: the arbitrary-switch test's switch to (16) landed at t = 12.76 s, where (19)
+(sync_control.bound_commands, our addition) keep both robots on their paths (docs/architecture.md, "What
+the paper leaves open"). Found by CI: the arbitrary-switch test's switch to (16) landed at t = 12.76 s, where (19)
 asks for hundreds of m/s^2."""
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ Lockstep is not run here: it is deterministic and equals the embedded run to 1e-
 (test_distributed.py::test_lockstep_equals_the_embedded_run_including_a_scheduled_switch), whose figures
 test_embedded.py checks. With the nominal plant the realtime run met the nominal limits in two of three runs
 on this machine; in the third, a command arriving after its tick left |e_v| at 0.27 mm/s (limit 0.25), so
-the nominal realtime figure is reported in the README, not asserted here."""
+the nominal realtime figure is reported in docs/results.md, not asserted here."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Faults with real processes (README, "Faults"): a controller SIGKILLed in the middle of a realtime run at
+"""Faults with real processes (docs/faults.md): a controller SIGKILLed in the middle of a realtime run at
 200 Hz, then restarted; a controller stalled (SIGSTOP) in the middle of a lockstep run. What happened is
 read back from the bag of the run. Every other fault, and these two, in simulated time: test_team_faults.py."""
 
@@ -55,7 +55,7 @@ def _messages(bag: Path, topic: str) -> list[tuple[int, float, object]]:
 
 
 def _report(what: str, **figures: object) -> None:
-    """The measured figures (README, "Faults"; visible with pytest -s)."""
+    """The measured figures (docs/faults.md; visible with pytest -s)."""
     print(json.dumps({"fault": what, **{k: np.round(v, 6).tolist() for k, v in figures.items()}}))
 
 
@@ -88,7 +88,7 @@ class FaultRun:
     The nodes talk over UDP only (--transport udp): with Fast DDS's shared memory a process stopped or killed
     while it held a port's lock blocks whoever sends to that port, for seconds (a stall test's plant in CI
     for the whole 2 s stop; a killed unicycle controller's peer in CI for 1 s, which let the held arm drift
-    2.3 mm off its path), and the run would test that instead (README, "Status and known limits")."""
+    2.3 mm off its path), and the run would test that instead (docs/status.md)."""
 
     def __init__(self, tmp_path: Path, duration: float, mode: str = "realtime", **options: object) -> None:
         self.sc_path = _scenario(tmp_path, duration) if mode == "realtime" else _lockstep_scenario(tmp_path, duration)

@@ -1,7 +1,7 @@
 """The plant session in lockstep (what plant_sim runs), driven by hand: a robot whose command timed out gets
 its safe input and is not waited for; as soon as its controller answers the step it missed (or a later one)
-the plant waits for it again, so a late controller catches up with the plant instead of chasing it (README,
-"Faults"). `now` is passed in: the command timeout is 6 s of it."""
+the plant waits for it again, so a late controller catches up with the plant instead of chasing it
+(docs/faults.md). `now` is passed in: the command timeout is 6 s of it."""
 
 from __future__ import annotations
 

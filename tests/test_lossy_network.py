@@ -1,4 +1,4 @@
-"""A lossy network (README, "Faults"): the three nodes on three test hosts (network namespaces made here,
+"""A lossy network (docs/faults.md): the three nodes on three test hosts (network namespaces made here,
 with their own addresses behind a bridge), realtime at 200 Hz, with random packet loss on every node's
 input (iptables' statistic match). A recorder on a fourth host, without loss, sees everything. Both robots
 must stay within 1 mm of their paths and G must stay bounded. (Delay, bursts and reordering, which this

@@ -1,4 +1,4 @@
-"""The README's Faults table in simulated time: the pair's sessions and the plant session in one process
+"""The Faults table of docs/faults.md in simulated time: the pair's sessions and the plant session in one process
 (team.TeamSimulator), faults scheduled on its clock, the network through the transport's seeded models.
 Deterministic: nothing here depends on the host's speed. Realtime at 200 Hz unless said, nominal plant."""
 

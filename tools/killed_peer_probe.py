@@ -1,4 +1,4 @@
-"""Whether a SIGKILLed process stalls the others (README, "Status and known limits").
+"""Whether a SIGKILLed process stalls the others (docs/status.md).
 
 Three bare rclpy processes, as the launch's: a plant streams sensor_msgs/JointState (reliable, keep last 10)
 on /state at RATE Hz; a victim and a survivor answer every state (on /peer_a and /peer_b, each subscribing

@@ -1,4 +1,4 @@
-"""How long publish() blocks when a subscriber process is stopped (README, "Status and known limits").
+"""How long publish() blocks when a subscriber process is stopped (docs/status.md).
 
 A publisher streams sensor_msgs/JointState (reliable, keep last 1000) at RATE Hz to an echoing subscriber
 in another process, SIGSTOPs that subscriber STOPS times at random moments for STOP_S each, and prints the

@@ -8,8 +8,8 @@ from setuptools.command.build_ext import build_ext
 
 package_name = "spfp_core"
 
-# The modules on the per-step path, compiled to C by mypyc when SPFP_COMPILE=1 (./spfp sets it; README
-# "Performance"). The compiled modules compute bit for bit what the Python sources do (tests/test_compiled.py);
+# The modules on the per-step path, compiled to C by mypyc when SPFP_COMPILE=1 (./spfp sets it;
+# docs/performance.md). The compiled modules compute bit for bit what the Python sources do (tests/test_compiled.py);
 # without SPFP_COMPILE (a plain ROS 2 workspace) the package is pure Python.
 COMPILED = [
     "vec", "parametric", "arclength", "curve", "implicit", "bump", "constraints", "sync_control",

@@ -6,8 +6,8 @@ from setuptools import setup
 
 package_name = "spfp_ros"
 
-# The control loop's message codecs, compiled to C by mypyc when SPFP_COMPILE=1 (./spfp sets it; README
-# "Performance"), as spfp_core's per-step modules are; a plain ROS 2 workspace builds pure Python.
+# The control loop's message codecs, compiled to C by mypyc when SPFP_COMPILE=1 (./spfp sets it;
+# docs/performance.md), as spfp_core's per-step modules are; a plain ROS 2 workspace builds pure Python.
 # tests/test_cdr.py and tests/test_cdr_write.py check them against rclpy's own serialization either way.
 COMPILED = ["cdr", "cdr_write"]
 

@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!-- Fast DDS (2.x) on this machine only, over UDP on the loopback interface, without shared memory.
      `./spfp launch --transport udp` uses it for the processes it starts. A stopped process cannot then
-     hold a shared-memory port's lock and block its publishers (README, "Status and known limits").
+     hold a shared-memory port's lock and block its publishers (docs/status.md).
      Use it together with ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET: with LOCALHOST, rmw_fastrtps sets the
      transports itself (shared memory included) and this profile's are not used. Discovery stays on the
      loopback interface all the same: unicast only, to 127.0.0.1. -->

@@ -4,7 +4,7 @@ arguments addressed to each node (`--ros-args -p plant_sim:duration:=10.0 -p uni
 
 Why: in lockstep a step is three hops (states, path states, commands). Between processes each hop wakes a
 DDS thread and then the receiver's executor; within one process Fast DDS hands a sample to its reader in
-the publishing call, so a step costs a fraction of the three-process one (README, "Performance"). The
+the publishing call, so a step costs a fraction of the three-process one (docs/performance.md). The
 controllers still exchange path states over their topics (Assumption 2), and other processes (a
 recorder, RViz, `ros2 param set`) see the same graph. The price: one process for all three, so a crash
 of one node ends the others.

@@ -5,7 +5,7 @@
 cannot block the publishers that write to it. `shm`: what the environment gives (with `./spfp`'s
 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST, rmw_fastrtps uses Fast DDS's shared memory and UDP on the loopback
 interface), a few percent faster, but a stopped or killed process can block its peers inside publish() for
-seconds (README, "Status and known limits")."""
+seconds (docs/status.md)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-# A worked example of user-defined paths (README, "Your own paths"): the unicycle on a rounded rectangle
+# A worked example of user-defined paths (docs/scenario.md): the unicycle on a rounded rectangle
 # (0.24 m x 0.14 m, corners of radius 0.04 m, 20 waypoints) and the arm's wrist on a
 # loop of radius 0.09 m tilted 30 degrees about the x axis (12 waypoints), synchronized as in the paper:
 # the line constraint (17) until 25 s, then the circle (18). Everything else is the paper's scenario.

@@ -7,7 +7,7 @@
  *
  * Why: through its Python bindings one pin.aba call costs ~1.4 us, of which the algorithm itself is a
  * small part for 4 joints; the plant's RK4 (4 stages x 2 substeps per control period) was about half of an
- * embedded control step (README, "Performance").
+ * embedded control step (docs/performance.md).
  *
  * Conventions (Pinocchio's): spatial motion (linear, angular) and force (linear, moment), both at the
  * frame's origin in the frame's coordinates; a joint's placement (R, p) maps joint-frame coordinates to

@@ -1,4 +1,4 @@
-"""Actuator limits and the safe inputs a plant applies when its command is missing (README, "Faults").
+"""Actuator limits and the safe inputs a plant applies when its command is missing (docs/faults.md).
 
 - Limits: the unicycle's u1 and u2 are clipped to UNICYCLE_LIMITS, each arm joint's effort to the URDF's
   <limit effort=...>. The paper scenario stays far inside them (|u1| <= 0.14 m/s^2, |u2| <= 2.3 rad/s,

@@ -182,7 +182,7 @@ def bound_commands(so: SyncOutput, max_accel: float) -> SyncOutput:
     3e5 m/s^2. No actuator gives that: the plant clips the efforts, the transversal loop is no longer
     exact, and the robots leave their paths (the arm by 3 mm on its effort limits, the unicycle by 5 cm, out
     of its projection tube). Bounded, the transversal loop keeps each path invariant and the team still
-    converges onto G^-1(0) (README, "What the paper leaves open"). The paper's scenario asks for at most
+    converges onto G^-1(0) (docs/architecture.md, "What the paper leaves open"). The paper's scenario asks for at most
     0.26 m/s^2, so the default bound (1 m/s^2: half the unicycle's u1 limit, leaving room for the
     transversal terms of u1) never acts there. A non-finite pair is passed on unchanged (the controllers
     refuse to publish it)."""

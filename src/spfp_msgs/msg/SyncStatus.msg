@@ -10,7 +10,7 @@ float64 e_v                 # velocity tracking error (24) [m/s]
 float64 v_ref               # velocity profile v(t) [m/s]
 float64 grad_norm           # |dG| at the current eta1
 
-# Team state (README, "Faults"): the sender's watchdogs.
+# Team state (docs/faults.md): the sender's watchdogs.
 uint8 TEAM_SYNCHRONIZED = 0 # the peer's path states are fresh: synchronized
 uint8 TEAM_PEER_LOST = 1    # the peer's newest path state is older than peer_timeout: degraded, each robot
                             # stays on its path and slows down along it (to rest, or the unicycle's creep)

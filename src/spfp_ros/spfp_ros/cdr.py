@@ -4,7 +4,7 @@ rmw_fastrtps sends it), for subscriptions created with raw=True.
 Why: rclpy turns every received message into nested Python objects; for nav_msgs/Odometry (two 36-element
 covariance arrays) that costs ~36 us per message on this machine, against ~1 us to read the few fields a
 controller needs. On a lockstep step of ~1 ms over two CPUs that is the difference between running slower
-and faster than real time (README, benchmark). The decoders are checked field by field against rclpy's own
+and faster than real time (docs/performance.md). The decoders are checked field by field against rclpy's own
 serialization (tests/test_cdr.py).
 
 Every decoder validates what it reads: the encapsulation header, each length against the buffer, each

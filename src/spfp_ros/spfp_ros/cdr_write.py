@@ -3,7 +3,7 @@ endian, as rmw_fastrtps sends it), published with `Publisher.publish(bytes)`.
 
 Why: publishing an rclpy message object converts it to C and serializes it in the publishing call; for
 the messages of the loop that is 5-40 us each on this machine, and every node publishes two or three per
-control step on the lockstep critical path (README, benchmark). These encoders produce the same bytes as
+control step on the lockstep critical path (docs/performance.md). These encoders produce the same bytes as
 rclpy's serialize_message (tests/test_cdr.py checks them byte for byte and decodes them back).
 
 The values are the caller's: the nodes publish only what their own computation produced, which is finite

@@ -24,7 +24,7 @@ def make_executor():  # noqa: ANN201
 
 
 def _profiler():  # noqa: ANN202
-    """SPFP_PROFILE_DIR=DIR (a developer's tool, README "Performance"): cProfile the node's loop into
+    """SPFP_PROFILE_DIR=DIR (a developer's tool, docs/performance.md): cProfile the node's loop into
     DIR/<node name>.prof (read with `python -m pstats`); it slows the node down. DIR is created if missing."""
     folder = os.environ.get("SPFP_PROFILE_DIR")
     if not folder:

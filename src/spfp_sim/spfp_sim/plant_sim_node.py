@@ -6,7 +6,7 @@ hold). lockstep (default): the plants advance one control period once both comma
 so the run is deterministic and equals the embedded run; realtime: a wall-clock loop at the control rate.
 It waits for the contract topics to have subscribers before step 0, and exits after `duration`.
 
-Replaying a recorded robot into the loop (README, "Replay in the loop"): `robots:=manipulator` simulates
+Replaying a recorded robot into the loop (docs/bags.md, "Replay in the loop"): `robots:=manipulator` simulates
 the arm alone, and `follow_clock:=true` (realtime only) paces the plant by the /clock a bag player publishes.
 """
 
@@ -59,7 +59,7 @@ PARAMETERS: dict[str, tuple[Any, str]] = {
     "republish_period": (0.2, "[s, wall] lockstep: republish the state while waiting for commands"),
     "robots": ("unicycle,manipulator", "which plants to simulate (comma separated)"),
     "follow_clock": (False, "realtime: pace by an external /clock (a bag player)"),
-    "command_timeout": (0.0, "[s] a command older than this is replaced by the safe input (README, Faults); 0: "
+    "command_timeout": (0.0, "[s] a command older than this is replaced by the safe input (docs/faults.md); 0: "
                         "0.05 s of simulated time in realtime, 6 s of wall time waited for in lockstep"),
     "wait_for_node": ("", "also wait until this node (a recorder) subscribes to every stream topic"),
     "wait_for_client": ("", "also wait until this service has a client (a launcher's schedule, with --composed)"),

@@ -1,4 +1,4 @@
-"""The team protocol, ROS-free (README, "Architecture").
+"""The team protocol, ROS-free (docs/architecture.md).
 
 One `MemberSession` per robot holds the protocol between the robot's controller and its teammates: the
 versioned constraint agreement and the same-step switch, lockstep waiting, realtime extrapolation of a

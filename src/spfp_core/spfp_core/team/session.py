@@ -1,4 +1,4 @@
-"""One team member's protocol (README, "Architecture"), for any number of teammates.
+"""One team member's protocol (docs/architecture.md), for any number of teammates.
 
 Every control step: the plant's state for step k arrives (`on_plant_state`) -> the member computes its
 path state and sends it with its latest synchronization config -> with every teammate's path state of the
@@ -45,7 +45,7 @@ THROTTLE = 1.0  # [s of `now`] a repeated warning of one kind is logged at most 
 
 @dataclass(frozen=True)
 class SessionSettings:
-    """The fault behaviour of a member (README, "Faults"). mode: lockstep | realtime; period_ns, period:
+    """The fault behaviour of a member (docs/faults.md). mode: lockstep | realtime; period_ns, period:
     the control period [ns], [s]; peer_timeout_ns: a teammate path state older than this (simulated)
     degrades; peer_wait [s]: lockstep, the wait for a teammate's path state of a step before commanding
     without it; plant_timeout [s]: no plant state for this long, plant lost; degraded_speed [m/s] and
