@@ -82,12 +82,14 @@ setup(
     name=package_name,
     version="0.1.0",
     packages=[package_name, f"{package_name}.team"],
-    package_data={package_name: ["py.typed"]},
+    # the scenarios and the paper's arm are package data (the core finds them beside its modules, without
+    # ament), and also installed in share/ for whoever looks for them there
+    package_data={package_name: ["py.typed", "scenarios/*.yaml", "scenarios/*.urdf"]},
     ext_modules=ext_modules,
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/scenarios", glob("scenarios/*.yaml")),
+        ("share/" + package_name + "/scenarios", glob(f"{package_name}/scenarios/*")),
     ],
     install_requires=["setuptools"],
     zip_safe=False,

@@ -3,7 +3,7 @@
 <package format="3">
   <name>spfp_manipulator</name>
   <version>0.1.0</version>
-  <description>The 4-joint manipulator of spfp: its URDF (geared actuators) and its path following and synchronization controller node (/manipulator_controller).</description>
+  <description>The 4-joint manipulator of spfp: its path following and synchronization controller node (/manipulator_controller); the arm URDF is spfp_core package data.</description>
   <maintainer email="dev@spfp.invalid">spfp developers</maintainer>
   <license>Apache-2.0</license>
 

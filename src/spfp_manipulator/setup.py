@@ -1,5 +1,3 @@
-from glob import glob
-
 from setuptools import setup
 
 package_name = "spfp_manipulator"
@@ -11,13 +9,12 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/urdf", glob("urdf/*.urdf")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="spfp developers",
     maintainer_email="dev@spfp.invalid",
-    description="The manipulator of spfp: URDF with geared actuators.",
+    description="The manipulator controller node of spfp (/manipulator_controller).",
     license="Apache-2.0",
     entry_points={"console_scripts": ["controller = spfp_manipulator.controller_node:main"]},
 )

@@ -217,18 +217,17 @@ class Scenario:
         return replace(self, **kw)
 
 
-def default_scenario_path() -> Path:
-    """The paper's scenario as installed: share/spfp_core/scenarios/paper.yaml."""
-    from ament_index_python.packages import get_package_share_directory
+SCENARIOS = Path(__file__).resolve().parent / "scenarios"  # package data: the paper's and the examples
 
-    return Path(get_package_share_directory("spfp_core")) / "scenarios" / "paper.yaml"
+
+def default_scenario_path() -> Path:
+    """The paper's scenario (package data of spfp_core, also installed as share/spfp_core/scenarios/paper.yaml)."""
+    return SCENARIOS / "paper.yaml"
 
 
 def default_urdf() -> Path:
-    """The installed URDF of spfp_manipulator (share/spfp_manipulator/urdf/spfp_arm.urdf)."""
-    from ament_index_python.packages import get_package_share_directory
-
-    return Path(get_package_share_directory("spfp_manipulator")) / "urdf" / "spfp_arm.urdf"
+    """The paper's arm (package data of spfp_core beside the scenarios): a scenario without manipulator.urdf."""
+    return SCENARIOS / "spfp_arm.urdf"
 
 
 def load_scenario(path: str | Path) -> Scenario:

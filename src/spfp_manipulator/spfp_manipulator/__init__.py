@@ -1,1 +1,2 @@
-"""The 4-joint manipulator of spfp: its URDF lives in share/spfp_manipulator/urdf/."""
+"""The 4-joint manipulator's controller node of spfp (/manipulator_controller); the arm's URDF is spfp_core's
+(spfp_core/scenarios/spfp_arm.urdf) or a scenario's, published on /manipulator/robot_description."""

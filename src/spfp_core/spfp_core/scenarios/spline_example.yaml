@@ -2,7 +2,7 @@
 # (0.24 m x 0.14 m, corners of radius 0.04 m, 20 waypoints) and the arm's wrist on a
 # loop of radius 0.09 m tilted 30 degrees about the x axis (12 waypoints), synchronized as in the paper:
 # the line constraint (17) until 25 s, then the circle (18). Everything else is the paper's scenario.
-# Run: ./spfp demo --scenario src/spfp_core/scenarios/spline_example.yaml   (add --embedded for one process)
+# Run: ./spfp demo --scenario src/spfp_core/spfp_core/scenarios/spline_example.yaml   (add --embedded for one process)
 duration: 50.0
 control_rate: 1000.0
 plant_substeps: 2

@@ -35,7 +35,7 @@ unicycle:
     k2: 1414.2135623730951         # K2 = sqrt(2) mm^-1 [1/m]
 
 manipulator:
-  # urdf: defaults to share/spfp_manipulator/urdf/spfp_arm.urdf
+  # urdf: a path; defaults to spfp_arm.urdf beside this file (spfp_core's package data)
   curve: {type: limacon, b1: 0.10, b2: 0.05, b3: 0.07, b4: 0.10, b5: 0.0, b6: 0.5, b7: 0.2}
   initial:
     wrist: [0.146, 0.504, 0.364]         # at rest, 8 mm off sigma_b(0) = (0.15, 0.5, 0.37)
