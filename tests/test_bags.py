@@ -263,7 +263,10 @@ def test_replay_in_the_loop_synchronizes_a_live_arm_to_the_recorded_unicycle(liv
     assert res.returncode == 0, res.stderr
     got = messages(out)
     assert not got.get("/unicycle/odom") and not got.get("/unicycle/cmd")  # nothing of a live unicycle
-    assert len(got["/unicycle/path_state"]) >= 9000  # the recorded one, played
+    # the recorded one, played (about 9,500 path states). The launch's recorder takes about 4,000 messages/s
+    # here (the played path states and /clock at 1 kHz, the arm's topics at 200 Hz); with the other core
+    # busy it fell more than its writers' 1 s of history behind and lost some (CI: 8100 and 8383 kept)
+    assert len(got["/unicycle/path_state"]) >= 5000
     with AnyReader([out], default_typestore=typestore()) as r:
         conns = [c for c in r.connections if c.topic in ("/sync/status", "/manipulator/path_state")]
         rows = defaultdict(list)
