@@ -30,6 +30,11 @@ FIGURES: list[tuple[str, tuple[str, ...], bool | None]] = [
     ("lockstep step, 3 processes, /clock every 10 steps [us]", ("lockstep_clock_every_10", "per_step_us"), False),
     ("lockstep step, composed, /clock every 10 steps [us]", ("lockstep_clock_every_10_composed", "per_step_us"), False),
     (
+        "the same per raw round trip (the host's speed divided out)",
+        ("lockstep_clock_every_10", "per_step_over_round_trip"),
+        False,
+    ),
+    (
         "raw rclpy round trip in that run, median [us]",
         ("lockstep_clock_every_10", "raw_round_trip_us", "median_us"),
         None,
