@@ -2,7 +2,10 @@
 
 Curves and the projection (4), path following outputs (5), the unicycle's and the manipulator's
 controllers (6)-(14), synchronization constraints and tangential laws (16)-(27), plants and the embedded
-simulator. SI units throughout. Never imports rclpy.
+simulator, the team session. SI units throughout.
+
+May import numpy, pinocchio, yaml and mypy_extensions; never rclpy, ament or another spfp package
+(tests/test_no_rclpy.py).
 """
 
 from .constraints import Circle, Constraint, Line, Periodic, VelocityRatio
