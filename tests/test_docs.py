@@ -1,0 +1,55 @@
+"""The README and docs/: the README short (about 200 lines, none over 200 characters), every relative link
+of the README and the docs pointing at a file that exists (and at a heading of it, for an anchor), the
+paper map generated from the current sources (tools/paper_map.py)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = sorted((ROOT / "docs").glob("*.md"))
+_LINK = re.compile(r"\]\(([^)\s]+)\)")
+
+
+def _anchor(heading: str) -> str:
+    """GitHub's anchor of a markdown heading: lower case, punctuation dropped, spaces to hyphens."""
+    text = re.sub(r"[^\w\- ]", "", heading.strip().lower())
+    return text.replace(" ", "-")
+
+
+def test_the_readme_is_short():
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert len(lines) <= 200, len(lines)
+    long = [i + 1 for i, line in enumerate(lines) if len(line) > 200]
+    assert not long, f"README lines over 200 characters: {long}"
+
+
+def test_every_relative_link_points_at_a_file_and_heading_that_exist():
+    assert len(DOCS) >= 10
+    bad = []
+    for page in [ROOT / "README.md", *DOCS]:
+        for target in _LINK.findall(page.read_text()):
+            if re.match(r"[a-z]+://", target):
+                continue
+            path, _, anchor = target.partition("#")
+            file = (page.parent / path).resolve() if path else page
+            if not file.exists():
+                bad.append(f"{page.name}: {target} (no such file)")
+            elif anchor and file.suffix == ".md":
+                headings = [_anchor(h) for h in re.findall(r"^#+ (.*)$", file.read_text(), re.M)]
+                if anchor not in headings:
+                    bad.append(f"{page.name}: {target} (no such heading)")
+    assert not bad, bad
+
+
+def test_the_paper_map_is_generated_from_the_current_sources():
+    res = subprocess.run(
+        [sys.executable, str(ROOT / "tools" / "paper_map.py"), "--check"], capture_output=True, text=True
+    )
+    assert res.returncode == 0, res.stderr
+    text = (ROOT / "docs" / "paper-map.md").read_text()
+    for n in (4, 7, 19, 26, 27):  # the projection, the arm's feedback, the tangential laws
+        assert f"- **({n})**\n  - `" in text, n
