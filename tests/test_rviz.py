@@ -45,9 +45,13 @@ def test_paths_and_markers_of_both_robots_are_published(tmp_path):
     assert got["/manipulator/path"][0].header.frame_id == "manipulator/base_link"
     # markers at 10 Hz of simulated time over 2 s: body, foot and the line between, for each robot
     odom = {(m.header.stamp.sec, m.header.stamp.nanosec): m for m in got["/unicycle/odom"]}
+    # (the launch's recorder subscribes to these extra topics once it sees them: with a core busy it missed
+    # the first three of 21 in CI; volatile, so only the start can be missing)
     for topic in ("/unicycle/markers", "/manipulator/markers"):
         arrays = got[topic]
-        assert 19 <= len(arrays) <= 21, len(arrays)
+        ms = [a.markers[0].header.stamp.sec * 1000 + a.markers[0].header.stamp.nanosec // 1_000_000 for a in arrays]
+        assert 15 <= len(arrays) <= 21 and ms[-1] >= 1900, (len(arrays), ms)
+        assert all(m % 100 == 0 for m in ms) and all(b - a == 100 for a, b in zip(ms, ms[1:])), ms  # 10 Hz
         assert all(len(a.markers) == 3 for a in arrays)
     from spfp_core.arm_model import ArmKinematics, ArmModel
 
