@@ -1,5 +1,6 @@
 """repr and == of the plain record classes built every control step (curve.Projection, sync_control.SyncOutput,
-...): slotted classes instead of NamedTuples, since compiled code builds them in a tenth of the time."""
+...): slotted classes with a hand-written __init__, since compiled code builds them in a tenth of a
+NamedTuple's time; as dataclasses the embedded run takes 8 % more instructions (callgrind, a 2 s run)."""
 
 from __future__ import annotations
 
