@@ -154,7 +154,7 @@ def test_play_while_recording_again_gives_the_same_messages_and_timing(medium, t
     with ClockWatch() as watch:
         rec = start("bag", "record", "-o", str(again), "--storage", storage)
         try:
-            time.sleep(3.0)  # the recorder subscribes to the contract topics at once; let discovery settle
+            _wait_for_line(rec, "recording to", 30.0)  # the player waits for its subscriptions (--wait-for-node)
             play = spfp("bag", "play", str(medium), "--rate", "1", *WAIT_FOR_RECORDER, timeout=120)
             assert play.returncode == 0, play.stderr
             time.sleep(1.0)
@@ -189,7 +189,7 @@ def test_play_while_recording_again_gives_the_same_messages_and_timing(medium, t
 def test_a_recorder_killed_with_sigkill_leaves_a_bag_that_reindex_repairs(medium, tmp_path, storage):
     killed = tmp_path / "killed"
     rec = start("bag", "record", "-o", str(killed), "--storage", storage)
-    time.sleep(3.0)
+    _wait_for_line(rec, "recording to", 30.0)
     play = spfp("bag", "play", str(medium), *WAIT_FOR_RECORDER, timeout=120)
     assert play.returncode == 0, play.stderr
     time.sleep(0.1)
@@ -360,7 +360,7 @@ def _record_while(tmp_path: Path, record_args: list[str], play_args: list[str], 
     out = tmp_path / "rec"
     rec = start("bag", "record", "-o", str(out), *record_args)
     try:
-        time.sleep(3.0)
+        _wait_for_line(rec, "recording to", 30.0)
         player = start("bag", "play", *play_args, *WAIT_FOR_RECORDER)
         if after is not None:
             after(player)

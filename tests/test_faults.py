@@ -107,7 +107,6 @@ class FaultRun:
 
     def __enter__(self) -> FaultRun:
         self.launch.start()
-        self.launch.start_plant()
         return self
 
     def __exit__(self, *exc: object) -> None:

@@ -35,6 +35,7 @@ from pathlib import Path
 
 from .bag_qos import for_playback
 from .bag_read import BagError
+from .stop_signals import stop_requests
 
 DISCOVERY_S = 1.0  # [s] for this new participant to discover the subscribers already running (seen: > 0.3 s)
 # [s] with --clock, a message this late holds the player's time back (the process stalled); a shorter delay
@@ -180,17 +181,28 @@ class Plan:
 
 
 def play(bag: Path, opts: PlayOptions) -> int:
-    """Play until the end (or forever with loop) or Ctrl-C; returns the exit code."""
+    """Play until the end (or forever with loop) or Ctrl-C / SIGTERM; returns the exit code. A stop signal
+    ends the timeline between two messages, and the services' thread before the node goes down."""
     plan = Plan(bag, opts)  # every check before anything starts
+    with stop_requests() as stop:
+        return _play(bag, plan, opts, stop)
+
+
+class _StoppedError(Exception):
+    """Ctrl-C or SIGTERM (stop_requests), seen between two messages."""
+
+
+def _play(bag: Path, plan: Plan, opts: PlayOptions, stop: list[int]) -> int:
     import rclpy
     from rclpy.duration import Duration
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
     from spfp_ros.convert import to_stamp
     from std_srvs.srv import Trigger
 
-    rclpy.init()
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)  # the signals are `stop`'s
     node = Node("spfp_player")
     pubs = {t: node.create_publisher(cls, opts.remaps.get(t, t), plan.qos[t]) for t, cls in plan.classes.items()}
     # depth: a second at 1 kHz, so that a recorder lagging for a moment still gets every clock sample
@@ -219,8 +231,8 @@ def play(bag: Path, opts: PlayOptions) -> int:
         print(f"spfp bag play: {bag}, {len(pubs)} topics at rate {opts.rate:g}{paused}", file=sys.stderr)
     try:
         if opts.wait_for_node:
-            _wait_for_node(node, ex, opts.wait_for_node, [opts.remaps.get(t, t) for t in pubs])
-        _wait_for_matching(node, ex, pubs, opts.remaps)
+            _wait_for_node(node, ex, opts.wait_for_node, [opts.remaps.get(t, t) for t in pubs], stop)
+        _wait_for_matching(node, ex, pubs, opts.remaps, stop)
         # the services (pause, resume) are served by a thread; the timeline runs on sleeps alone: an executor
         # spin in this loop was seen to take up to 180 ms once in a while (rclpy's wait set)
         server = threading.Thread(target=_serve, args=(ex,), daemon=True)
@@ -239,7 +251,9 @@ def play(bag: Path, opts: PlayOptions) -> int:
             for topic, ns, raw in itertools.chain([first], messages):
                 target = top = max(top, (ns - from_ns) * 1e-9 / opts.rate)
                 while True:
-                    if not rclpy.ok():  # SIGTERM (or Ctrl-C) shut the context down
+                    if stop:
+                        raise _StoppedError
+                    if not rclpy.ok():  # shut down by whoever embeds the player
                         raise ExternalShutdownException()
                     now = time.monotonic()
                     if state["paused"]:
@@ -267,11 +281,11 @@ def play(bag: Path, opts: PlayOptions) -> int:
                     held += behind - max(0.0, last_clock - target)
                 _publish(pubs[topic], raw)
                 count += 1
-            if not opts.loop or not rclpy.ok():
+            if not opts.loop or stop or not rclpy.ok():
                 break
-        for pub in pubs.values() if rclpy.ok() else ():  # an unacknowledged sample would die with it
+        for pub in pubs.values() if rclpy.ok() and not stop else ():  # an unacknowledged sample would die with it
             pub.wait_for_all_acked(Duration(seconds=2.0))
-    except (KeyboardInterrupt, ExternalShutdownException):
+    except (_StoppedError, ExternalShutdownException):
         pass
     finally:
         gc.enable()
@@ -313,13 +327,15 @@ def _serve(ex) -> None:  # noqa: ANN001
 WAIT_FOR_NODE_S = 30.0  # [s] at most, for --wait-for-node
 
 
-def _wait_for_node(node, ex, name: str, topics: list[str]) -> None:  # noqa: ANN001
+def _wait_for_node(node, ex, name: str, topics: list[str], stop: list[int]) -> None:  # noqa: ANN001
     """Until a node called `name` is on the graph and subscribes to one of `topics` (a recorder still starting
     on a busy host, its node up but its subscriptions not yet, would otherwise miss the first seconds), at
     most WAIT_FOR_NODE_S; then on regardless."""
     end = time.monotonic() + WAIT_FOR_NODE_S
     wanted = set(topics)
     while time.monotonic() < end:
+        if stop:
+            raise _StoppedError
         for n, ns in node.get_node_names_and_namespaces():
             if n == name and any(t in wanted for t, _ in node.get_subscriber_names_and_types_by_node(n, ns)):
                 return
@@ -330,7 +346,7 @@ def _wait_for_node(node, ex, name: str, topics: list[str]) -> None:  # noqa: ANN
     )
 
 
-def _wait_for_matching(node, ex, pubs: dict, remaps: dict[str, str], timeout: float = 3.0) -> None:  # noqa: ANN001
+def _wait_for_matching(node, ex, pubs: dict, remaps: dict[str, str], stop: list[int], timeout: float = 3.0) -> None:  # noqa: ANN001
     """Before the first message: until every subscriber already on the graph is matched with our publisher
     (volatile durability: a subscriber matched late misses the start), at most `timeout` seconds, then
     GRACE_S more: the publisher sees the match before the subscriber has matched it back, and a reliable
@@ -338,8 +354,10 @@ def _wait_for_matching(node, ex, pubs: dict, remaps: dict[str, str], timeout: fl
     t0 = time.monotonic()
     end = t0 + timeout
     while time.monotonic() < t0 + DISCOVERY_S:  # until then the graph may not show the subscribers yet
+        if stop:
+            raise _StoppedError
         ex.spin_once(timeout_sec=0.05)
-    while time.monotonic() < end:
+    while time.monotonic() < end and not stop:
         if all(p.get_subscription_count() >= node.count_subscribers(remaps.get(t, t)) for t, p in pubs.items()):
             break
         ex.spin_once(timeout_sec=0.05)

@@ -104,12 +104,6 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
             p["wait_for_node"] = RECORDER_NODE
         if opts.summary_file:
             p["summary_file"] = str(opts.summary_file)
-        if opts.composed and not opts.replay and any(t > 0.0 for t, _ in sc.schedule):
-            # the controllers start with the plant: the run waits for the launcher's schedule client instead
-            # of the launcher waiting for the controllers' service (as it does for three processes)
-            from .schedule import TARGET
-
-            p["wait_for_client"] = f"{TARGET}/set_parameters_atomically"
     p.update(opts.node_params.get(node, {}))
     out = ["--ros-args"]
     for k, v in p.items():
@@ -141,8 +135,8 @@ class Launch:
         return dict(self._env)
 
     def start(self) -> None:
-        """The recorder and the controllers; the plant (which starts the run) comes with start_plant(). With
-        --composed, the one process of all three nodes starts here."""
+        """Every process of the run at once (the plant starts step 0 only once everything it waits for is
+        there: _params). With --composed, one process holds the three nodes."""
         env = self.env()
         if self.opts.record:
             # the recorder of `./spfp bag record`, on simulated time (the bag's timeline is the run's)
@@ -169,25 +163,18 @@ class Launch:
             self.procs["plant_sim"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
             return
         for node, (pkg, exe) in NODES.items():
-            if node == "plant_sim" or (self.opts.replay and node == "unicycle_controller"):
+            if self.opts.replay and node == "unicycle_controller":
                 continue
             self.procs[node] = subprocess.Popen(
                 [executable(pkg, exe), *_params(self.opts, self.sc, node)], env=env, preexec_fn=_die_with_parent
             )
-
-    def start_plant(self) -> None:
-        if self.opts.composed:
-            return  # started with the controllers by start()
-        pkg, exe = NODES["plant_sim"]
-        cmd = [executable(pkg, exe), *_params(self.opts, self.sc, "plant_sim")]
-        self.procs["plant_sim"] = subprocess.Popen(cmd, env=self.env(), preexec_fn=_die_with_parent)
         if self.opts.replay:
             # the recorded mobile robot: its path states, on the player's clock (which the plant follows)
             cmd = [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(self.opts.replay)]
             cmd += ["--topics", "/unicycle/path_state", "--clock", str(self.opts.replay_clock_hz), "--by-stamp"]
             if self.opts.record:  # the launch's recorder gets the played unicycle from its first message
                 cmd += ["--wait-for-node", RECORDER_NODE]
-            self.procs["player"] = subprocess.Popen(cmd, env=self.env(), preexec_fn=_die_with_parent)
+            self.procs["player"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
 
     def stop(self, timeout: float = 10.0) -> dict[str, int | None]:
         """The nodes (and a player) first, then the recorder and the viewer: whatever the nodes published
@@ -224,34 +211,32 @@ def run_launch(
 ) -> int:
     """Run to the end (the plant exits after `duration`) or until Ctrl-C or SIGTERM; returns the exit code
     (0 after a stop signal too, whose numbers are appended to `stopped` when given)."""
-    from .schedule import LAUNCH_NODE, ScheduleApplier
+    from .schedule import LAUNCH_NODE
 
+    # a replayed robot carries its constraint switches in its path states: no schedule to apply then; a
+    # switch at t = 0 is the scenario's initial constraint, one at or after the end never takes effect
+    end = opts.duration or sc.duration
+    schedule = () if opts.replay else tuple((t, name) for t, name in sc.schedule if 0.0 < t < end)
+    if schedule:
+        # the launcher times the schedule's requests by /clock, to which it subscribes once it has found the
+        # controllers' parameter service: the plant starts step 0 only then (so no request is ever late)
+        plant = {**opts.node_params.get("plant_sim", {}), "wait_for_clock_subscriber": LAUNCH_NODE}
+        opts = replace(opts, node_params={**opts.node_params, "plant_sim": plant})
     with stop_requests(stopped) as stop:
-        # a replayed robot carries its constraint switches in its path states: no schedule to apply then
-        applier = ScheduleApplier(() if opts.replay else sc.schedule)
-        if applier.pending:  # the launcher times the schedule's requests by /clock: the run starts once it hears it
-            plant = {**opts.node_params.get("plant_sim", {}), "wait_for_clock_subscriber": LAUNCH_NODE}
-            opts = replace(opts, node_params={**opts.node_params, "plant_sim": plant})
-        return _supervise(Launch(opts, sc), applier, stop, timeout)
+        return _supervise(Launch(opts, sc), schedule, stop, timeout)
 
 
-def _supervise(launch: Launch, applier, stop: list[int], timeout: float | None) -> int:  # noqa: ANN001
+def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: list[int], timeout: float | None) -> int:
     """Start the run, wait for its end, a failed node, a stop signal (`stop`, filled by stop_requests) or
     `timeout`, then stop every process; returns the exit code."""
     from rclpy.executors import ExternalShutdownException
 
-    code, shut_down = 0, False
+    from .schedule import ScheduleApplier
+
+    code, shut_down, applier = 0, False, None
     try:
         launch.start()
-        # a scheduled switch is sent ahead of its time: the parameter service must be discovered before the
-        # plant starts the run (bounded wait; the controllers' own start-up takes ~2 s)
-        deadline = time.monotonic() + 30.0
-        while (
-            applier.pending and not applier.ready() and time.monotonic() < deadline and not launch.failed() and not stop
-        ):
-            applier.spin_once(0.05)
-        if not stop:
-            launch.start_plant()
+        applier = ScheduleApplier(schedule)  # while the processes start
         start = time.monotonic()
         while not stop:
             applier.spin_once(0.05)
@@ -279,8 +264,11 @@ def _supervise(launch: Launch, applier, stop: list[int], timeout: float | None) 
     finally:
         if stop or shut_down:  # (Ctrl-C and SIGTERM only fill `stop`: stop_requests)
             print("spfp launch: interrupted, stopping the nodes", file=sys.stderr)
-        applier.close()
+        if applier is not None:
+            applier.close()
         launch.stop()
+    if applier is None:
+        return code
     for warning in applier.warnings:
         print(f"spfp launch: schedule: {warning}", file=sys.stderr)
     if applier.errors:

@@ -17,7 +17,6 @@ from spfp_core.scenario import Scenario, parse_scenario
 
 from .bag_read import bag_scenario_text, read_trace
 from .bag_write import write_bag
-from .figures import draw_figures
 from .progress import Progress
 
 
@@ -80,6 +79,8 @@ def analyse(
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     if figures:
+        from .figures import draw_figures  # matplotlib: only when figures are drawn
+
         draw_figures(trace, scenario, da, db, out / "figures")
     bar.done()
     return RunResult(out, metrics, sim_seconds)

@@ -15,8 +15,8 @@ from rosgraph_msgs.msg import Clock
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 TARGET = "/manipulator_controller"
-# the launcher's node: with a schedule, the plant starts the run only once this node subscribes to /clock
-# (a CI run: the launcher saw its first /clock at t = 1.58 s and sent the switch due at 1.5 s late)
+# the launcher's node: it subscribes to /clock once it has found TARGET's parameter service, and with a
+# schedule the plant starts the run only once this node subscribes to /clock (launch.py)
 LAUNCH_NODE = "spfp_launch"
 LEAD_S = 1.0  # simulated seconds before the switch at which the request is sent
 
@@ -40,18 +40,16 @@ class ScheduleApplier:
         # the switch whose request is in flight: (its time, name, simulated and wall time of sending)
         self._due: tuple[float, str, float, float] | None = None
         self.client = self.node.create_client(SetParametersAtomically, f"{TARGET}/set_parameters_atomically")
-        # only the newest time matters: depth 1, so that a backlog of /clock never delays a switch
-        self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
+        self._clock = None  # the /clock subscription, made once the service is found (spin_once)
         self._future = None
 
     def _on_clock(self, msg: Clock) -> None:
         self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
 
-    def ready(self) -> bool:
-        """Whether the controller's parameter service has been discovered."""
-        return self.client.service_is_ready()
-
     def spin_once(self, timeout: float) -> None:
+        if self._clock is None and self.pending and self.client.service_is_ready():
+            # only the newest time matters: depth 1, so that a backlog of /clock never delays a switch
+            self._clock = self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         rclpy.spin_once(self.node, timeout_sec=timeout)
         for _ in range(20):  # and whatever else is ready (bounded)
             rclpy.spin_once(self.node, timeout_sec=0.0)
