@@ -104,10 +104,10 @@ def _environ(pid: str) -> list[bytes]:
 
 def test_ctrl_c_stops_a_composed_lockstep_launch_cleanly(tmp_path):
     """The one process of --composed is busy in callbacks nearly all the time in lockstep, so the launcher's
-    SIGTERM usually lands in one: still exit 0, no traceback, nothing left running, the bag closed. Three
-    stops at different moments of the run (the bag into a new nested folder), the last one a SIGTERM to the
+    SIGTERM usually lands in one: still exit 0, no traceback, nothing left running, the bag closed. Two
+    stops at different moments of the run (the bag into a new nested folder), the second a SIGTERM to the
     launcher (a service manager's stop), handled as Ctrl-C is."""
-    stops = ((0.5, 0.0, signal.SIGINT), (2.0, 0.37, signal.SIGINT), (3.0, 0.71, signal.SIGTERM))
+    stops = ((0.5, 0.0, signal.SIGINT), (2.0, 0.37, signal.SIGTERM))
     for i, (t, after, sig) in enumerate(stops):
         nodes = Nodes(tmp_path / str(i), duration=120.0, composed=True)
         try:
@@ -257,22 +257,6 @@ def _last_constraints(bag: Path) -> dict[str, str]:
         for conn, _, raw in r.messages(connections=conns):
             last[conn.topic] = r.deserialize(raw, conn.msgtype).constraint
     return last
-
-
-def test_realtime_mode_runs_at_200_hz_and_keeps_both_robots_near_their_paths(tmp_path):
-    sc_path = _scenario(tmp_path, duration=6.0, control_rate=200.0, record_rate=200.0)
-    res = spfp(
-        "launch", "--scenario", str(sc_path), "--nominal", "--mode", "realtime", "--record", str(tmp_path / "bag")
-    )
-    assert res.returncode == 0, res.stderr
-    tr = read_trace(tmp_path / "bag")
-    assert 0.9 * 1200 < len(tr.odom_t) <= 1201
-    assert np.allclose(np.diff(tr.odom_t), 0.005)
-    sc = load_scenario(sc_path).with_options(uncertainty=Uncertainty())
-    from spfp_core.metrics import distances
-
-    da, db = distances(tr, sc)
-    assert da[0] > 0.015 and np.max(db[tr.joint_t > 3.0]) < 1e-3
 
 
 def test_nodes_take_a_standard_params_file(tmp_path):

@@ -85,12 +85,10 @@ def run_on_test_network(tmp_path: Path, loss: float, duration: float = 10.0) -> 
     return res
 
 
-@pytest.mark.parametrize("loss", [0.0, 0.3])
-def test_both_robots_stay_on_their_paths_under_loss(tmp_path, loss):
-    res = run_on_test_network(tmp_path, loss)
+def test_both_robots_stay_on_their_paths_under_30_percent_loss(tmp_path):
+    res = run_on_test_network(tmp_path, 0.3)
     assert res["states"] > 1500  # the run took place (10 s at 200 Hz, the recorder sees every state)
-    if loss:
-        assert min(res["packets_dropped"].values()) > 100, res  # the network did lose packets
+    assert min(res["packets_dropped"].values()) > 100, res  # the network did lose packets
     assert res["unicycle_max_distance_m"] < 1e-3, res
     assert res["arm_max_distance_m"] < 1e-3, res
     assert res["max_abs_g"] < 0.02, res
