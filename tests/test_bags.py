@@ -211,6 +211,43 @@ def test_a_recorder_killed_with_sigkill_leaves_a_bag_that_reindex_repairs(medium
     assert spfp("bag", "reindex", str(killed)).returncode == 2  # closed now: nothing to do, and it says so
 
 
+_READY_PROBE = """
+import sys, time, rclpy
+from nav_msgs.msg import Odometry
+from std_srvs.srv import Trigger
+rclpy.init(); n = rclpy.create_node("ready_probe")
+def listed(): return any(name == "/ready_rec/ready" for name, _ in n.get_service_names_and_types())
+end = time.monotonic() + 30.0
+while "ready_rec" not in n.get_node_names():  # the recorder is up ...
+    assert time.monotonic() < end, "no recorder"
+    rclpy.spin_once(n, timeout_sec=0.05)
+end = time.monotonic() + 2.0
+while time.monotonic() < end:  # ... and not ready while /unicycle/odom has no publisher
+    rclpy.spin_once(n, timeout_sec=0.05)
+    assert not listed(), "ready before any publisher"
+n.create_publisher(Odometry, "/unicycle/odom", 10)
+c = n.create_client(Trigger, "/ready_rec/ready")
+assert c.wait_for_service(timeout_sec=20), "never ready"
+f = c.call_async(Trigger.Request()); rclpy.spin_until_future_complete(n, f, timeout_sec=10)
+print(f.result().message)
+"""
+
+
+def test_the_launch_recorder_is_ready_only_once_its_topics_have_a_matched_publisher(tmp_path):
+    """What `launch --record`'s plant waits for before step 0 (docs/bags.md)."""
+    rec = subprocess.Popen(
+        [sys.executable, "-m", "spfp_bringup.bag_record", str(tmp_path / "bag"), "/unicycle/odom",
+         "--node-name", "ready_rec", "--ready-when-matched", "/unicycle/odom"],
+        stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        probe = subprocess.run([sys.executable, "-c", _READY_PROBE], capture_output=True, text=True, timeout=90)
+        assert probe.returncode == 0 and probe.stdout.strip() == "recording", probe.stderr
+    finally:
+        rec.send_signal(signal.SIGINT)
+        assert rec.wait(timeout=30) == 0, rec.stderr.read()
+
+
 def test_bad_input_is_refused_with_exit_code_2_and_nothing_is_overwritten(live, wall, tmp_path):
     cases = [
         (("bag", "play", str(live), "--remap", "/unicycle/odom:=not a topic"), "invalid topic name"),

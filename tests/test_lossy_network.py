@@ -18,6 +18,7 @@ import pytest
 import yaml
 from conftest import paper_scenario_path
 from netns import TestNetwork, unavailable
+from spfp_ros.topics import TYPES
 
 from spfp_bringup.bag_read import read_trace
 from spfp_bringup.launch import NODES, RECORDER_NODE, LaunchOptions, _die_with_parent, _params, executable
@@ -51,6 +52,7 @@ def run_on_test_network(tmp_path: Path, loss: float, duration: float = 10.0) -> 
         for host in ("plant", "uni", "arm"):
             net.drop_input(host, loss)
         rec = [sys.executable, "-m", "spfp_bringup.bag_record", str(bag), "--sim-time", "--node-name", RECORDER_NODE]
+        rec += ["--ready-when-matched", ",".join(sorted(TYPES))]  # the plant waits for it, as in a launch
         try:
             procs.append(subprocess.Popen(net.command("rec", rec), env=ENV, preexec_fn=_die_with_parent))
             for node in ("unicycle_controller", "manipulator_controller", "plant_sim"):

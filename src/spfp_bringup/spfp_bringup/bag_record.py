@@ -14,6 +14,10 @@ republishes with it). Subscriptions are raw: nothing is deserialized on the way 
   `./spfp bag reindex` then makes the folder readable (metadata.yaml is only written by a clean close).
 - Ctrl-C or SIGTERM closes the bag cleanly, after taking what is already in flight (until nothing has come
   for DRAIN_QUIET_S, at most DRAIN_MAX_S).
+- Ready (`ready_when_matched`, what `./spfp launch --record` uses): once each of those topics' subscriptions
+  has a matched publisher, the recorder serves `~/ready` (std_srvs/Trigger), so that whoever starts a run
+  can hold it until then (the plant's `wait_for_service`): the graph of a third node shows the recorder's
+  subscriptions before the recorder has matched the publishers, and messages sent meanwhile are missed.
 """
 
 from __future__ import annotations
@@ -67,6 +71,7 @@ class BagRecorder(Node):
         flush_period: float = 0.5,
         exclude: str | None = None,
         node_name: str = "spfp_recorder",
+        ready_when_matched: tuple[str, ...] = (),
     ) -> None:
         super().__init__(node_name, parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
         self.use_sim_time = use_sim_time
@@ -83,6 +88,8 @@ class BagRecorder(Node):
         self.skipped: dict[str, str] = {}
         self.flush_period = flush_period
         self._last_flush = time.monotonic()
+        self.subs: dict[str, object] = {}
+        self._ready_topics, self._ready_by = ready_when_matched, time.monotonic() + READY_MAX_S
         for topic in sorted(self.wanted & set(CONTRACT)):
             qos = contract_qos(topic)
             self._subscribe(topic, CONTRACT[topic], qos, [bag_qos.to_bag(qos)])
@@ -135,7 +142,26 @@ class BagRecorder(Node):
                 write(conn, info["received_timestamp"] or time.time_ns(), raw)
                 counts[topic] += 1
 
-        self.create_subscription(cls, topic, on_message, qos, raw=True)
+        self.subs[topic] = self.create_subscription(cls, topic, on_message, qos, raw=True)
+
+    def maybe_announce_ready(self) -> None:
+        """Serve ~/ready once every topic of ready_when_matched has a matched publisher (at the latest after
+        READY_MAX_S, with a warning naming the topics still unmatched)."""
+        if not self._ready_topics:
+            return
+        missing = [t for t in self._ready_topics if t not in self.subs or self.subs[t].get_publisher_count() < 1]
+        if missing and time.monotonic() < self._ready_by:
+            return
+        if missing:
+            self.get_logger().warning(f"no publisher matched on {missing} after {READY_MAX_S:g} s; ready anyway")
+        from std_srvs.srv import Trigger
+
+        def answer(_req, res):  # noqa: ANN001, ANN202
+            res.success, res.message = True, "recording"
+            return res
+
+        self.create_service(Trigger, "~/ready", answer)
+        self._ready_topics = ()
 
     # --- the disk ---------------------------------------------------------------------------------------
     def maybe_flush(self) -> None:
@@ -174,6 +200,7 @@ def default_output() -> Path:
     return Path(time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
 
 
+READY_MAX_S = 30.0  # [s] at most, from the start, before ~/ready is served whatever has matched
 DRAIN_QUIET_S = 0.2  # on a stop signal: record on until nothing has come for this long ...
 DRAIN_MAX_S = 5.0  # ... and at most this long (the launcher waits 10 s before it kills)
 
@@ -199,6 +226,7 @@ def record(
     exclude: str | None = None,
     quiet: bool = False,
     node_name: str = "spfp_recorder",
+    ready_when_matched: tuple[str, ...] = (),
 ) -> int:
     """Record until Ctrl-C or SIGTERM; print (and write to `summary` as JSON) the counts and CPU used."""
     # SIGINT/SIGTERM end the recording, but only after what is already in flight has been taken (rclpy's
@@ -206,7 +234,8 @@ def record(
     # in place from before the bag is opened until the summary is out: a signal at any moment, a second one
     # included, only asks for the stop.
     with stop_requests() as stop:
-        return _record(out, topics, storage, use_sim_time, custom_data, summary, exclude, quiet, node_name, stop)
+        args = (out, topics, storage, use_sim_time, custom_data, summary, exclude, quiet, node_name)
+        return _record(*args, ready_when_matched, stop)
 
 
 def _record(  # noqa: PLR0913
@@ -219,6 +248,7 @@ def _record(  # noqa: PLR0913
     exclude: str | None,
     quiet: bool,
     node_name: str,
+    ready_when_matched: tuple[str, ...],
     stop: list[int],
 ) -> int:
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
@@ -227,7 +257,10 @@ def _record(  # noqa: PLR0913
     node = None
     t0 = time.monotonic()
     try:
-        node = BagRecorder(out, topics, storage, use_sim_time, custom_data, exclude=exclude, node_name=node_name)
+        node = BagRecorder(
+            out, topics, storage, use_sim_time, custom_data, exclude=exclude, node_name=node_name,
+            ready_when_matched=ready_when_matched,
+        )  # fmt: skip
         ex = SingleThreadedExecutor()
         ex.add_node(node)
         next_scan = 0.0
@@ -237,6 +270,7 @@ def _record(  # noqa: PLR0913
         while rclpy.ok() and not stop:
             ex.spin_once(timeout_sec=0.05)
             node.maybe_flush()
+            node.maybe_announce_ready()
             now = time.monotonic()
             if now >= next_scan:
                 next_scan = now + 0.25
@@ -287,6 +321,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--scenario", help="scenario YAML to store in the bag's custom_data")
     p.add_argument("--summary")
     p.add_argument("--node-name", default="spfp_recorder")
+    p.add_argument("--ready-when-matched", default="", help="comma-separated topics: serve ~/ready once matched")
     a = p.parse_args(argv)
     custom = None
     if a.scenario:
@@ -302,6 +337,7 @@ def main(argv: list[str] | None = None) -> int:
         Path(a.summary) if a.summary else None,
         quiet=True,
         node_name=a.node_name,
+        ready_when_matched=tuple(t for t in a.ready_when_matched.split(",") if t),
     )
 
 

@@ -100,8 +100,9 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
         if opts.seed is not None:
             p["seed"] = str(opts.seed)
         p["wait_for_subscribers"] = "1"
-        if opts.record:  # the run starts once the launch's own recorder is subscribed to every stream
+        if opts.record:  # the run starts once the launch's own recorder has matched every stream's publisher
             p["wait_for_node"] = RECORDER_NODE
+            p["wait_for_service"] = f"/{RECORDER_NODE}/ready"
         if opts.summary_file:
             p["summary_file"] = str(opts.summary_file)
     p.update(opts.node_params.get(node, {}))
@@ -134,6 +135,13 @@ class Launch:
         """The environment of every process started (the launch's own, on the chosen transports)."""
         return dict(self._env)
 
+    def streams(self) -> list[str]:
+        """The stream topics that have a publisher in this run (a replay has no unicycle plant or controller:
+        the player publishes its path states and /clock)."""
+        from spfp_ros.topics import TYPES, UNICYCLE_CMD, UNICYCLE_ODOM
+
+        return sorted(t for t in TYPES if not (self.opts.replay and t in (UNICYCLE_ODOM, UNICYCLE_CMD)))
+
     def start(self) -> None:
         """Every process of the run at once (the plant starts step 0 only once everything it waits for is
         there: _params). With --composed, one process holds the three nodes."""
@@ -143,7 +151,7 @@ class Launch:
             cmd = [sys.executable, "-m", "spfp_bringup.bag_record", str(self.opts.record)]
             if not self.opts.record_wall_clock:
                 cmd.append("--sim-time")
-            cmd += ["--node-name", RECORDER_NODE]
+            cmd += ["--node-name", RECORDER_NODE, "--ready-when-matched", ",".join(self.streams())]
             if self.opts.scenario_text is not None:
                 tmp = self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml"
                 tmp.write_text(self.opts.scenario_text)

@@ -62,7 +62,8 @@ PARAMETERS: dict[str, tuple[Any, str]] = {
     "command_timeout": (0.0, "[s] a command older than this is replaced by the safe input (docs/faults.md); 0: "
                         "0.05 s of simulated time in realtime, 6 s of wall time waited for in lockstep"),
     "wait_for_node": ("", "also wait until this node (a recorder) subscribes to every stream topic"),
-    "wait_for_client": ("", "also wait until this service has a client (a launcher's schedule, with --composed)"),
+    "wait_for_client": ("", "also wait until this service has a client"),
+    "wait_for_service": ("", "also wait until this service is on the graph (the launch's recorder's ~/ready)"),
     "wait_for_clock_subscriber": ("", "also wait until this node subscribes to /clock (a launcher timing a schedule)"),
     "summary_file": ("", "write {steps, wall_s, sim_s, ...} as JSON here at the end"),
     "clock_every": (10, "publish /clock every N steps (10: 100 Hz at 1 kHz)"),
@@ -180,14 +181,17 @@ class PlantSimNode(StoppableNode):
         if min(counts) < need or min(peers, default=need) < need or min(cmd_pubs) < 1:
             return False
         g = self.get_parameter
-        node, client, clock_node = (
+        node, client, service, clock_node = (
             g("wait_for_node").value,
             g("wait_for_client").value,
+            g("wait_for_service").value,
             g("wait_for_clock_subscriber").value,
         )
         if node and not all(self._subscribes(node, topic) for topic in TYPES):
             return False
         if client and self.count_clients(client) < 1:
+            return False
+        if service and not any(name == service for name, _ in self.get_service_names_and_types()):
             return False
         if clock_node and not self._subscribes(clock_node, CLOCK):
             return False
