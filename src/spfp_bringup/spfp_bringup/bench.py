@@ -23,13 +23,14 @@ from spfp_core.team.pair import arm_member, pair_settings, schedule_requests, un
 from spfp_core.team.plant import PlantSession
 from spfp_core.team.robots import ArmState
 
-from .bench_loops import projection_times, realtime_latency
+from .bench_loops import launch_startup, projection_times, realtime_latency
 
 TARGETS = {  # issue 6
     "embedded_real_time_factor": 20.0,
     "unicycle_step_median_us": 40.0,
     "manipulator_step_median_us": 80.0,
     "lockstep_step_over_round_trip": 1.5,
+    "launch_startup_s": 3.0,  # issue 15: from the command to the first control step
 }
 
 
@@ -167,6 +168,14 @@ def run_bench(args: argparse.Namespace) -> int:
             f"  per step / raw round trip: {ls['per_step_over_round_trip']:.1f}"
             f"   [target <= {TARGETS['lockstep_step_over_round_trip']:g}]"
         )
+    if args.lockstep:
+        res["launch_startup_s"] = starts = launch_startup()
+        print("launch start-up, from the command to step 0 (1 s lockstep run with --record, 3 runs each):")
+        for how, times in starts.items():
+            print(
+                f"  {how.replace('_', ' '):16s} median {statistics.median(times):.2f} s (max {max(times):.2f} s)"
+                f"   [target <= {TARGETS['launch_startup_s']:g} s]"
+            )
     for rate in (200.0, 500.0) if args.realtime else ():
         rl = realtime_latency(rate, args.realtime)
         res[f"realtime_{rate:g}hz"] = rl

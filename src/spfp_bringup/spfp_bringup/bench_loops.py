@@ -1,6 +1,6 @@
-"""Parts of `./spfp bench` beyond the embedded speed: the projection varpi per call, and realtime mode's
+"""Parts of `./spfp bench` beyond the embedded speed: the projection varpi per call, realtime mode's
 state-to-command latency over DDS (plant_sim measures it: from the moment it published step k's state to
-the arrival of each controller's command for step k, wall clock)."""
+the arrival of each controller's command for step k, wall clock), and a launch's start-up."""
 
 from __future__ import annotations
 
@@ -51,3 +51,29 @@ def realtime_latency(rate: float, seconds: float) -> dict:
         run = json.loads(summary.read_text())
     run["rate_hz"] = rate
     return run
+
+
+def launch_startup(runs: int = 3) -> dict:
+    """`./spfp launch --record` of a 1 s lockstep run, three processes and --composed, as a user starts it:
+    wall time [s] from starting the command to the plant's log line of step 0, `runs` times each."""
+    import subprocess
+    import sys
+
+    out: dict[str, list[float]] = {}
+    for composed in (False, True):
+        times = []
+        for _ in range(runs):
+            with tempfile.TemporaryDirectory() as tmp:
+                cmd = [sys.executable, "-m", "spfp_bringup.cli", "launch", "--nominal", "--duration", "1", "--verbose"]
+                cmd += ["--record", str(Path(tmp) / "bag")] + ["--composed"] * composed
+                t0 = time.monotonic()
+                proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True)
+                first = None
+                for line in proc.stderr:  # the stream ends with the launch
+                    if first is None and "[plant_sim]: starting:" in line:
+                        first = time.monotonic() - t0
+                if proc.wait(timeout=120) != 0 or first is None:
+                    raise RuntimeError(f"the start-up run failed: {' '.join(cmd)}")
+                times.append(first)
+        out["composed" if composed else "three_processes"] = times
+    return out
