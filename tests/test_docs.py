@@ -1,6 +1,7 @@
 """The README and docs/: the README short (about 200 lines, none over 200 characters), every relative link
 of the README and the docs pointing at a file that exists (and at a heading of it, for an anchor), the
-paper map generated from the current sources (tools/paper_map.py)."""
+paper map generated from the current sources (tools/paper_map.py), the Performance table from the
+committed bench result (tools/perf_table.py)."""
 
 from __future__ import annotations
 
@@ -53,3 +54,12 @@ def test_the_paper_map_is_generated_from_the_current_sources():
     text = (ROOT / "docs" / "paper-map.md").read_text()
     for n in (4, 7, 19, 26, 27):  # the projection, the arm's feedback, the tangential laws
         assert f"- **({n})**\n  - `" in text, n
+
+
+def test_the_performance_table_is_generated_from_the_committed_bench_result():
+    res = subprocess.run(
+        [sys.executable, str(ROOT / "tools" / "perf_table.py"), "--check"], capture_output=True, text=True
+    )
+    assert res.returncode == 0, res.stderr
+    table = (ROOT / "docs" / "performance.md").read_text().split("<!-- bench table")[1]
+    assert "Measured on 20" in table and "transport" in table  # says when and on what it was measured

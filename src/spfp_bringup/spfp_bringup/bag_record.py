@@ -36,6 +36,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.signals import SignalHandlerOptions
+from rclpy.subscription import Subscription
 from rosbags.rosbag2 import StoragePlugin, Writer
 from spfp_ros.topics import LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, TYPES
 
@@ -88,7 +89,7 @@ class BagRecorder(Node):
         self.skipped: dict[str, str] = {}
         self.flush_period = flush_period
         self._last_flush = time.monotonic()
-        self.subs: dict[str, object] = {}
+        self.subs: dict[str, Subscription] = {}
         self._ready_topics, self._ready_by = ready_when_matched, time.monotonic() + READY_MAX_S
         for topic in sorted(self.wanted & set(CONTRACT)):
             qos = contract_qos(topic)

@@ -24,6 +24,7 @@ from spfp_core.team.plant import PlantSession
 from spfp_core.team.robots import ArmState
 
 from .bench_loops import launch_startup, projection_times, realtime_latency
+from .transport import DEFAULT_TRANSPORT
 
 TARGETS = {  # issue 6
     "embedded_real_time_factor": 20.0,
@@ -125,6 +126,8 @@ def run_bench(args: argparse.Namespace) -> int:
     steps["manipulator_with_observer"] = controller_step_times(sc_obs)["manipulator"]
     res = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "processor": platform.processor()},
+        "date": time.strftime("%Y-%m-%d %H:%M %Z"),
+        "transport": DEFAULT_TRANSPORT,  # the launches' (lockstep, realtime, start-up)
         "scenario": sc.source,
         "simulated_seconds": sc.duration,
         "control_rate_hz": sc.control_rate,
