@@ -19,6 +19,7 @@ TARGET = "/manipulator_controller"
 # schedule the plant starts the run only once this node subscribes to /clock (launch.py)
 LAUNCH_NODE = "spfp_launch"
 LEAD_S = 1.0  # simulated seconds before the switch at which the request is sent
+FIND_S = 30.0  # [s, wall] at most for finding the service; then /clock is subscribed (the run starts) anyway
 
 
 class ScheduleApplier:
@@ -41,15 +42,23 @@ class ScheduleApplier:
         self._due: tuple[float, str, float, float] | None = None
         self.client = self.node.create_client(SetParametersAtomically, f"{TARGET}/set_parameters_atomically")
         self._clock = None  # the /clock subscription, made once the service is found (spin_once)
+        self._find_by = time.monotonic() + FIND_S
         self._future = None
 
     def _on_clock(self, msg: Clock) -> None:
         self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
 
     def spin_once(self, timeout: float) -> None:
-        if self._clock is None and self.pending and self.client.service_is_ready():
-            # only the newest time matters: depth 1, so that a backlog of /clock never delays a switch
-            self._clock = self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
+        if self._clock is None and self.pending:
+            found = self.client.service_is_ready()
+            if not found and time.monotonic() >= self._find_by:
+                self.warnings.append(
+                    f"{TARGET}'s parameter service not found within {FIND_S:g} s: the run started without it, "
+                    "a scheduled switch may come late"
+                )
+            if found or time.monotonic() >= self._find_by:
+                # only the newest time matters: depth 1, so that a backlog of /clock never delays a switch
+                self._clock = self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         rclpy.spin_once(self.node, timeout_sec=timeout)
         for _ in range(20):  # and whatever else is ready (bounded)
             rclpy.spin_once(self.node, timeout_sec=0.0)
