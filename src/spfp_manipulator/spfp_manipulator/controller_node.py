@@ -12,7 +12,8 @@ from typing import Any
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 from sensor_msgs.msg import JointState
-from spfp_ros.controller_node import NON_NEGATIVE, SyncedControllerNode
+from spfp_ros.controller_node import SyncedControllerNode
+from spfp_ros.member_params import NON_NEGATIVE
 from spfp_ros.node_main import run_node
 from spfp_ros.topics import (
     ARM_CMD,

@@ -11,33 +11,26 @@ import time
 from abc import abstractmethod
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.duration import Duration
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.exceptions import ParameterException
 from rclpy.qos import QoSProfile
 
 from spfp_core.errors import SpfpError
-from spfp_core.scenario import Scenario, default_scenario_path, load_scenario
+from spfp_core.scenario import Scenario, load_scenario
 from spfp_core.team.messages import Outbox
-from spfp_core.team.session import LOCKSTEP_WAIT, MemberSession, session_settings
+from spfp_core.team.session import MemberSession, session_settings
 from spfp_msgs.msg import PathState, SyncStatus
 
 from . import cdr, cdr_write, param_service, sync_params
 from .convert import MalformedMessageError
 from .diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
+from .member_params import declare_marker_rate, declare_member_parameters
 from .rviz import RvizPublisher
 from .stoppable_node import StoppableNode, log_line
-from .topics import STREAM_QOS, SYNC_STATUS, loop_qos
+from .topics import STREAM_QOS, SYNC_STATUS, path_qos
 
 LEVELS = {0: OK, 1: WARN, 2: ERROR}
-NON_NEGATIVE = [FloatingPointRange(from_value=0.0, to_value=1e9)]
-
-
-def _read_only(description: str, ranged: bool = False) -> ParameterDescriptor:
-    return ParameterDescriptor(
-        read_only=True, description=description, floating_point_range=NON_NEGATIVE if ranged else []
-    )
 
 
 class SyncedControllerNode(StoppableNode):
@@ -50,27 +43,7 @@ class SyncedControllerNode(StoppableNode):
     def __init__(self, name: str, **kwargs: Any) -> None:
         super().__init__(name, start_parameter_services=False, **kwargs)
         param_service.start(self)  # the standard services, answering malformed requests with a reason
-        p = self.declare_parameter
-        p("scenario", str(default_scenario_path()), _read_only("scenario YAML (curves, gains, initial constraint)"))
-        p("mode", "lockstep", _read_only("lockstep: wait for the peer's path state of each step; realtime: the latest"))
-        p("control_rate", 0.0, _read_only("[Hz] (0: the scenario's)", ranged=True))
-        p("publish_status", self.PUBLISH_STATUS, _read_only("publish /sync/status"))
-        p("switch_delay", 0.0, ParameterDescriptor(
-            description="delay [s, simulated] before a parameter change of the constraint takes effect (realtime: "
-            "a few periods, so that both nodes switch together)", floating_point_range=NON_NEGATIVE))  # fmt: skip
-        specs = {
-            "peer_timeout": (0.0, "[s, simulated] peer path state older than this: degraded (0: 5 control periods "
-                             "in lockstep, 0.05 s in realtime)"),
-            "peer_wait": (LOCKSTEP_WAIT, "[s, wall] lockstep: wait this long for the peer's path state of a step"),
-            "plant_timeout": (0.5, "[s, wall] no plant state for this long: plant lost, not commanding"),
-            "degraded_speed": (self.degraded_speed(), "[m/s] speed along the path while degraded"),
-            "degraded_gain": (1.0, "[1/s] rate at which the speed along the path goes to degraded_speed"),
-        }  # fmt: skip
-        for key, (default, text) in specs.items():
-            p(key, default, _read_only(text, ranged=True))
-        p("peer_deadline", True, _read_only(
-            "realtime: request a QoS deadline (peer_timeout) on the peer's path states; a publisher without a "
-            "deadline (a bag player) then does not match: set false"))  # fmt: skip
+        settings_names = declare_member_parameters(self, self.PUBLISH_STATUS, self.degraded_speed())
         g = self.get_parameter
         self.sc: Scenario = load_scenario(g("scenario").value)
         self.declare_robot_parameters()
@@ -78,7 +51,7 @@ class SyncedControllerNode(StoppableNode):
             self.sc = self.sc.with_options(control_rate=g("control_rate").value)
         self.mode = g("mode").value
         settings = session_settings(
-            self.sc.control_rate, self.mode, **{k: g(k).value for k in specs}, follow_peer=self.follows_peer()
+            self.sc.control_rate, self.mode, **{k: g(k).value for k in settings_names}, follow_peer=self.follows_peer()
         )
         self.kinds = sync_params.declare(self, self.sc)
         self.shared = sync_params.shared_names(self.kinds)
@@ -90,7 +63,7 @@ class SyncedControllerNode(StoppableNode):
         self.add_on_set_parameters_callback(self._check_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         own_curve = self.sc.curves()[self.session.index]
-        self.rviz = RvizPublisher(self, self.MARKERS, self.FRAME, own_curve, self._marker_rate())
+        self.rviz = RvizPublisher(self, self.MARKERS, self.FRAME, own_curve, declare_marker_rate(self))
         # the loop's messages are published as bytes encoded by cdr_write (same bytes as rclpy's, cheaper)
         self.path_pub = self.create_publisher(PathState, self.OWN_PATH, self._path_qos(offered=True))
         self.status_pub = (
@@ -187,22 +160,9 @@ class SyncedControllerNode(StoppableNode):
             log_line(log, level, text)
 
     def _path_qos(self, offered: bool) -> QoSProfile:
-        """Path states in realtime carry a QoS deadline, the watchdog's second signal: the writer offers
-        2 control periods, the peer's reader requests peer_timeout (>= 2 periods, so they always match)."""
-        if self.mode != "realtime":
-            return STREAM_QOS
-        if not offered and not self.use_deadline:
-            return loop_qos(self.mode)
-        base = STREAM_QOS if offered else loop_qos(self.mode)
-        deadline = 2.0 / self.sc.control_rate if offered else self.session.s.peer_timeout_ns * 1e-9
-        return QoSProfile(
-            reliability=base.reliability, history=base.history, depth=base.depth, durability=base.durability,
-            deadline=Duration(nanoseconds=int(round(deadline * 1e9))),
-        )  # fmt: skip
-
-    def _marker_rate(self) -> float:
-        desc = _read_only("[Hz, simulated] RViz markers of the robot (0: none; the path is sent once)", ranged=True)
-        return float(self.declare_parameter("marker_rate", 10.0, desc).value)
+        if offered:
+            return path_qos(self.mode, True, 2.0 / self.sc.control_rate)
+        return path_qos(self.mode, False, self.session.s.peer_timeout_ns * 1e-9 if self.use_deadline else None)
 
     # --- the shared parameters ----------------------------------------------------------------------
     def _mirror(self, cfg: Any) -> None:

@@ -17,6 +17,7 @@ QoS choices:
 from __future__ import annotations
 
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -58,6 +59,21 @@ REALTIME_LOOP_QOS = QoSProfile(
 def loop_qos(mode: str) -> QoSProfile:
     """QoS of a control-loop subscription in `mode` (lockstep or realtime)."""
     return REALTIME_LOOP_QOS if mode == "realtime" else STREAM_QOS
+
+
+def path_qos(mode: str, offered: bool, deadline_s: float | None) -> QoSProfile:
+    """A path state's writer (`offered`) or the peer's reader. In realtime they carry a QoS deadline, the
+    watchdog's second signal: the writer offers 2 control periods, the reader requests peer_timeout (>= 2
+    periods, so they always match); `deadline_s` None: none (a reader that accepts a bag player)."""
+    if mode != "realtime":
+        return STREAM_QOS
+    base = STREAM_QOS if offered else loop_qos(mode)
+    if deadline_s is None:
+        return base
+    return QoSProfile(
+        reliability=base.reliability, history=base.history, depth=base.depth, durability=base.durability,
+        deadline=Duration(nanoseconds=int(round(deadline_s * 1e9))),
+    )  # fmt: skip
 
 
 # [s, wall] how long lockstep waits for a step's message before it stops waiting: a controller for its peer's
