@@ -10,7 +10,6 @@ import json
 import os
 import signal
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,10 +17,9 @@ import pytest
 import yaml
 from conftest import paper_scenario_path
 from netns import TestNetwork, unavailable
-from spfp_ros.topics import TYPES
 
 from spfp_bringup.bag_read import read_trace
-from spfp_bringup.launch import NODES, RECORDER_NODE, LaunchOptions, _die_with_parent, _params, executable
+from spfp_bringup.launch import NODES, Launch, LaunchOptions, _die_with_parent, _params, executable
 from spfp_core.metrics import distances
 from spfp_core.scenario import Uncertainty, load_scenario
 
@@ -51,8 +49,7 @@ def run_on_test_network(tmp_path: Path, loss: float, duration: float = 10.0) -> 
     with TestNetwork(["plant", "uni", "arm", "rec"]) as net:
         for host in ("plant", "uni", "arm"):
             net.drop_input(host, loss)
-        rec = [sys.executable, "-m", "spfp_bringup.bag_record", str(bag), "--sim-time", "--node-name", RECORDER_NODE]
-        rec += ["--ready-when-matched", ",".join(sorted(TYPES))]  # the plant waits for it, as in a launch
+        rec = Launch(opts, sc).recorder_command()  # the launch's (the plant waits for its ~/ready)
         try:
             procs.append(subprocess.Popen(net.command("rec", rec), env=ENV, preexec_fn=_die_with_parent))
             for node in ("unicycle_controller", "manipulator_controller", "plant_sim"):

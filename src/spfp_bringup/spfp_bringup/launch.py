@@ -142,27 +142,31 @@ class Launch:
 
         return sorted(t for t in TYPES if not (self.opts.replay and t in (UNICYCLE_ODOM, UNICYCLE_CMD)))
 
+    def recorder_command(self) -> list[str]:
+        """The launch's recorder: `./spfp bag record`'s, on simulated time (the bag's timeline is the run's),
+        ready once it has matched every stream of the run (bag_record's ready_when_matched)."""
+        cmd = [sys.executable, "-m", "spfp_bringup.bag_record", str(self.opts.record)]
+        if self.opts.record_extra:
+            from .bag_record import DEFAULT_TOPICS
+
+            cmd += [*DEFAULT_TOPICS, *self.opts.record_extra]  # positional, right after the folder
+        if not self.opts.record_wall_clock:
+            cmd.append("--sim-time")
+        cmd += ["--node-name", RECORDER_NODE, "--ready-when-matched", ",".join(self.streams())]
+        if self.opts.scenario_text is not None:
+            tmp = self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml"
+            tmp.write_text(self.opts.scenario_text)
+            cmd += ["--scenario", str(tmp)]
+        if self.opts.record_summary is not None:
+            cmd += ["--summary", str(self.opts.record_summary)]
+        return cmd
+
     def start(self) -> None:
         """Every process of the run at once (the plant starts step 0 only once everything it waits for is
         there: _params). With --composed, one process holds the three nodes."""
         env = self.env()
         if self.opts.record:
-            # the recorder of `./spfp bag record`, on simulated time (the bag's timeline is the run's)
-            cmd = [sys.executable, "-m", "spfp_bringup.bag_record", str(self.opts.record)]
-            if not self.opts.record_wall_clock:
-                cmd.append("--sim-time")
-            cmd += ["--node-name", RECORDER_NODE, "--ready-when-matched", ",".join(self.streams())]
-            if self.opts.scenario_text is not None:
-                tmp = self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml"
-                tmp.write_text(self.opts.scenario_text)
-                cmd += ["--scenario", str(tmp)]
-            if self.opts.record_summary is not None:
-                cmd += ["--summary", str(self.opts.record_summary)]
-            if self.opts.record_extra:
-                from .bag_record import DEFAULT_TOPICS
-
-                cmd[4:4] = [*DEFAULT_TOPICS, *self.opts.record_extra]  # positional, right after the folder
-            self.procs["recorder"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
+            self.procs["recorder"] = subprocess.Popen(self.recorder_command(), env=env, preexec_fn=_die_with_parent)
         if self.opts.view_port is not None:
             cmd = [sys.executable, "-m", "spfp_bringup.view", "--port", str(self.opts.view_port)]
             self.procs["view"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)

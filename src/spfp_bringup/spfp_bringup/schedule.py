@@ -51,12 +51,12 @@ class ScheduleApplier:
     def spin_once(self, timeout: float) -> None:
         if self._clock is None and self.pending:
             found = self.client.service_is_ready()
-            if not found and time.monotonic() >= self._find_by:
-                self.warnings.append(
-                    f"{TARGET}'s parameter service not found within {FIND_S:g} s: the run started without it, "
-                    "a scheduled switch may come late"
-                )
             if found or time.monotonic() >= self._find_by:
+                if not found:
+                    self.warnings.append(
+                        f"{TARGET}'s parameter service not found within {FIND_S:g} s: the run started without "
+                        "it, a scheduled switch may come late"
+                    )
                 # only the newest time matters: depth 1, so that a backlog of /clock never delays a switch
                 self._clock = self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         rclpy.spin_once(self.node, timeout_sec=timeout)

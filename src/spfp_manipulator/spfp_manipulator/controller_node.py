@@ -10,10 +10,9 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from sensor_msgs.msg import JointState
 from spfp_ros.controller_node import SyncedControllerNode
-from spfp_ros.member_params import NON_NEGATIVE
+from spfp_ros.member_params import read_only
 from spfp_ros.node_main import run_node
 from spfp_ros.topics import (
     ARM_CMD,
@@ -51,13 +50,12 @@ class ManipulatorControllerNode(SyncedControllerNode):
 
     def declare_robot_parameters(self) -> None:
         text = "[rad/s] the disturbance observer beyond the paper (0: the paper's controller)"
-        desc = ParameterDescriptor(read_only=True, description=text, floating_point_range=NON_NEGATIVE)
-        self.declare_parameter("observer_bandwidth", float(self.sc.arm_gains.observer_bandwidth), desc)
+        self.declare_parameter("observer_bandwidth", float(self.sc.arm_gains.observer_bandwidth), read_only(text, True))
         text = (
             "the unicycle's motion is given, not commanded by (19) (a bag played into the arm: launch --replay): "
             "the arm synchronizes alone, as during the unicycle's start-up"
         )
-        self.declare_parameter("follow_peer", False, ParameterDescriptor(read_only=True, description=text))
+        self.declare_parameter("follow_peer", False, read_only(text))
         self.arm = ArmModel.from_urdf(self.sc.urdf)
         self.names = self.arm.joint_names
 
