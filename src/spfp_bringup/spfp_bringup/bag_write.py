@@ -1,20 +1,70 @@
-"""Write a run (spfp_core.embedded.RunLog) as a rosbag2 folder (MCAP, metadata version 9) with rosbags:
-all contract topics, stamped in simulated time, no DDS involved."""
+"""Write a run (spfp_core.embedded.RunLog) as a rosbag2 folder (MCAP, metadata version 9): all contract
+topics, stamped in simulated time, no DDS involved. The messages are encoded a column at a time
+(cdr_columns) and laid out a block of steps at a time (mcap_bulk): the same bytes as rosbags' serializer
+gives message by message, at numpy's speed."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from rosbags.rosbag2 import StoragePlugin, Writer
 
 from spfp_core.embedded import RunLog
 
+from . import cdr_columns as cols
+from .mcap_bulk import BulkWriter
 from .msgdefs import typestore
-from .topics import ARM_BASE_FRAME, ODOM_FRAME, TOPICS, UNICYCLE_FRAME, ZERO36, stamp_ns, yaw_quaternion
+from .topics import ARM_BASE_FRAME, ODOM_FRAME, TOPICS, UNICYCLE_FRAME, stamp_ns
 
 SCENARIO_KEY = "spfp.scenario"
+BLOCK_STEPS = 5000  # steps encoded at once: bounds the memory of the encoding, a progress tick each
+
+
+def _segments(constraint: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) ranges of rows with one active constraint (one message layout)."""
+    cuts = np.flatnonzero(np.diff(constraint.astype(np.int64))) + 1
+    bounds = [0, *cuts.tolist(), len(constraint)]
+    return [(a, b) for a, b in zip(bounds, bounds[1:], strict=False) if b > a]
+
+
+def _payloads(log: RunLog, rows: np.ndarray, ci: int) -> tuple[list[np.ndarray], np.ndarray]:
+    """The messages of `rows` (all with constraint index ci), in TOPICS' order, and their stamps [ns]."""
+    ns = np.array([stamp_ns(float(t)) for t in log.t[rows]], dtype=np.int64)
+    x, u = log.x[rows], log.u[rows]
+    half = [0.5 * float(v) for v in x[:, 2]]
+    quat = np.zeros((len(rows), 4))
+    quat[:, 2] = [math.sin(h) for h in half]  # math's sin and cos, as topics.yaw_quaternion
+    quat[:, 3] = [math.cos(h) for h in half]
+    pose = np.column_stack((x[:, 0], x[:, 1], np.zeros(len(rows)), quat))
+    names = list(log.joint_names)
+    tau = log.tau[rows]
+    cfg = {
+        "constraint": log.constraint_names[ci],
+        "kind": log.constraint_kinds[ci],
+        "params": tuple(log.constraint_params[ci]),
+        "profile": tuple(log.profile),
+        "version": ci,
+        "origin": 0,
+        "effective_ns": 0,
+    }
+    out = {
+        "/clock": cols.clock(ns),
+        "/unicycle/odom": cols.odometry(ns, ODOM_FRAME, UNICYCLE_FRAME, pose, x[:, 3], u[:, 1]),
+        "/unicycle/cmd": cols.unicycle_command(ns, UNICYCLE_FRAME, u),
+        "/unicycle/path_state": cols.path_state(
+            ns, ODOM_FRAME, log.eta_a[rows], log.length_a, log.xi_a[rows], log.dist_a[rows], log.mode_a[rows], **cfg
+        ),
+        "/manipulator/joint_states": cols.joint_state(ns, ARM_BASE_FRAME, names, log.q[rows], log.qdot[rows], tau),
+        "/manipulator/cmd": cols.joint_state(ns, ARM_BASE_FRAME, names, None, None, tau),
+        "/manipulator/path_state": cols.path_state(
+            ns, ARM_BASE_FRAME, log.eta_b[rows], log.length_b, log.xi_b[rows], log.dist_b[rows], 1, **cfg
+        ),
+        # team 0 = TEAM_SYNCHRONIZED: an embedded run has no watchdogs to trip
+        "/sync/status": cols.sync_status(ns, "", cfg["constraint"], cfg["kind"], log.sync[rows], 0, 0.0),
+    }
+    return [out[topic] for topic in TOPICS], ns
 
 
 def write_bag(
@@ -22,101 +72,18 @@ def write_bag(
 ) -> int:
     """Write every `every`-th step of `log` to the new bag folder `out`; returns the message count."""
     ts = typestore()
-    T = ts.types
-    Time, Header = T["builtin_interfaces/msg/Time"], T["std_msgs/msg/Header"]
-    Clock, Odom = T["rosgraph_msgs/msg/Clock"], T["nav_msgs/msg/Odometry"]
-    PoseCov, Pose = T["geometry_msgs/msg/PoseWithCovariance"], T["geometry_msgs/msg/Pose"]
-    TwistCov, Twist = T["geometry_msgs/msg/TwistWithCovariance"], T["geometry_msgs/msg/Twist"]
-    Point, Quat, Vec3 = T["geometry_msgs/msg/Point"], T["geometry_msgs/msg/Quaternion"], T["geometry_msgs/msg/Vector3"]
-    JointState, PathState = T["sensor_msgs/msg/JointState"], T["spfp_msgs/msg/PathState"]
-    SyncStatus, UCmd = T["spfp_msgs/msg/SyncStatus"], T["spfp_msgs/msg/UnicycleCommand"]
-    empty = np.zeros(0)
-    names = list(log.joint_names)
-    profile = np.array(log.profile)
-    n = len(log.t)
+    picked = np.arange(0, len(log.t), every)
+    constraint = log.constraint[picked]
     count = 0
-    with Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+    with BulkWriter(out) as w:
         w.set_custom_data(SCENARIO_KEY, scenario_text)
-        conn = {topic: w.add_connection(topic, typ, typestore=ts) for topic, typ in TOPICS.items()}
-        ser = ts.serialize_cdr
-        for k in range(0, n, every):
-            ns = stamp_ns(float(log.t[k]))
-            stamp = Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-            x1, x2, x3, x4 = (float(v) for v in log.x[k])
-            u1, u2 = (float(v) for v in log.u[k])
-            qx, qy, qz, qw = yaw_quaternion(x3)
-            odom = Odom(
-                header=Header(stamp=stamp, frame_id=ODOM_FRAME),
-                child_frame_id=UNICYCLE_FRAME,
-                pose=PoseCov(
-                    pose=Pose(position=Point(x=x1, y=x2, z=0.0), orientation=Quat(x=qx, y=qy, z=qz, w=qw)),
-                    covariance=ZERO36,
-                ),
-                twist=TwistCov(
-                    twist=Twist(linear=Vec3(x=x4, y=0.0, z=0.0), angular=Vec3(x=0.0, y=0.0, z=u2)), covariance=ZERO36
-                ),
-            )
-            arm_header = Header(stamp=stamp, frame_id=ARM_BASE_FRAME)
-            js = JointState(header=arm_header, name=names, position=log.q[k], velocity=log.qdot[k], effort=log.tau[k])
-            cmd_b = JointState(header=arm_header, name=names, position=empty, velocity=empty, effort=log.tau[k])
-            ea, eb = log.eta_a[k], log.eta_b[k]
-            ci = int(log.constraint[k])
-            cfg = {
-                "constraint": log.constraint_names[ci],
-                "constraint_kind": log.constraint_kinds[ci],
-                "constraint_params": np.array(log.constraint_params[ci]),
-                "profile": profile,
-                "config_version": ci,
-                "config_origin": 0,
-                "config_effective_ns": 0,
-            }
-            ps_a = PathState(
-                header=Header(stamp=stamp, frame_id=ODOM_FRAME),
-                eta1=float(ea[0]),
-                eta2=float(ea[1]),
-                path_length=log.length_a,
-                xi=log.xi_a[k],
-                distance=float(log.dist_a[k]),
-                mode=int(log.mode_a[k]),
-                **cfg,
-            )
-            ps_b = PathState(
-                header=arm_header,
-                eta1=float(eb[0]),
-                eta2=float(eb[1]),
-                path_length=log.length_b,
-                xi=log.xi_b[k],
-                distance=float(log.dist_b[k]),
-                mode=1,
-                **cfg,
-            )
-            g, e1, e2, e_v, v_ref, gn = (float(v) for v in log.sync[k])
-            status = SyncStatus(
-                header=Header(stamp=stamp, frame_id=""),
-                constraint=log.constraint_names[ci],
-                kind=log.constraint_kinds[ci],
-                g=g,
-                e1=e1,
-                e2=e2,
-                e_v=e_v,
-                v_ref=v_ref,
-                grad_norm=gn,
-                team=0,  # TEAM_SYNCHRONIZED: an embedded run has no watchdogs to trip
-                peer_age=0.0,
-            )
-            msgs = (
-                ("/clock", Clock(clock=stamp)),
-                ("/unicycle/odom", odom),
-                ("/unicycle/cmd", UCmd(header=Header(stamp=stamp, frame_id=UNICYCLE_FRAME), u1=u1, u2=u2)),
-                ("/unicycle/path_state", ps_a),
-                ("/manipulator/joint_states", js),
-                ("/manipulator/cmd", cmd_b),
-                ("/manipulator/path_state", ps_b),
-                ("/sync/status", status),
-            )
-            for topic, msg in msgs:
-                w.write(conn[topic], ns, ser(msg, TOPICS[topic]))
-            count += len(msgs)
-            if progress is not None and k % 1000 == 0:
-                progress(k / n)
+        conns = [w.add_connection(topic, typ, typestore=ts) for topic, typ in TOPICS.items()]
+        for a, b in _segments(constraint):
+            for k in range(a, b, BLOCK_STEPS):
+                rows = picked[k : min(b, k + BLOCK_STEPS)]
+                payloads, ns = _payloads(log, rows, int(constraint[k]))
+                w.write_steps(conns, ns, payloads)
+                count += len(rows) * len(conns)
+                if progress is not None:
+                    progress((k + len(rows)) / len(picked))
     return count

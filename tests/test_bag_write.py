@@ -1,0 +1,81 @@
+"""The embedded run's bag writer (columns of CDR laid out as MCAP with numpy) gives the same bag as
+rosbags' writer message by message (tests/reference_bag_write.py): payloads, timestamps, metadata and
+the stored scenario."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from reference_bag_write import write_bag as reference_write_bag
+from rosbags.highlevel import AnyReader
+
+from spfp_bringup import cdr_columns
+from spfp_bringup.bag_write import write_bag
+from spfp_bringup.msgdefs import typestore
+from spfp_core.embedded import EmbeddedRun
+from spfp_core.scenario import default_scenario_path, load_scenario
+
+
+@pytest.fixture(scope="module")
+def log():
+    """1.2 s of the paper scenario, switched twice on the way (each constraint its own message layout)."""
+    sc = load_scenario(default_scenario_path())
+    sc = sc.with_options(duration=1.2, schedule=((0.0, "line"), (0.4, "circle"), (0.9, "periodic")))
+    return EmbeddedRun(sc).run()
+
+
+def _messages(bag: Path) -> list[tuple[str, int, bytes]]:
+    with AnyReader([bag]) as reader:
+        return [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
+
+
+def _metadata(bag: Path) -> dict:
+    info = yaml.safe_load((bag / "metadata.yaml").read_text())
+    return info["rosbag2_bagfile_information"]
+
+
+@pytest.mark.parametrize("every", [1, 3])
+def test_the_bulk_writer_gives_rosbags_bag_message_for_message(log, tmp_path, every):
+    text = default_scenario_path().read_text()
+    ours, ref = tmp_path / "ours" / "bag", tmp_path / "ref" / "bag"  # one name: the metadata names the file
+    ours.parent.mkdir()
+    ref.parent.mkdir()
+    n_ours = write_bag(log, ours, text, every=every)
+    n_ref = reference_write_bag(log, ref, text, every=every)
+    assert n_ours == n_ref == 8 * len(range(0, len(log.t), every))
+    mine, theirs = _messages(ours), _messages(ref)
+    assert len(mine) == len(theirs) == n_ref
+    assert [m[:2] for m in mine] == [m[:2] for m in theirs]  # topics and timestamps, in order
+    diff = [i for i, (a, b) in enumerate(zip(mine, theirs, strict=True)) if a[2] != b[2]]
+    assert not diff, f"{len(diff)} payloads differ, first {mine[diff[0]][:2]}"
+    assert _metadata(ours) == _metadata(ref)
+    assert _metadata(ours)["custom_data"]["spfp.scenario"] == text
+    # every layout of the run made it into the bag
+    status = [raw for topic, _, raw in mine if topic == "/sync/status"]
+    names = {typestore().deserialize_cdr(raw, "spfp_msgs/msg/SyncStatus").constraint for raw in status}
+    assert names == {log.constraint_names[i] for i in set(log.constraint[::every].tolist())}
+    assert len(names) >= 2
+
+
+def test_columns_match_rosbags_serializer_for_values_of_every_sign_and_size():
+    ts = typestore()
+    T = ts.types
+    rng = np.random.default_rng(3)
+    n = 5
+    ns = np.array([0, 1, 999_999_999, 1_000_000_000, 123_456_789_012], dtype=np.int64)
+    values = rng.normal(size=(n, 6)) * 10.0 ** rng.integers(-12, 12, size=(n, 6))
+    values[0, 0] = np.nan  # a bag records what the run did, non-finite values included
+    rows = cdr_columns.sync_status(ns, "f", "a_name", "kind", values, 2, 0.25)
+    for k in range(n):
+        msg = T["spfp_msgs/msg/SyncStatus"](
+            header=T["std_msgs/msg/Header"](
+                stamp=T["builtin_interfaces/msg/Time"](sec=int(ns[k] // 10**9), nanosec=int(ns[k] % 10**9)),
+                frame_id="f",
+            ),
+            constraint="a_name", kind="kind", g=values[k, 0], e1=values[k, 1], e2=values[k, 2],
+            e_v=values[k, 3], v_ref=values[k, 4], grad_norm=values[k, 5], team=2, peer_age=0.25,
+        )  # fmt: skip
+        assert rows[k].tobytes() == bytes(ts.serialize_cdr(msg, "spfp_msgs/msg/SyncStatus"))
