@@ -101,3 +101,17 @@ def test_uncertain_plant_meets_the_figures_at_the_worst_corners_of_the_uncertain
     for m in paper_runs["corners"]:
         failed = [c for c in m["checks"] if not c["pass"]]
         assert not failed, (m["corner"], failed)
+
+
+def test_switches_scheduled_closer_than_the_request_lead_each_take_effect_at_their_step():
+    """The schedule is requested of the arm ahead of each switch (1 s, as the launcher); a member holds one
+    pending switch, so the next is requested only once the previous one has taken effect."""
+    from conftest import paper_scenario_path
+
+    sc = load_scenario(paper_scenario_path()).with_options(
+        duration=1.2, schedule=((0.0, "line"), (0.4, "circle"), (0.9, "periodic"))
+    )
+    log = EmbeddedRun(sc).run()
+    names = [log.constraint_names[i] for i in log.constraint]
+    switches = [(k, names[k]) for k in range(1, len(names)) if names[k] != names[k - 1]]
+    assert switches == [(400, "circle"), (900, "periodic")]

@@ -44,6 +44,7 @@ class ScheduleApplier:
         self._clock = None  # the /clock subscription, made once the service is found (spin_once)
         self._find_by = time.monotonic() + FIND_S
         self._future = None
+        self._last_sent = -1.0  # the newest switch sent: the next is sent only after it (one pending a node)
 
     def _on_clock(self, msg: Clock) -> None:
         self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
@@ -74,7 +75,8 @@ class ScheduleApplier:
                     "have taken effect late"
                 )
             self._future, self._due = None, None
-        if self.pending and self._future is None and self.now >= self.pending[0][0] - LEAD_S:
+        ahead = self.now >= self.pending[0][0] - LEAD_S if self.pending else False
+        if ahead and self._future is None and self.now > self._last_sent:
             t, name = self.pending.pop(0)
             if not self.client.service_is_ready():
                 self.pending.insert(0, (t, name))
@@ -85,6 +87,7 @@ class ScheduleApplier:
                 Parameter("constraint", value=name).to_parameter_msg(),
             ]
             self._future, self._due = self.client.call_async(req), (t, name, self.now, time.monotonic())
+            self._last_sent = t
 
     def close(self) -> None:
         self.node.destroy_node()

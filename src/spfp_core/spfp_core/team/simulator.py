@@ -10,6 +10,7 @@ period of `now` with the latest commands.
 from __future__ import annotations
 
 import heapq
+import math
 from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -130,9 +131,11 @@ class TeamSimulator:
         self._deadline_missed: dict[int, float] = {}
         self.deadline_misses: dict[int, int] = {i: 0 for i in self.members}
         # (switch time [s], member, version-less config): requested of the member SWITCH_LEAD_S (simulated)
-        # before it takes effect, with switch_time set, as the launcher does through the parameter service
+        # before it takes effect, with switch_time set, as the launcher does through the parameter service;
+        # the next one only once the previous has taken effect (a member holds one pending switch)
         self.requests: list[tuple[float, int, Any]] = []
         self.switch_lead = 1.0
+        self._requested_switch = -math.inf
 
     # --- the loop -----------------------------------------------------------------------------------
     def run(self, until: float | None = None, max_events: int = 50_000_000) -> None:
@@ -254,8 +257,10 @@ class TeamSimulator:
     def _send_states(self, states: PlantStates | None, t: float) -> None:
         if states is None:
             return
-        while self.requests and states.stamp_ns * 1e-9 + self.switch_lead + 1e-12 >= self.requests[0][0]:
+        now = states.stamp_ns * 1e-9
+        while self.requests and now + self.switch_lead + 1e-12 >= self.requests[0][0] and now > self._requested_switch:
             switch_at, asked, cfg = self.requests.pop(0)
+            self._requested_switch = switch_at
             if self.procs[asked].alive:
                 self.members[asked].request(cfg, switch_time=switch_at)
         if self.listener is not None and not states.republished:
