@@ -27,6 +27,7 @@ from lockstep_check import assert_lockstep_equals_embedded
 from rosbags.highlevel import AnyReader
 
 from spfp_bringup.bag_compare import compare, header_stamps, messages, missing_steps
+from spfp_bringup.bag_read import read_trace
 from spfp_bringup.msgdefs import typestore
 
 STEPS = 10_000  # 10 s at 1 kHz
@@ -128,6 +129,12 @@ def test_a_live_10s_lockstep_recording_holds_every_message(live):
 def test_the_live_lockstep_run_of_three_processes_equals_the_embedded_run(live):
     # the switch to the circle at 7 s takes effect at step 7000 on both sides (test_distributed.py: composed)
     assert_lockstep_equals_embedded(live, live.parent / "scenario.yaml", (7000, "circle"))
+
+
+def test_the_live_bag_reads_the_same_by_columns_as_message_by_message(live):
+    from trace_compare import assert_traces_equal
+
+    assert_traces_equal(read_trace(live), read_trace(live, columns=False))  # republished states included
 
 
 def test_the_mcap_library_decodes_the_live_bag(live):

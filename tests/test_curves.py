@@ -75,6 +75,24 @@ def test_warm_started_projection_agrees_with_the_global_search(name, request, rn
         assert warm.distance == pytest.approx(glob.distance, abs=1e-13)
 
 
+@pytest.mark.parametrize("name", ["curve_a", "curve_b"])
+def test_distances_of_a_trajectory_are_the_row_by_row_projections(name, request, rng):
+    c = request.getfixturevalue(name)
+    pts = np.array([c.point(s) for s in np.linspace(0.0, 1.5 * c.length, 300)])
+    pts += rng.normal(0.0, 0.2 * c.tube_radius / 3, pts.shape)
+    pts[150] = pts[10]  # a jump: the warm start fails there and the global search takes over
+    lam, expect = None, []
+    for y in pts.tolist():
+        pr = c.project(y, lam)
+        lam = pr.lam
+        expect.append(pr.distance)
+    assert c.distances(pts).tolist() == expect
+    far = pts.copy()
+    far[7] = 10.0
+    with pytest.raises(ProjectionError, match="outside the tube"):
+        c.distances(far)
+
+
 def test_projection_outside_the_tube_raises_a_clear_error(curve_a, curve_b):
     with pytest.raises(ProjectionError, match="outside the tube"):
         curve_a.project([0.0, 0.5])  # the ellipse's centre

@@ -1,5 +1,7 @@
-"""Read a rosbag2 folder with our contract topics into a spfp_core.metrics.Trace (rosbags AnyReader:
-the message definitions stored in the bag decode our own types)."""
+"""Read a rosbag2 folder with our contract topics into a spfp_core.metrics.Trace. MCAP bags as rosbags'
+and rosbag2's writers leave them (uncompressed, indexed chunks) are read a column at a time (mcap_scan,
+cdr_columns); any other bag (SQLite, compressed, cut) message by message with rosbags' AnyReader. Both
+give the same Trace (tests/test_bag_read.py)."""
 
 from __future__ import annotations
 
@@ -13,45 +15,111 @@ from spfp_core.errors import SpfpError
 from spfp_core.metrics import Trace
 
 from .bag_write import SCENARIO_KEY
+from .cdr_columns import ColumnError, ColumnReader
+from .mcap_scan import McapScanError, scan
 from .topics import quaternion_yaw
+
+WANT = (
+    "/unicycle/odom",
+    "/manipulator/joint_states",
+    "/sync/status",
+    "/unicycle/path_state",
+    "/manipulator/path_state",
+    "/unicycle/cmd",
+    "/manipulator/cmd",
+)
+
+# per topic: header stamps t [s] (sec + 1e-9 nanosec) and the values the Trace needs, a row a message, in
+# the order read; /sync/status also the active constraint's name of each row
+Columns = dict[str, tuple[np.ndarray, np.ndarray]]
 
 
 class BagError(SpfpError):
     """A bag folder is missing, unreadable or lacks the topics asked for."""
 
 
-def _secs(ns: int) -> float:
-    return ns * 1e-9
+def _metadata(bag: Path) -> dict:
+    meta = bag / "metadata.yaml"
+    if not meta.is_file():
+        raise BagError(f"{bag}: not a rosbag2 folder (no metadata.yaml)")
+    return yaml.safe_load(meta.read_text()).get("rosbag2_bagfile_information", {})
 
 
 def bag_scenario_text(bag: Path) -> str | None:
     """The scenario YAML stored in the bag's metadata (custom_data), if any."""
-    meta = bag / "metadata.yaml"
-    if not meta.is_file():
-        raise BagError(f"{bag}: not a rosbag2 folder (no metadata.yaml)")
-    info = yaml.safe_load(meta.read_text()).get("rosbag2_bagfile_information", {})
-    return (info.get("custom_data") or {}).get(SCENARIO_KEY)
+    return (_metadata(bag).get("custom_data") or {}).get(SCENARIO_KEY)
 
 
-def read_trace(bag: Path) -> Trace:
-    """All signals the metrics and figures need, stamped by their headers."""
-    want = (
-        "/unicycle/odom",
-        "/manipulator/joint_states",
-        "/sync/status",
-        "/unicycle/path_state",
-        "/manipulator/path_state",
-        "/unicycle/cmd",
-        "/manipulator/cmd",
-    )
-    rows: dict[str, list] = {k: [] for k in want}
+def read_trace(bag: Path, columns: bool = True) -> Trace:
+    """All signals the metrics and figures need, stamped by their headers; `columns=False` reads message
+    by message even where columns would do."""
+    try:
+        cols, names = _read_columns(bag) if columns else _read_messages(bag)
+    except (McapScanError, ColumnError):
+        cols, names = _read_messages(bag)
+    return _trace(bag, cols, names)
+
+
+def _read_columns(bag: Path) -> tuple[Columns, list[str]]:
+    info = _metadata(bag)
+    files = info.get("relative_file_paths") or []
+    if info.get("storage_identifier") != "mcap" or info.get("compression_mode") or len(files) != 1:
+        raise McapScanError(f"{bag}: not a single uncompressed MCAP file")
+    buf, located = scan(bag / files[0], set(WANT))
+    missing = [t for t in WANT if t not in located]
+    if missing:
+        raise BagError(f"{bag}: missing topics {missing}")
+    cols: Columns = {}
+    names: list[str] = []
+    for topic in WANT:
+        loc = located[topic]
+        r = ColumnReader(buf, loc.start, loc.length, f"{bag}: {topic}")
+        sec, nsec = r.stamp()
+        t = sec.astype(float) + 1e-9 * nsec.astype(float)
+        r.skip_string()  # header.frame_id
+        if topic == "/unicycle/odom":
+            r.skip_string()  # child_frame_id
+            pose = r.f64s(7)
+            r.skip_f64s(36)
+            v = r.f64s(6)[:, 0]
+            yaw = [quaternion_yaw(*q) for q in pose[:, 3:7].tolist()]
+            vals = np.column_stack((pose[:, 0], pose[:, 1], yaw, v))
+        elif topic in ("/manipulator/joint_states", "/manipulator/cmd"):
+            r.skip_strings()  # name
+            position = r.f64_seq()
+            if topic == "/manipulator/joint_states":
+                vals = position
+            else:
+                r.f64_seq()  # velocity
+                vals = r.f64_seq()  # effort
+        elif topic == "/sync/status":
+            names = r.strings()
+            r.skip_string()  # kind
+            v = r.f64s(6)
+            vals = v[:, [0, 3]]  # g, e_v
+        elif topic == "/unicycle/path_state":
+            eta1 = r.f64s(3)[:, 0]
+            r.f64_seq()  # xi
+            r.skip_f64s(1)  # distance
+            vals = np.column_stack((r.u8().astype(float), eta1))
+        elif topic == "/manipulator/path_state":
+            vals = r.f64s(3)[:, :1]
+        else:  # /unicycle/cmd
+            vals = r.f64s(2)
+        cols[topic] = (t, vals)
+    return cols, names
+
+
+def _read_messages(bag: Path) -> tuple[Columns, list[str]]:
+    rows: dict[str, list] = {k: [] for k in WANT}
+    names: list[str] = []
     try:
         with AnyReader([bag]) as reader:
             have = {c.topic for c in reader.connections}
-            missing = [t for t in want if t not in have]
+            missing = [t for t in WANT if t not in have]
             if missing:
                 raise BagError(f"{bag}: missing topics {missing}")
-            conns = [c for c in reader.connections if c.topic in want]
+            conns = [c for c in reader.connections if c.topic in WANT]
             for conn, _, raw in reader.messages(connections=conns):
                 m = reader.deserialize(raw, conn.msgtype)
                 st = m.header.stamp
@@ -64,7 +132,8 @@ def read_trace(bag: Path) -> Trace:
                 elif topic == "/manipulator/joint_states":
                     rows[topic].append((t, *m.position))
                 elif topic == "/sync/status":
-                    rows[topic].append((t, m.g, m.e_v, m.constraint))
+                    rows[topic].append((t, m.g, m.e_v))
+                    names.append(m.constraint)
                 elif topic == "/unicycle/path_state":
                     rows[topic].append((t, m.mode, m.eta1))
                 elif topic == "/manipulator/path_state":
@@ -77,40 +146,34 @@ def read_trace(bag: Path) -> Trace:
         raise
     except Exception as err:  # rosbags raises several types for unreadable bags
         raise BagError(f"{bag}: cannot read the bag: {err}") from None
+    cols: Columns = {}
+    for topic, r in rows.items():
+        a = np.array(r, dtype=float)
+        cols[topic] = (a[:, 0], a[:, 1:]) if a.size else (np.zeros(0), np.zeros((0, 0)))
+    return cols, names
 
-    def unique(topic: str) -> list:
-        """Rows sorted by stamp, one per stamp (the plant republishes a state while it waits for commands)."""
-        seen: dict[float, tuple] = {}
-        for r in rows[topic]:
-            seen.setdefault(r[0], r)
-        return [seen[t] for t in sorted(seen)]
 
-    def arr(topic: str) -> np.ndarray:
-        a = np.array(unique(topic), dtype=float)
-        if a.size == 0:
+def _trace(bag: Path, cols: Columns, names: list[str]) -> Trace:
+    def unique(topic: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Sorted by stamp, one row per stamp (the first read: the plant republishes a state while it
+        waits for commands); also the rows' indices."""
+        t, vals = cols[topic]
+        if len(t) == 0:
             raise BagError(f"{bag}: no messages on {topic}")
-        return a
+        ts, first = np.unique(t, return_index=True)
+        return ts, vals[first], first
 
-    odom, js = arr("/unicycle/odom"), arr("/manipulator/joint_states")
-    status = unique("/sync/status")
-    mode, ca, cb = arr("/unicycle/path_state"), arr("/unicycle/cmd"), arr("/manipulator/cmd")
-    psb = arr("/manipulator/path_state")
-    common, ia, ib = np.intersect1d(mode[:, 0], psb[:, 0], return_indices=True)
+    odom_t, odom, _ = unique("/unicycle/odom")
+    js_t, js, _ = unique("/manipulator/joint_states")
+    st_t, st, st_rows = unique("/sync/status")
+    mode_t, mode, _ = unique("/unicycle/path_state")
+    ca_t, ca, _ = unique("/unicycle/cmd")
+    cb_t, cb, _ = unique("/manipulator/cmd")
+    psb_t, psb, _ = unique("/manipulator/path_state")
+    common, ia, ib = np.intersect1d(mode_t, psb_t, return_indices=True)
     trace = Trace(
-        odom[:, 0],
-        odom[:, 1:],
-        js[:, 0],
-        js[:, 1:5],
-        np.array([r[0] for r in status]),
-        np.array([r[1] for r in status]),
-        np.array([r[2] for r in status]),
-        [r[3] for r in status],
-        mode[:, 0],
-        mode[:, 1].astype(int),
-        ca[:, 0],
-        ca[:, 1:],
-        cb[:, 0],
-        cb[:, 1:5],
-    )
-    trace.extra["eta"] = (common, mode[ia, 2], psb[ib, 1])
+        odom_t, odom, js_t, js[:, 0:4], st_t, st[:, 0], st[:, 1], [names[i] for i in st_rows],
+        mode_t, mode[:, 0].astype(int), ca_t, ca, cb_t, cb[:, 0:4],
+    )  # fmt: skip
+    trace.extra["eta"] = (common, mode[ia, 1], psb[ib, 0])
     return trace

@@ -168,3 +168,77 @@ def clock(ns: np.ndarray) -> np.ndarray:
     w = ColumnWriter(len(ns))
     w.stamp(ns)
     return w.rows()
+
+
+class ColumnError(ValueError):
+    """A message of the column is not little-endian CDR, is truncated, or varies in a length that the
+    reader needs fixed."""
+
+
+class ColumnReader:
+    """Reads fields of m messages at once from one byte buffer: message i starts at start[i] and has
+    length[i] bytes. Each read checks every row's bounds; positions advance per row, so messages whose
+    strings differ in length are read together."""
+
+    def __init__(self, buf: np.ndarray, start: np.ndarray, length: np.ndarray, what: str) -> None:
+        self.buf, self.what = buf, what
+        start = np.asarray(start, dtype=np.int64)
+        self.base, self.end = start + 4, start + np.asarray(length, dtype=np.int64)
+        if len(start) and (np.any(self.end < self.base) or np.any(buf[start] != 0) or np.any(buf[start + 1] != 1)):
+            raise ColumnError(f"{what}: not little-endian CDR")
+        self.pos = self.base.copy()
+
+    def _advance(self, size: int | np.ndarray, align: int) -> np.ndarray:
+        pos = self.base + ((self.pos - self.base + align - 1) & -align)
+        if np.any(pos + size > self.end):
+            raise ColumnError(f"{self.what}: truncated message")
+        self.pos = pos + size
+        return pos
+
+    def _take(self, size: int, align: int) -> np.ndarray:
+        pos = self._advance(size, align)
+        return self.buf[pos[:, None] + np.arange(size)]
+
+    def u8(self) -> np.ndarray:
+        return self._take(1, 1)[:, 0]
+
+    def u32(self) -> np.ndarray:
+        return self._take(4, 4).view("<u4")[:, 0]
+
+    def stamp(self) -> tuple[np.ndarray, np.ndarray]:
+        """builtin_interfaces/Time: (sec, nanosec) columns."""
+        raw = self._take(8, 4)
+        return raw[:, :4].copy().view("<i4")[:, 0], raw[:, 4:].copy().view("<u4")[:, 0]
+
+    def f64s(self, k: int) -> np.ndarray:
+        """(m, k) doubles."""
+        if k == 0:
+            return np.zeros((len(self.pos), 0))
+        return self._take(8 * k, 8).view("<f8")
+
+    def skip_f64s(self, k: int) -> None:
+        if k:
+            self._advance(8 * k, 8)
+
+    def f64_seq(self) -> np.ndarray:
+        """A sequence of doubles of one length in every row, as (m, length)."""
+        n = self.u32()
+        if len(n) and np.any(n != n[0]):
+            raise ColumnError(f"{self.what}: sequence lengths vary ({sorted(set(n.tolist()))})")
+        return self.f64s(int(n[0]) if len(n) else 0)
+
+    def skip_string(self) -> None:
+        self._advance(self.u32().astype(np.int64), 1)
+
+    def strings(self) -> list[str]:
+        n = self.u32().astype(np.int64)
+        pos = self._advance(n, 1)
+        return [self.buf[p : p + k - 1].tobytes().decode() for p, k in zip(pos.tolist(), n.tolist(), strict=True)]
+
+    def skip_strings(self) -> None:
+        """A sequence of strings of one count in every row (e.g. JointState.name)."""
+        count = self.u32()
+        if len(count) and np.any(count != count[0]):
+            raise ColumnError(f"{self.what}: string counts vary ({sorted(set(count.tolist()))})")
+        for _ in range(int(count[0]) if len(count) else 0):
+            self.skip_string()

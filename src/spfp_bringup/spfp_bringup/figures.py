@@ -10,6 +10,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from spfp_core.arm_model import ArmKinematics, ArmModel  # noqa: E402
 from spfp_core.metrics import Trace  # noqa: E402
@@ -18,6 +19,10 @@ from spfp_core.scenario import Scenario  # noqa: E402
 
 def _switch_time(sc: Scenario) -> float | None:
     return sc.schedule[1][0] if len(sc.schedule) > 1 else None
+
+
+# fixed margins (fitted to the labels once): a layout engine would measure every text again, per figure
+_MARGINS = {"left": 0.08, "right": 0.98, "bottom": 0.12, "top": 0.91}
 
 
 def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out: Path) -> list[Path]:
@@ -31,6 +36,7 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
 
     # Fig. 3: output trajectories
     fig = plt.figure(figsize=(11, 4.8))
+    fig.subplots_adjust(left=0.07, right=0.97, bottom=0.11, top=0.86, wspace=0.25)
     ax = fig.add_subplot(1, 2, 1)
     pa = ca.sample(400)
     ax.plot(pa[:, 0], pa[:, 1], "k--", lw=1, label="$C_a$")
@@ -39,6 +45,7 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
     ax.set_xlabel("$y_{a,1}$ [m]")
     ax.set_ylabel("$y_{a,2}$ [m]")
     ax.set_aspect("equal")
+    ax.xaxis.set_major_locator(MaxNLocator(6))  # tick labels apart
     ax.legend(loc="best", fontsize=8)
     ax.set_title("unicycle")
     ax3 = fig.add_subplot(1, 2, 2, projection="3d")
@@ -55,6 +62,7 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
 
     # Fig. 4: distance to the paths (attractivity, no jump at the switch)
     fig, ax = plt.subplots(figsize=(9, 4.2))
+    fig.subplots_adjust(**_MARGINS)
     ax.semilogy(trace.odom_t, np.maximum(da, 1e-12) * 1e3, "b", lw=1, label="unicycle")
     ax.semilogy(trace.joint_t, np.maximum(db, 1e-12) * 1e3, "r", lw=1, label="manipulator")
     if ts is not None:
@@ -68,7 +76,8 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
 
     # Fig. 5: eta1_a vs eta1_b with the constraints' zero sets
     fig, ax = plt.subplots(figsize=(6, 6))
-    gs = np.linspace(0.0, ca.length, 300), np.linspace(0.0, cb.length, 300)
+    fig.subplots_adjust(left=0.13, right=0.96, bottom=0.09, top=0.93)
+    gs = np.linspace(0.0, ca.length, 150), np.linspace(0.0, cb.length, 150)
     A, B = np.meshgrid(*gs)
     colors = ["tab:blue", "black", "tab:green", "tab:purple"]
     used = []
@@ -98,6 +107,7 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
 
     # Fig. 6: G vs time
     fig, ax = plt.subplots(figsize=(9, 4.2))
+    fig.subplots_adjust(**_MARGINS)
     t = trace.status_t
     before = t <= (ts if ts is not None else np.inf)
     ax.plot(t[before], trace.status_g[before], color="tab:blue", lw=1, label="before switch")
@@ -111,6 +121,7 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
 
     # Fig. 7: velocity tracking error (24)
     fig, ax = plt.subplots(figsize=(9, 4.2))
+    fig.subplots_adjust(**_MARGINS)
     ax.plot(t, trace.status_ev * 1e3, "b", lw=1)
     if ts is not None:
         ax.axvline(ts, color="k", ls=":", lw=1)
@@ -124,7 +135,6 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
 
 
 def _save(fig: plt.Figure, path: Path) -> Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, pil_kwargs={"compress_level": 1})  # fast to write, about 20 % larger
     plt.close(fig)
     return path

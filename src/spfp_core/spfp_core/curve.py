@@ -151,7 +151,10 @@ class ClosedCurve:
             )
         return found
 
-    def _newton(self, y: list[float], lam: float, max_iter: int = 30) -> Projection | None:
+    def _newton_raw(
+        self, y: list[float], lam: float, max_iter: int = 30
+    ) -> tuple[float, Jet, list[float], float] | None:
+        """(lam in [0, 2 pi), c's jet, r, |r|) of the critical point Newton reaches from lam, if in the tube."""
         derivatives = self.param.derivatives
         for _ in range(max_iter):
             d = derivatives(lam)
@@ -172,8 +175,29 @@ class ClosedCurve:
         dist = math.sqrt(dot(r, r))
         if dist >= self.tube_radius:
             return None
-        lam %= _TWO_PI
+        return lam % _TWO_PI, d, r, dist
+
+    def _newton(self, y: list[float], lam: float) -> Projection | None:
+        found = self._newton_raw(y, lam)
+        if found is None:
+            return None
+        lam, d, r, dist = found
         return Projection(self._arc(lam) % self.length, lam, unit_speed_jet(d), r, dist)
+
+    def distances(self, points: np.ndarray) -> np.ndarray:
+        """|y - varpi(y)| [m] of each row y of `points`, a trajectory: each Newton starts from the previous
+        answer (the same numbers as `project` row by row). ProjectionError for a row outside the tube."""
+        out = np.empty(len(points))
+        lam: float | None = None
+        for i, y in enumerate(np.asarray(points, dtype=float).tolist()):
+            found = self._newton_raw(y, lam) if lam is not None else None
+            if found is None:
+                pr = self.project(y)
+                lam, dist = pr.lam, pr.distance
+            else:
+                lam, dist = found[0], found[3]
+            out[i] = dist
+        return out
 
     # --- geometry ---------------------------------------------------------------------------------
     def _tube_radius(self) -> float:

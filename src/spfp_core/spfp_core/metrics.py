@@ -61,17 +61,8 @@ def distances(trace: Trace, sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """Distance of each recorded unicycle position and wrist position to its path [m]."""
     ca, cb = sc.curves()
     kin = ArmKinematics(ArmModel.from_urdf(sc.urdf))
-    da = np.empty(len(trace.odom_t))
-    lam = None
-    for i, row in enumerate(trace.odom):
-        pr = ca.project([float(row[0]), float(row[1])], lam)
-        lam, da[i] = pr.lam, pr.distance
-    db = np.empty(len(trace.joint_t))
-    lam = None
-    for i, q in enumerate(trace.joint_q):
-        pr = cb.project(kin.position(q).tolist(), lam)
-        lam, db[i] = pr.lam, pr.distance
-    return da, db
+    wrist = np.array([kin.position(q) for q in trace.joint_q]).reshape(-1, 3)
+    return ca.distances(trace.odom[:, :2]), cb.distances(wrist)
 
 
 def _window_max(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bool) -> float:
