@@ -196,6 +196,11 @@ def run_bench(args: argparse.Namespace) -> int:
 
         res["bags"] = bag_bench(args.bag)
         print_bag_bench(res["bags"])
+    if args.commands:
+        from .bench_commands import command_times, print_command_times
+
+        res["commands"] = command_times()
+        print_command_times(res["commands"])
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
         print(f"wrote {args.json}")

@@ -458,6 +458,11 @@ def build_parser() -> argparse.ArgumentParser:
         "--realtime", type=float, default=0.0, metavar="S", help="also measure realtime latency at 200 and 500 Hz"
     )
     b.add_argument("--peers", action="store_true", help="also compare the peers (tracking, pure pursuit)")
+    b.add_argument(
+        "--commands",
+        action="store_true",
+        help="also time the whole `demo --embedded` and `plot` against the simulation",
+    )
     b.add_argument("--json", help="also write the results to this JSON file")
     b.set_defaults(func=cmd_bench, scenario=None)
     return p
