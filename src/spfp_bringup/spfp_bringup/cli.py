@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import statistics
 import sys
 import time
 from dataclasses import replace
@@ -159,6 +160,66 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"wrote {out}/bag, {out}/metrics.json" + ("" if args.no_figures else f", {out}/figures/"))
     print("all checks passed" if m["passed"] else "SOME CHECKS FAILED")
     return 1 if (args.strict and not m["passed"]) else 0
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    import json
+
+    from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
+
+    from .run_embedded import scenario_text
+    from .sweep import corner_cases, draw, run_sweep, seed_cases, summarize, table
+
+    if args.seeds is not None and args.seeds < 1:
+        raise UsageError(f"--seeds must be at least 1, got {args.seeds}")
+    if args.jobs < 1:
+        raise UsageError(f"--jobs must be at least 1, got {args.jobs}")
+    sc, raw = _load(args)
+    if sc.uncertainty.nominal:
+        raise UsageError(f"{sc.source}: the plant has no uncertainty (uncertainty: all 0), nothing to sweep")
+    out = _fresh_dir(Path(args.out) if args.out else Path("runs") / time.strftime("sweep-%Y%m%d-%H%M%S"))
+    observer = sc.arm_gains.observer_bandwidth
+    if args.corners:
+        cases = corner_cases(observer or DEFAULT_BANDWIDTH)
+        what = f"the 8 corners of the uncertainty box, without and with the observer ({cases[-1].observer:g} rad/s)"
+    else:
+        cases = seed_cases(args.first_seed, args.seeds, observer)
+        what = f"seeds {cases[0].seed}..{cases[-1].seed} of the uncertainty draw"
+    u = sc.uncertainty
+    print(
+        f"spfp sweep: {sc.source}, {sc.duration:g} s at {sc.control_rate:g} Hz, half-widths armature {u.armature:g}, "
+        f"damping {u.damping:g}, mass {u.mass:g}: {what}; {len(cases)} runs, {args.jobs} jobs"
+    )
+    t0 = time.perf_counter()
+    results = run_sweep(scenario_text(sc, raw), str(sc.source), cases, args.jobs)
+    wall = time.perf_counter() - t0
+    for r in results:
+        if "error" in r:
+            print(f"  ERROR {r['label']}: {r['error']}")
+        else:
+            failed = [c["name"] for c in r["metrics"]["checks"] if not c["pass"]]
+            more = f" and {len(failed) - 2} more" if len(failed) > 2 else ""
+            why = f": {len(failed)} checks failed ({'; '.join(failed[:2])}{more})" if failed else ""
+            print(f"  {'PASS' if not failed else 'FAIL'}  {r['label']}{why}")
+    rows = summarize(results)
+    print(table(rows))
+    out.mkdir(parents=True)
+    summary = [{k: v for k, v in r.items() if k not in ("values", "labels")} for r in rows]
+    doc = {"scenario": str(sc.source), "duration_s": sc.duration, "control_rate_hz": sc.control_rate,
+           "jobs": args.jobs, "wall_s": wall, "runs": results, "summary": summary}  # fmt: skip
+    (out / "sweep.json").write_text(json.dumps(doc, indent=2) + "\n")
+    if rows:
+        draw(rows, f"{Path(str(sc.source)).name}: {len(results)} runs ({what})", out / "sweep.png")
+    errors = [r for r in results if "error" in r]
+    sims = [r["sim_s"] for r in results if "sim_s" in r]
+    per = f", {statistics.mean(sims):.2f} s a simulation" if sims else ""
+    print(f"{len(results)} runs in {wall:.1f} s with {args.jobs} jobs{per}; wrote {out}/sweep.json, {out}/sweep.png")
+    if errors:
+        print(f"spfp sweep: {len(errors)} of {len(results)} runs failed with an error", file=sys.stderr)
+        return 1
+    passed = all(r["metrics"]["passed"] for r in results)
+    print("all checks passed in every run" if passed else "SOME CHECKS FAILED")
+    return 1 if (args.strict and not passed) else 0
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
@@ -365,6 +426,26 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     d.add_argument("--strict", action="store_true", help="exit 1 if an acceptance check fails")
     d.set_defaults(func=cmd_demo)
+
+    sw = sub.add_parser("sweep", help="the scenario over many uncertainty draws or the box's corners (no bags)")
+    sw.add_argument("--scenario", help="scenario YAML (default: the paper's)")
+    g = sw.add_mutually_exclusive_group()
+    g.add_argument("--seeds", type=int, default=20, metavar="N", help="this many seeds of the draw (default 20)")
+    g.add_argument("--corners", action="store_true", help="the 8 corners of the box, without and with the observer")
+    sw.add_argument("--first-seed", type=int, default=1, metavar="S", help="the first seed (default 1)")
+    sw.add_argument(
+        "--jobs", type=int, default=os.cpu_count() or 1, metavar="J", help="parallel processes (default: CPUs)"
+    )
+    sw.add_argument("--out", help="output folder (new; default runs/sweep-<time>)")
+    sw.add_argument("--duration", type=float, help="override the duration [s]")
+    sw.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
+    sw.add_argument(
+        "--observer", type=float, nargs="?", const=OBSERVER_DEFAULT, metavar="RAD_S",
+        help="the seeds' runs with the disturbance observer at this bandwidth [rad/s] (100 if none given); with "
+        "--corners the bandwidth of the runs with it",
+    )  # fmt: skip
+    sw.add_argument("--strict", action="store_true", help="exit 1 if a check fails in any run")
+    sw.set_defaults(func=cmd_sweep)
 
     pl = sub.add_parser("plot", help="Figures 3-7 and metrics.json from a bag with the spfp topics")
     pl.add_argument("bag", help="rosbag2 folder")

@@ -169,12 +169,19 @@ def parse_constraint(name: str, f: _Fields) -> ConstraintSpec:
 # --- the scenario --------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Uncertainty:
-    """Relative half-widths of the plant's uniform parameter errors and the seed of their draw."""
+    """Relative half-widths of the plant's uniform parameter errors and the seed of their draw; or, with
+    `corner` = signs (+1 / -1) of the (armature, damping, mass) errors, a corner of the box instead of a
+    draw: every joint's factor 1 + sign x half-width."""
 
     armature: float = 0.0
     damping: float = 0.0
     mass: float = 0.0
     seed: int = 0
+    corner: tuple[int, int, int] | None = None
+
+    def __post_init__(self) -> None:
+        if self.corner is not None and (len(self.corner) != 3 or any(c not in (-1, 1) for c in self.corner)):
+            raise ConfigError("uncertainty.corner", f"must be three signs (+1 or -1), got {self.corner!r}")
 
     @property
     def nominal(self) -> bool:

@@ -37,9 +37,15 @@ def build_plants(sc: Scenario) -> tuple[UnicycleState, ArmPlant, ArmModel]:
     The arm plant's model carries the scenario's uncertainty; the nominal model is the controllers'."""
     nominal = ArmModel.from_urdf(sc.urdf)
     u = sc.uncertainty
-    plant_model = (
-        nominal if u.nominal else nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
-    )
+    if u.nominal:
+        plant_model = nominal
+    elif u.corner is not None:
+        sa, sd, sm = u.corner
+        plant_model = nominal.perturbed(
+            *(np.full(4, 1.0 + s * w) for s, w in ((sa, u.armature), (sd, u.damping), (sm, u.mass)))
+        )
+    else:
+        plant_model = nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
     q0 = inverse_kinematics(ArmKinematics(nominal), np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
     return sc.unicycle_initial, ArmPlant(plant_model, q0, np.asarray(sc.arm_qdot_initial)), nominal
 

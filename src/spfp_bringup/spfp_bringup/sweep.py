@@ -1,0 +1,157 @@
+"""`spfp sweep`: one scenario over many draws of its plant uncertainty (seeds), or over the corners of
+the uncertainty box with and without the disturbance observer, in parallel processes and without bags.
+Per run the acceptance figures of metrics.py (distances as the controllers computed them, which equal
+the ones recomputed from a bag to 1e-16); at the end a table, a figure and sweep.json.
+
+A corner puts every joint's armature, damping and link mass at one bound of its interval: signs
+(armature, damping, mass) in {-1, +1}^3, 8 corners (not the 2^12 of each joint on its own)."""
+
+from __future__ import annotations
+
+import itertools
+import math
+import multiprocessing
+import statistics
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .progress import Progress
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run: a seed of the draw or a corner of the box, and the observer's bandwidth (0: off)."""
+
+    seed: int | None
+    corner: tuple[int, int, int] | None
+    observer: float
+
+    @property
+    def label(self) -> str:
+        obs = f", observer {self.observer:g} rad/s" if self.observer else ""
+        if self.corner is not None:
+            signs = " ".join(f"{'+' if s > 0 else '-'}{k}" for s, k in zip(self.corner, "adm", strict=True))
+            return f"corner {signs}{obs}"
+        return f"seed {self.seed}{obs}"
+
+
+def seed_cases(first: int, n: int, observer: float) -> list[Case]:
+    return [Case(first + k, None, observer) for k in range(n)]
+
+
+def corner_cases(observer: float) -> list[Case]:
+    """The 8 corners, each without and with the observer."""
+    corners = list(itertools.product((-1, 1), repeat=3))
+    return [Case(None, c, obs) for obs in (0.0, observer) for c in corners]
+
+
+def run_case(text: str, source: str, case: Case) -> dict[str, Any]:
+    """The scenario (as scenario_text wrote it) for one case; an error is returned, not raised."""
+    from spfp_core.embedded import EmbeddedRun
+    from spfp_core.metrics import compute_metrics, trace_from_log
+    from spfp_core.scenario import parse_scenario
+
+    out: dict[str, Any] = {"case": asdict(case), "label": case.label}
+    try:
+        sc = parse_scenario(yaml.safe_load(text), source=source)
+        u = sc.uncertainty
+        u = replace(u, corner=case.corner) if case.corner is not None else replace(u, seed=case.seed)
+        sc = sc.with_options(uncertainty=u, arm_gains=replace(sc.arm_gains, observer_bandwidth=case.observer))
+        t0 = time.perf_counter()
+        log = EmbeddedRun(sc).run()
+        out["sim_s"] = time.perf_counter() - t0
+        out["metrics"] = compute_metrics(trace_from_log(log), sc, log.dist_a, log.dist_b)
+    except Exception as err:
+        out["error"] = f"{type(err).__name__}: {err}"
+    return out
+
+
+def run_sweep(text: str, source: str, cases: list[Case], jobs: int) -> list[dict[str, Any]]:
+    """Every case in `jobs` processes (fresh interpreters: nothing inherited); results in the cases' order."""
+    results: list[dict[str, Any] | None] = [None] * len(cases)
+    bar = Progress("sweep")
+    bar(0.0)
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(max_workers=min(jobs, len(cases)), mp_context=ctx) as pool:
+        futures = {pool.submit(run_case, text, source, c): i for i, c in enumerate(cases)}
+        for done, fut in enumerate(as_completed(futures), start=1):
+            results[futures[fut]] = fut.result()
+            bar(done / len(cases))
+    bar.done()
+    return [r for r in results if r is not None]
+
+
+def summarize(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per acceptance check over the runs that finished: limit, min / median / max, the worst run, passes."""
+    ok = [r for r in results if "metrics" in r]
+    if not ok:
+        return []
+    rows = []
+    for i, check in enumerate(ok[0]["metrics"]["checks"]):
+        entries = [(r["metrics"]["checks"][i], r["label"]) for r in ok]
+        row: dict[str, Any] = {
+            "name": check["name"],
+            "runs": len(entries),
+            "passed": sum(c["pass"] for c, _ in entries),
+        }
+        if "limit" in check:
+            vals = [(float(c["value"]), label) for c, label in entries]
+            finite = [v for v, _ in vals if math.isfinite(v)]
+            worst = max(vals, key=lambda x: x[0] if math.isfinite(x[0]) else math.inf)
+            row.update(
+                limit=check["limit"],
+                min=min(finite) if finite else math.nan,
+                median=statistics.median(finite) if finite else math.nan,
+                max=max(finite) if finite else math.nan,
+                worst=worst[1],
+                values=[v for v, _ in vals],
+                labels=[label for _, label in vals],
+            )
+        rows.append(row)
+    return rows
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    width = max((len(r["name"]) for r in rows), default=10)
+    lines = [f"{'check':<{width}}  {'min':>10} {'median':>10} {'max':>10} {'limit':>10}  passed  worst run"]
+    for r in rows:
+        if "limit" in r:
+            nums = " ".join(f"{r[k]:10.4g}" for k in ("min", "median", "max", "limit"))
+            lines.append(f"{r['name']:<{width}}  {nums}  {r['passed']:>3}/{r['runs']:<3} {r['worst']}")
+        else:
+            lines.append(f"{r['name']:<{width}}  {'':43}  {r['passed']:>3}/{r['runs']:<3}")
+    return "\n".join(lines)
+
+
+def draw(rows: list[dict[str, Any]], title: str, path: Path) -> None:
+    """Each check's values over the runs divided by its limit (log scale), against the limit at 1."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    checks = [r for r in rows if "limit" in r]
+    fig, ax = plt.subplots(figsize=(10, 5.5))
+    fig.subplots_adjust(left=0.08, right=0.98, bottom=0.42, top=0.92)
+    rng = np.random.default_rng(0)  # the dots' horizontal jitter only
+    for i, r in enumerate(checks):
+        v = np.array(r["values"], dtype=float) / r["limit"]
+        v = v[np.isfinite(v)]  # a window the run does not reach has no value
+        ax.plot(i + rng.uniform(-0.15, 0.15, len(v)), np.maximum(v, 1e-6), ".", color="tab:blue", ms=4)
+        if len(v):
+            ax.plot([i - 0.3, i + 0.3], [max(float(np.median(v)), 1e-6)] * 2, color="k", lw=1)
+    ax.axhline(1.0, color="tab:red", lw=1, label="limit")
+    ax.set_yscale("log")
+    ax.set_xticks(range(len(checks)), [r["name"] for r in checks], rotation=40, ha="right", fontsize=8)
+    ax.set_ylabel("value / limit")
+    ax.grid(True, which="both", axis="y", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(title)
+    fig.savefig(path, dpi=110, pil_kwargs={"compress_level": 1})
+    plt.close(fig)
