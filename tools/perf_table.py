@@ -1,7 +1,7 @@
 """The Performance table of docs/performance.md from a `./spfp bench --json` file.
 
 `python3 tools/perf_table.py` rewrites the table between the markers in docs/performance.md from
-docs/data/bench.json (written by `./spfp bench --runs 3 --lockstep 10 --realtime 5 --json
+docs/data/bench.json (written by `./spfp bench --runs 3 --lockstep 10 --realtime 5 --commands --json
 docs/data/bench.json`); `--check` exits 1 if the table is not the one that file gives (tests/test_docs.py
 runs that). The table says the date, the machine and the DDS transport it was measured on.
 """
@@ -87,9 +87,26 @@ def render(b: dict) -> str:
                 f"| realtime {rate} Hz, state -> command latency (unicycle, arm) | p50 {u['p50_us']:.0f} / "
                 f"{a['p50_us']:.0f} us, p99 {u['p99_us']:.0f} / {a['p99_us']:.0f} us | |"
             )
+    cm = b.get("commands")
+    if cm:
+        ct = cm["targets"]
+        med = statistics.median
+        rows.append(
+            f"| `spfp demo --embedded`, the whole command against the simulation in it ({len(cm['demo_embedded_s'])} "
+            f"runs) | {med(cm['demo_embedded_s']):.2f} s / {med(cm['simulation_s']):.2f} s = "
+            f"{cm['demo_embedded_over_simulation']:.2f}x | <= {ct['demo_embedded_over_simulation']:g}x: "
+            f"{_met(cm['demo_embedded_over_simulation'] <= ct['demo_embedded_over_simulation'])} |"
+        )
+        rows.append(
+            f"| `spfp plot` of its 50 s bag against the simulation | {med(cm['plot_s']):.2f} s = "
+            f"{cm['plot_over_simulation']:.2f}x | <= {ct['plot_over_simulation']:g}x: "
+            f"{_met(cm['plot_over_simulation'] <= ct['plot_over_simulation'])} |"
+        )
     head = (
         f"Measured on {b['date']} ({m['cpus']} cores, Python {m['python']}; the launches on the "
-        f"`{b['transport']}` transport), `./spfp bench --runs {len(rt['runs'])}` with `--lockstep` and `--realtime`:"
+        f"`{b['transport']}` transport), `./spfp bench --runs {len(rt['runs'])}` with `--lockstep` and `--realtime`"
+        + (" and `--commands`" if cm else "")
+        + ":"
     )
     return "\n".join([head, "", *rows])
 

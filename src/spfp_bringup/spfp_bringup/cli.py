@@ -168,7 +168,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
 
     from .run_embedded import scenario_text
-    from .sweep import corner_cases, draw, run_sweep, seed_cases, summarize, table
+    from .sweep import RUN_HEADER, corner_cases, draw, run_line, run_sweep, seed_cases, summarize, table
 
     if args.seeds is not None and args.seeds < 1:
         raise UsageError(f"--seeds must be at least 1, got {args.seeds}")
@@ -193,14 +193,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     results = run_sweep(scenario_text(sc, raw), str(sc.source), cases, args.jobs)
     wall = time.perf_counter() - t0
+    print(RUN_HEADER)
     for r in results:
-        if "error" in r:
-            print(f"  ERROR {r['label']}: {r['error']}")
-        else:
-            failed = [c["name"] for c in r["metrics"]["checks"] if not c["pass"]]
-            more = f" and {len(failed) - 2} more" if len(failed) > 2 else ""
-            why = f": {len(failed)} checks failed ({'; '.join(failed[:2])}{more})" if failed else ""
-            print(f"  {'PASS' if not failed else 'FAIL'}  {r['label']}{why}")
+        print(run_line(r))
     rows = summarize(results)
     print(table(rows))
     out.mkdir(parents=True)

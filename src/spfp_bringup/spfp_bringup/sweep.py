@@ -116,6 +116,35 @@ def summarize(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
+def _finite_max(values: Any) -> float:
+    vals = [float(v) for v in values if math.isfinite(float(v))]
+    return max(vals) if vals else math.nan
+
+
+def run_line(r: dict[str, Any]) -> str:
+    """A run's verdict and its figures, each the largest over the windows (units as in metrics.json)."""
+    if "error" in r:
+        return f"  ERROR {r['label']}: {r['error']}"
+    m = r["metrics"]
+    d = m["distance_to_path_max_m"]
+    figs = (
+        _finite_max(d["unicycle"].values()) * 1e3,
+        _finite_max(d["manipulator"].values()) * 1e3,
+        _finite_max(list(m["g_max"].values())[:1]),
+        float(m["g_late_over_r2"]),
+        _finite_max(m["e_v_max_mps"].values()) * 1e3,
+    )
+    failed = sum(not c["pass"] for c in m["checks"])
+    verdict = "PASS" if not failed else f"FAIL ({failed} checks)"
+    return "  " + " ".join(f"{v:10.3g}" for v in figs) + f"  {verdict:<16} {r['label']}"
+
+
+RUN_HEADER = (
+    "  unicycle d     arm d  |G| before |G|/r2 late   max |e_v|  verdict          run\n"
+    "       [mm]      [mm]         [-]        [-]      [mm/s]"
+)
+
+
 def table(rows: list[dict[str, Any]]) -> str:
     width = max((len(r["name"]) for r in rows), default=10)
     lines = [f"{'check':<{width}}  {'min':>10} {'median':>10} {'max':>10} {'limit':>10}  passed  worst run"]
