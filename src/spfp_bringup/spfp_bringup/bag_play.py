@@ -13,7 +13,11 @@ rate) and their recorded QoS, as `ros2 bag play` does.
 - --by-stamp: message i goes out at its header stamp, not its log time (a bag recorded in simulated time
   logs each message at the recorder's latest /clock: 10 ms steps, and behind or ahead of the stamps by
   as much as the recorder lagged; a CI run saw 0.5 s). Every played topic needs a std_msgs/Header first;
-  messages go out in stamp order within REORDER_NS, from the earliest stamp among the first 1000 on.
+  messages go out in stamp order (over the whole bag for an MCAP bag with indexed, uncompressed chunks;
+  within REORDER_NS for any other), from the earliest stamp among the first 1000 on.
+- An MCAP bag with indexed, uncompressed chunks (what rosbags and rosbag2 write by default) is played
+  from its message indexes with the file mapped: no chunk is parsed on the timeline (parsing a 1 MiB
+  chunk held the timeline up to 15 ms); any other bag through rosbags' reader.
 - --start-paused: waits for `/spfp_player/resume` (std_srvs/srv/Trigger); `/spfp_player/pause` and
   `/spfp_player/toggle_paused` too. A pause stops the timeline.
 - --remap FROM:=TO publishes FROM's messages on TO.
@@ -30,8 +34,11 @@ import struct
 import sys
 import threading
 import time
+from array import array
 from dataclasses import dataclass, field
 from pathlib import Path
+
+import numpy as np
 
 from .bag_qos import for_playback
 from .bag_read import BagError
@@ -126,6 +133,7 @@ class Plan:
                 fields = list(self.classes[c.topic].get_fields_and_field_types().items())
                 if not fields or fields[0] != ("header", "std_msgs/Header"):
                     raise BagError(f"--by-stamp: topic {c.topic} ({c.msgtype}) has no std_msgs/Header first")
+        self.timeline = _indexed_timeline(bag, [c.topic for c in self.connections])
         self.by_stamp = opts.by_stamp
         self.skipped = 0  # by_stamp: messages stamped before the start (see messages())
         self.start_ns = self.reader.start_time
@@ -159,6 +167,9 @@ class Plan:
         by_stamp the header stamp, in stamp order within REORDER_NS (topics logged by one recorder are in
         log order, which differs from stamp order by the recorder's lag). A message stamped before
         `from_ns` is skipped and counted in `skipped`."""
+        if self.timeline is not None:
+            yield from self._indexed(from_ns)
+            return
         if not self.by_stamp:
             for conn, ns, raw in self.reader.messages(connections=self.connections, start=from_ns):
                 yield conn.topic, ns, bytes(raw)
@@ -178,6 +189,44 @@ class Plan:
         while heap:
             stamp, _, topic, out = heapq.heappop(heap)
             yield topic, stamp, out
+
+    def _indexed(self, from_ns: int):  # noqa: ANN202
+        """messages() from the MCAP file's indexes: no chunk is parsed on the timeline, and --by-stamp is
+        the stamps' order over the whole bag."""
+        tl = self.timeline
+        assert tl is not None
+        if self.by_stamp:
+            if np.any(tl.length < 12):
+                raise BagError(f"a message of {int(tl.length.min())} bytes has no header stamp")
+            times = tl.header_stamps()
+            keep = np.flatnonzero(times >= from_ns)
+            self.skipped = len(times) - len(keep)
+            picked = keep[np.argsort(times[keep], kind="stable")]
+        else:
+            times = tl.log_time
+            picked = np.flatnonzero(times >= from_ns)
+        buf, names = tl.buf, tl.topics
+        for topic, ns, a, n in zip(
+            tl.topic[picked].tolist(), times[picked].tolist(), tl.start[picked].tolist(), tl.length[picked].tolist(),
+            strict=True,
+        ):  # fmt: skip
+            yield names[topic], ns, buf[a : a + n].tobytes()
+
+
+def _indexed_timeline(bag: Path, topics: list[str]):  # noqa: ANN202
+    """The Timeline of a bag of one uncompressed, indexed MCAP file; None for any other bag."""
+    import yaml
+
+    from .mcap_scan import McapScanError, timeline
+
+    info = yaml.safe_load((bag / "metadata.yaml").read_text()).get("rosbag2_bagfile_information", {})
+    files = info.get("relative_file_paths") or []
+    if info.get("storage_identifier") != "mcap" or info.get("compression_mode") or len(files) != 1:
+        return None
+    try:
+        return timeline(bag / files[0], topics)
+    except (McapScanError, OSError):
+        return None
 
 
 def play(bag: Path, opts: PlayOptions) -> int:
@@ -223,8 +272,9 @@ def _play(bag: Path, plan: Plan, opts: PlayOptions, stop: list[int]) -> int:
     ex = SingleThreadedExecutor()
     ex.add_node(node)
     count, late, held = 0, 0.0, 0.0
+    lateness = array("d")  # [s] each message's publishing time past its place on the timeline
     server = None
-    t_begin = time.monotonic()
+    t_begin, cpu0 = time.monotonic(), time.process_time()
     from_ns = plan.start_ns + int(round(opts.start_offset * 1e9))
     if not opts.quiet:
         paused = " (paused: call /spfp_player/resume)" if opts.start_paused else ""
@@ -276,6 +326,7 @@ def _play(bag: Path, plan: Plan, opts: PlayOptions, stop: list[int]) -> int:
                         held += over
                 behind = now - w0 - target
                 late = max(late, behind)
+                lateness.append(behind)
                 if clock_pub is not None and behind > STALL_S:  # stalled: the player's time waits for it
                     w0 = now - max(target, last_clock)  # (never back past a published clock)
                     held += behind - max(0.0, last_clock - target)
@@ -296,8 +347,11 @@ def _play(bag: Path, plan: Plan, opts: PlayOptions, stop: list[int]) -> int:
         rclpy.try_shutdown()
         plan.reader.close()
     if not opts.quiet:
+        lag = sorted(lateness)
+        p99 = lag[int(0.99 * (len(lag) - 1))] if lag else 0.0
         print(
             f"spfp bag play: {count} messages in {time.monotonic() - t_begin:.1f} s; at most {late * 1e3:.1f} ms late"
+            f" (p99 {p99 * 1e3:.2f} ms); CPU {time.process_time() - cpu0:.1f} s"
             + (f"; its time held back {held:.3f} s (wall) through stalls" if clock_pub is not None else "")
             + (f"; {plan.skipped} messages stamped before the start not played" if plan.skipped else ""),
             file=sys.stderr,

@@ -10,7 +10,9 @@
 from __future__ import annotations
 
 import json
+import re
 import signal
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -52,14 +54,28 @@ def bag_bench(seconds: float) -> dict:
         again = _cli("bag", "record", "-o", str(t / "again"))
         try:
             time.sleep(3.0)
-            subprocess.run([sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(t / "wall")], check=True)
+            played = subprocess.run(
+                [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(t / "wall")],
+                check=True, capture_output=True, text=True,
+            )  # fmt: skip
             time.sleep(0.5)
         finally:
             _stop(again)
         differ, dt = compare(messages(t / "wall"), messages(t / "again"))
         realtime = _realtime_recording(sc, t, seconds)
+        loop = _recorder_cost(t, seconds, sc)
     late = np.abs(dt - np.median(dt)) if len(dt) else np.zeros(1)
+    m = re.search(r"at most ([\d.]+) ms late \(p99 ([\d.]+) ms\); CPU ([\d.]+) s", played.stderr)
+    n = re.search(r"messages in ([\d.]+) s", played.stderr)
+    if m is None or n is None:
+        raise RuntimeError(f"bag play printed no timing summary: {played.stderr[-300:]}")
     return {
+        "player": {
+            "late_max_ms": float(m.group(1)),
+            "late_p99_ms": float(m.group(2)),
+            "cpu_percent_of_one_core": 100.0 * float(m.group(3)) / float(n.group(1)),
+        },
+        "recorder_loop_cost": loop,
         "realtime_1khz": realtime,
         "simulated_seconds": plant["sim_s"],
         "steps": plant["steps"],
@@ -101,6 +117,27 @@ def _lockstep_recorded(t: Path, seconds: float, sc) -> int:  # noqa: ANN001
     return run_launch(opts, sc)
 
 
+def _recorder_cost(t: Path, seconds: float, sc) -> dict:  # noqa: ANN001
+    """The lockstep loop's wall time without and with the launch's live recorder (the main job, `demo`,
+    records live), two runs of each, alternated; the cost is the ratio of the medians less 1."""
+    from .cli import default_scenario
+    from .launch import LaunchOptions, run_launch
+
+    walls: dict[str, list[float]] = {"without": [], "with": []}
+    for k in range(4):
+        how = ("without", "with")[k % 2]
+        summary = t / f"cost-{k}.json"
+        opts = LaunchOptions(
+            default_scenario(), duration=seconds, nominal=True, summary_file=summary,
+            record=t / f"cost-{k}" if how == "with" else None,
+        )  # fmt: skip
+        if run_launch(opts, sc) != 0:
+            raise RuntimeError("a lockstep run failed")
+        walls[how].append(json.loads(summary.read_text())["wall_s"])
+    without, with_ = statistics.median(walls["without"]), statistics.median(walls["with"])
+    return {"wall_s": walls, "cost_percent": 100.0 * (with_ / without - 1.0), "target_percent": 20.0}
+
+
 def _realtime_recording(sc, t: Path, seconds: float) -> dict:  # noqa: ANN001
     """The recorder at 1 kHz of wall time: realtime mode at a 1 kHz control rate (every contract topic at
     1 kHz, /clock at 100 Hz); states the plant published that the bag lacks."""
@@ -132,6 +169,17 @@ def _realtime_recording(sc, t: Path, seconds: float) -> dict:  # noqa: ANN001
 
 
 def print_bag_bench(res: dict) -> None:
+    pl, lc = res["player"], res["recorder_loop_cost"]
+    print(
+        f"player at rate 1 (its own timing against the bag's): p99 {pl['late_p99_ms']:.2f} ms late, max "
+        f"{pl['late_max_ms']:.1f} ms, CPU {pl['cpu_percent_of_one_core']:.0f} % of one core   [target p99 <= 2 ms]"
+    )
+    w = lc["wall_s"]
+    print(
+        f"lockstep {res['simulated_seconds']:g} s: {statistics.median(w['without']):.1f} s without the live recorder, "
+        f"{statistics.median(w['with']):.1f} s with it: +{lc['cost_percent']:.0f} %"
+        f"   [target <= {lc['target_percent']:g} %]"
+    )
     rt = res["realtime_1khz"]
     print(
         f"recorder, realtime at 1 kHz for {rt['steps']} steps ({rt['wall_seconds']:.1f} s): {rt['messages']} messages "

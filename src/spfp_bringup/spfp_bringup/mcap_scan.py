@@ -47,9 +47,10 @@ def _holds_a_message(data: memoryview, start: int, end: int) -> bool:
     return False
 
 
-def scan(path: Path, topics: set[str]) -> tuple[np.ndarray, dict[str, Located]]:
-    """The file's bytes and, for each of `topics` the file has, where its messages are."""
-    buf = np.fromfile(path, dtype=np.uint8)
+def scan(path: Path, topics: set[str], mapped: bool = False) -> tuple[np.ndarray, dict[str, Located]]:
+    """The file's bytes (read, or with `mapped` mapped from the file) and, for each of `topics` the file
+    has, where its messages are."""
+    buf = np.memmap(path, dtype=np.uint8, mode="r") if mapped else np.fromfile(path, dtype=np.uint8)
     data = memoryview(buf)
     size = len(buf)
     if bytes(data[:8]) != MAGIC:
@@ -113,3 +114,39 @@ def _locate(buf: np.ndarray, parts: list[tuple[np.ndarray, np.ndarray, tuple[int
     t, s, n = np.concatenate(times), np.concatenate(starts), np.concatenate(lengths)
     order = np.lexsort((s, t))
     return Located(s[order], n[order], t[order])
+
+
+@dataclass(frozen=True)
+class Timeline:
+    """Messages of several topics in log-time order (ties in file order): topics[topic[i]] is message i's
+    topic; its payload is buf[start[i] : start[i] + length[i]]."""
+
+    buf: np.ndarray
+    topics: list[str]
+    topic: np.ndarray
+    log_time: np.ndarray
+    start: np.ndarray
+    length: np.ndarray
+
+    def header_stamps(self) -> np.ndarray:
+        """[ns] of each message whose first field is a std_msgs/Header (the CDR byte order of each)."""
+        raw = self.buf[(self.start + 4)[:, None] + np.arange(8)]
+        little = (self.buf[self.start + 1] & 1).astype(bool)
+        le = raw[:, :4].copy().view("<i4")[:, 0].astype(np.int64) * 1_000_000_000 + raw[:, 4:].copy().view("<u4")[:, 0]
+        be = raw[:, :4].copy().view(">i4")[:, 0].astype(np.int64) * 1_000_000_000 + raw[:, 4:].copy().view(">u4")[:, 0]
+        return np.where(little, le, be)
+
+
+def timeline(path: Path, topics: list[str]) -> Timeline:
+    """The messages of `topics` in one MCAP file, the file mapped (nothing read before it is needed)."""
+    buf, located = scan(path, set(topics), mapped=True)
+    names = [t for t in topics if t in located]
+    if not names:
+        empty = np.zeros(0, dtype=np.int64)
+        return Timeline(buf, [], empty, empty, empty, empty)
+    which = np.concatenate([np.full(len(located[t].start), i, dtype=np.int64) for i, t in enumerate(names)])
+    log_time = np.concatenate([located[t].log_time for t in names])
+    start = np.concatenate([located[t].start for t in names])
+    length = np.concatenate([located[t].length for t in names])
+    order = np.lexsort((start, log_time))
+    return Timeline(buf, names, which[order], log_time[order], start[order], length[order])
