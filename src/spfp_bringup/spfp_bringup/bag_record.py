@@ -217,6 +217,21 @@ def _drain(ex, node: BagRecorder) -> None:  # noqa: ANN001
             seen, last = n, time.monotonic()
 
 
+def _executor(node: BagRecorder):  # noqa: ANN202
+    """The nodes' EventsExecutor for a recorder in simulated time of contract topics only (what `launch
+    --record` runs: its subscriptions are all made up front, and its callbacks take no message info): less
+    than half the CPU per message (89 against 211 us here), the lockstep loop beside it 24 % shorter. The
+    classic executor for any other: with this wheel the EventsExecutor fails (SystemError) on a callback
+    that takes the message info, which the wall-clock reception time needs."""
+    from rclpy.executors import SingleThreadedExecutor
+
+    if node.use_sim_time and not node.all and node.wanted <= set(CONTRACT):
+        from spfp_ros.node_main import make_executor
+
+        return make_executor()
+    return SingleThreadedExecutor()
+
+
 def record(
     out: Path,
     topics: list[str] | None,
@@ -252,7 +267,7 @@ def _record(  # noqa: PLR0913
     ready_when_matched: tuple[str, ...],
     stop: list[int],
 ) -> int:
-    from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+    from rclpy.executors import ExternalShutdownException
 
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
     node = None
@@ -262,7 +277,7 @@ def _record(  # noqa: PLR0913
             out, topics, storage, use_sim_time, custom_data, exclude=exclude, node_name=node_name,
             ready_when_matched=ready_when_matched,
         )  # fmt: skip
-        ex = SingleThreadedExecutor()
+        ex = _executor(node)
         ex.add_node(node)
         next_scan = 0.0
         gc.disable()  # no collector pause while messages wait (the loop creates no reference cycles)
