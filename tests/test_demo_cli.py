@@ -132,3 +132,33 @@ def test_the_command_line_parses_without_importing_the_core():
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert res.returncode == 0 and res.stdout.strip() == "[]", (res.stdout, res.stderr)
+
+
+def test_plot_of_a_short_bag_says_which_checks_do_not_apply(demo_out, tmp_path):
+    out, res = demo_out  # 3 s: the paper's windows from 15 s on are beyond it
+    assert "nan" not in res.stdout
+    na = [ln for ln in res.stdout.splitlines() if ln.strip().startswith("n/a")]
+    assert len(na) == 11 and all("outside the run [0, 3] s" in ln or "no switch recorded" in ln for ln in na)
+    assert "no acceptance check applies to this run (3 s" in res.stdout
+    again = spfp("plot", str(out / "bag"), "--out", str(tmp_path / "figs"))
+    assert again.returncode == 0 and "nan" not in again.stdout and "FAIL" not in again.stdout
+    assert "no acceptance check applies" in again.stdout
+
+
+def test_plot_of_a_bag_without_a_scenario_is_exit_2_with_one_line(demo_out, tmp_path):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    out, _ = demo_out
+    bare = tmp_path / "bare"
+    with AnyReader([out / "bag"]) as r, Writer(bare, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        conns = {
+            c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest) for c in r.connections
+        }
+        for conn, t, raw in r.messages():
+            w.write(conns[conn.id], t, raw)
+    res = spfp("plot", str(bare), "--out", str(tmp_path / "figs"))
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert (
+        res.stderr.strip()
+        == f"spfp plot: error: {bare}: the bag holds no scenario (custom_data); pass one with --scenario"
+    )

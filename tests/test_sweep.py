@@ -51,6 +51,8 @@ def swept(short, tmp_path_factory):
 
 
 def _same(a, b) -> bool:  # noqa: ANN001
+    if a is None or b is None:
+        return a is b
     if isinstance(a, float) and math.isnan(a):
         return isinstance(b, float) and math.isnan(b)
     return a == pytest.approx(b, rel=1e-9, abs=1e-15)
@@ -77,11 +79,11 @@ def test_eight_seeds_in_two_jobs_give_the_single_runs_figures(swept, short, tmp_
     # the table: min / median / max / worst run per check, printed and in the JSON
     for row in doc["summary"]:
         i = next(k for k, c in enumerate(singles[1]["checks"]) if c["name"] == row["name"])
-        vals = {s: singles[s]["checks"][i]["value"] for s in singles}
-        assert row["passed"] == sum(singles[s]["checks"][i]["pass"] for s in singles)
+        vals = {s: singles[s]["checks"][i]["value"] for s in singles if singles[s]["checks"][i]["value"] is not None}
+        assert row["passed"] == sum(singles[s]["checks"][i]["pass"] is True for s in singles)
         if "limit" in row:
             finite = [v for v in vals.values() if math.isfinite(v)]
-            if not finite:  # a window beyond this short run: no value in any run
+            if not finite:  # a window beyond this short run: the check applies in no run
                 assert math.isnan(row["min"]) and math.isnan(row["max"])
                 continue
             assert _same(row["min"], min(finite)) and _same(row["max"], max(finite))

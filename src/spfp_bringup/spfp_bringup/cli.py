@@ -80,7 +80,9 @@ def _load(args: argparse.Namespace):  # noqa: ANN202
 def _print_checks(metrics: dict) -> None:
     for c in metrics["checks"]:
         mark = "PASS" if c["pass"] else "FAIL"
-        if "limit" in c:
+        if c["pass"] is None:  # the run does not reach the check's window
+            print(f"  n/a   {c['name']}: {c['why']}")
+        elif "limit" in c:
             print(f"  {mark}  {c['name']}: {c['value']:.4g} (limit {c['limit']:.4g})")
         else:
             print(f"  {mark}  {c['name']}")
@@ -89,6 +91,12 @@ def _print_checks(metrics: dict) -> None:
         f"  peak inputs: |u1| {pk['u1_mps2']:.3g} m/s^2, |u2| {pk['u2_radps']:.3g} rad/s, "
         f"|tau| {[round(x, 3) for x in pk['tau_Nm']]} N m"
     )
+
+
+def _verdict_line(metrics: dict) -> str:
+    if metrics["passed"] is None:
+        return f"no acceptance check applies to this run ({metrics['end_s']:g} s; the paper's windows need 50 s)"
+    return "all checks passed" if metrics["passed"] else "SOME CHECKS FAILED"
 
 
 def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None):  # noqa: ANN001, ANN202
@@ -158,8 +166,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     print(f"simulated {sc.duration:g} s in {res.sim_seconds:.2f} s ({m['sim_real_time_factor']:.1f}x real time)")
     _print_checks(m)
     print(f"wrote {out}/bag, {out}/metrics.json" + ("" if args.no_figures else f", {out}/figures/"))
-    print("all checks passed" if m["passed"] else "SOME CHECKS FAILED")
-    return 1 if (args.strict and not m["passed"]) else 0
+    print(_verdict_line(m))
+    return 1 if (args.strict and m["passed"] is not True) else 0
 
 
 def cmd_sweep(args: argparse.Namespace) -> int:
@@ -212,7 +220,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if errors:
         print(f"spfp sweep: {len(errors)} of {len(results)} runs failed with an error", file=sys.stderr)
         return 1
-    passed = all(r["metrics"]["passed"] for r in results)
+    passed = all(r["metrics"]["passed"] is not False for r in results)
     print("all checks passed in every run" if passed else "SOME CHECKS FAILED")
     return 1 if (args.strict and not passed) else 0
 
@@ -234,6 +242,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
         raise UsageError(str(err)) from None
     _print_checks(res.metrics)
     print(f"wrote {out}/metrics.json, {out}/figures/")
+    print(_verdict_line(res.metrics))
     return 0
 
 

@@ -16,9 +16,25 @@ from spfp_core.arm_model import ArmKinematics, ArmModel  # noqa: E402
 from spfp_core.metrics import Trace  # noqa: E402
 from spfp_core.scenario import Scenario  # noqa: E402
 
+COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple"]
 
-def _switch_time(sc: Scenario) -> float | None:
-    return sc.schedule[1][0] if len(sc.schedule) > 1 else None
+
+def _segments(trace: Trace) -> list[tuple[float, float, str]]:
+    """(from [s], to [s], constraint) of each stretch of one active constraint, as recorded on /sync/status."""
+    t, names = trace.status_t, trace.status_constraint
+    if len(t) == 0:
+        return []
+    out, start = [], 0
+    for k in range(1, len(names) + 1):
+        if k == len(names) or names[k] != names[start]:
+            out.append((float(t[start]), float(t[k]) if k < len(names) else np.inf, names[start]))
+            start = k
+    return out
+
+
+def _mark_switches(ax: plt.Axes, segments: list[tuple[float, float, str]], label: bool = True) -> None:
+    for i, (t0, _, name) in enumerate(segments[1:]):
+        ax.axvline(t0, color="k", ls=":", lw=1, label=f"switch to {name}" if label and i == 0 else None)
 
 
 # fixed margins (fitted to the labels once): a layout engine would measure every text again, per figure
@@ -31,7 +47,7 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
     ca, cb = sc.curves()
     kin = ArmKinematics(ArmModel.from_urdf(sc.urdf))
     wrist = np.array([kin.position(q) for q in trace.joint_q[:: max(1, len(trace.joint_q) // 5000)]])
-    ts = _switch_time(sc)
+    segments = _segments(trace)
     paths = []
 
     # Fig. 3: output trajectories
@@ -65,8 +81,7 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
     fig.subplots_adjust(**_MARGINS)
     ax.semilogy(trace.odom_t, np.maximum(da, 1e-12) * 1e3, "b", lw=1, label="unicycle")
     ax.semilogy(trace.joint_t, np.maximum(db, 1e-12) * 1e3, "r", lw=1, label="manipulator")
-    if ts is not None:
-        ax.axvline(ts, color="k", ls=":", lw=1, label="constraint switch")
+    _mark_switches(ax, segments)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("distance to path [mm]")
     ax.grid(True, which="both", alpha=0.3)
@@ -79,24 +94,21 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
     fig.subplots_adjust(left=0.13, right=0.96, bottom=0.09, top=0.93)
     gs = np.linspace(0.0, ca.length, 150), np.linspace(0.0, cb.length, 150)
     A, B = np.meshgrid(*gs)
-    colors = ["tab:blue", "black", "tab:green", "tab:purple"]
-    used = []
-    for _, name in sc.schedule:
-        if name not in used:
-            used.append(name)
+    used = list(dict.fromkeys(name for *_, name in segments)) or [sc.schedule[0][1]]
     for i, name in enumerate(used):
         c = sc.constraints[name].build(ca.length, cb.length)
         if c.domain != "position":
             continue
         G = np.vectorize(lambda a, b, c=c: c.evaluate(a, b).g)(A, B)
-        ax.contour(A, B, G, levels=[0.0], colors=colors[i % 4], linewidths=1.0, linestyles="--")
-        ax.plot([], [], ls="--", color=colors[i % 4], label=f"$G^{{-1}}(0)$: {name}")
+        ax.contour(A, B, G, levels=[0.0], colors=COLORS[i % 4], linewidths=1.0, linestyles="--")
+        ax.plot([], [], ls="--", color=COLORS[i % 4], label=f"$G^{{-1}}(0)$: {name}")
     eta = trace.extra.get("eta")
     if eta is not None:
         t_eta, ea, eb = eta
-        before = t_eta < (ts if ts is not None else np.inf)
-        ax.plot(ea[before], eb[before], ".", ms=1, color="tab:blue", label="before switch")
-        ax.plot(ea[~before], eb[~before], ".", ms=1, color="tab:red", label="after switch")
+        for t0, t1, name in segments:
+            on = (t_eta >= t0) & (t_eta < t1)
+            color = COLORS[used.index(name) % 4]
+            ax.plot(ea[on], eb[on], ".", ms=1, color=color, label=f"$\\eta_1$ under {name} from {t0:g} s")
     ax.set_xlim(0, ca.length)
     ax.set_ylim(0, cb.length)
     ax.set_xlabel(r"$\eta_1^a$ [m]")
@@ -109,9 +121,10 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
     fig, ax = plt.subplots(figsize=(9, 4.2))
     fig.subplots_adjust(**_MARGINS)
     t = trace.status_t
-    before = t <= (ts if ts is not None else np.inf)
-    ax.plot(t[before], trace.status_g[before], color="tab:blue", lw=1, label="before switch")
-    ax.plot(t[~before], trace.status_g[~before], color="black", lw=1, label="after switch")
+    for t0, t1, name in segments:
+        on = (t >= t0) & (t <= t1)  # the switch step in both: the line has no gap
+        ax.plot(t[on], trace.status_g[on], color=COLORS[used.index(name) % 4], lw=1, label=f"G of {name}")
+    _mark_switches(ax, segments, label=False)
     ax.set_xlabel("t [s]")
     ax.set_ylabel(r"$G(\eta_1^a, \eta_1^b)$")
     ax.grid(True, alpha=0.3)
@@ -123,8 +136,7 @@ def draw_figures(trace: Trace, sc: Scenario, da: np.ndarray, db: np.ndarray, out
     fig, ax = plt.subplots(figsize=(9, 4.2))
     fig.subplots_adjust(**_MARGINS)
     ax.plot(t, trace.status_ev * 1e3, "b", lw=1)
-    if ts is not None:
-        ax.axvline(ts, color="k", ls=":", lw=1)
+    _mark_switches(ax, segments, label=False)
     ax.set_xlabel("t [s]")
     ax.set_ylabel(r"$e_v$ [mm/s]")
     ax.set_ylim(-5, 5)

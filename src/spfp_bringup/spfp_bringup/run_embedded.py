@@ -15,7 +15,7 @@ from spfp_core.embedded import EmbeddedRun
 from spfp_core.metrics import compute_metrics, distances
 from spfp_core.scenario import Scenario, parse_scenario
 
-from .bag_read import bag_scenario_text, read_trace
+from .bag_read import BagError, bag_scenario_text, read_trace
 from .bag_write import write_bag
 from .progress import Progress
 
@@ -65,7 +65,7 @@ def analyse(
     if scenario is None:
         text = bag_scenario_text(bag)
         if text is None:
-            raise ValueError(f"{bag}: the bag holds no scenario (custom_data); pass one with --scenario")
+            raise BagError(f"{bag}: the bag holds no scenario (custom_data); pass one with --scenario")
         scenario = parse_scenario(yaml.safe_load(text), source=str(bag))
     bar = Progress("analyse bag")
     bar(0.0)

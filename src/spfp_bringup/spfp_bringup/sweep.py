@@ -94,15 +94,16 @@ def summarize(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     rows = []
     for i, check in enumerate(ok[0]["metrics"]["checks"]):
         entries = [(r["metrics"]["checks"][i], r["label"]) for r in ok]
+        applies = [c for c, _ in entries if c["pass"] is not None]  # a check may not apply (metrics.py)
         row: dict[str, Any] = {
             "name": check["name"],
-            "runs": len(entries),
-            "passed": sum(c["pass"] for c, _ in entries),
+            "runs": len(applies),
+            "passed": sum(bool(c["pass"]) for c in applies),
         }
         if "limit" in check:
-            vals = [(float(c["value"]), label) for c, label in entries]
+            vals = [(math.nan if c["value"] is None else float(c["value"]), label) for c, label in entries]
             finite = [v for v, _ in vals if math.isfinite(v)]
-            worst = max(vals, key=lambda x: x[0] if math.isfinite(x[0]) else math.inf)
+            worst = max(((v, label) for v, label in vals if math.isfinite(v)), default=(math.nan, "none"))
             row.update(
                 limit=check["limit"],
                 min=min(finite) if finite else math.nan,
@@ -134,7 +135,7 @@ def run_line(r: dict[str, Any]) -> str:
         float(m["g_late_over_r2"]),
         _finite_max(m["e_v_max_mps"].values()) * 1e3,
     )
-    failed = sum(not c["pass"] for c in m["checks"])
+    failed = sum(c["pass"] is False for c in m["checks"])
     verdict = "PASS" if not failed else f"FAIL ({failed} checks)"
     return "  " + " ".join(f"{v:10.3g}" for v in figs) + f"  {verdict:<16} {r['label']}"
 

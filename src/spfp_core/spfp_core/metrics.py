@@ -65,6 +65,24 @@ def distances(trace: Trace, sc: Scenario) -> tuple[np.ndarray, np.ndarray]:
     return ca.distances(trace.odom[:, :2]), cb.distances(wrist)
 
 
+def recorded_switches(trace: Trace) -> list[tuple[float, str, str]]:
+    """(time [s], from, to) of every change of the active constraint on /sync/status."""
+    t, names = trace.status_t, trace.status_constraint
+    return [(float(t[k]), names[k - 1], names[k]) for k in range(1, len(names)) if names[k] != names[k - 1]]
+
+
+def _verdict(checks: list[dict[str, Any]]) -> bool | None:
+    """True if every check that applies passed, False if one failed, None if none applies to the run."""
+    applied = [c["pass"] for c in checks if c["pass"] is not None]
+    return all(applied) if applied else None
+
+
+def _trace_end(trace: Trace) -> float:
+    """The last recorded stamp [s] (the run's end as the record shows it)."""
+    ends = [float(t[-1]) for t in (trace.odom_t, trace.joint_t, trace.status_t) if len(t)]
+    return max(ends) if ends else 0.0
+
+
 def _window_max(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bool) -> float:
     m = (t >= lo - 1e-9) & ((t <= hi + 1e-9) if closed else (t < hi - 1e-9))
     if not np.any(m):
@@ -78,14 +96,18 @@ def compute_metrics(
     """The acceptance figures as a JSON-ready dict, with each check's limit and verdict."""
     if da is None or db is None:
         da, db = distances(trace, sc)
-    end = sc.duration
-    ts = sc.schedule[1][0] if len(sc.schedule) > 1 else end - 10.0
+    end = _trace_end(trace)
+    switches = recorded_switches(trace)
+    # the windows of Section VII around the first recorded switch; without one, before = a steady stretch
+    ts = switches[0][0] if switches else end - 10.0
     windows = {
         "before": (ts - 10.0, ts, False),
         "through": (ts, ts + 5.0, True),
         "after": (ts + 10.0, end, True),
         "late": (end - 10.0, end, True),
     }
+    # a window applies only inside the run: clipped, it would hold the start-up the paper leaves out
+    outside = {key for key, (lo, hi, _) in windows.items() if lo < -1e-9 or hi > end + 1e-9 or not lo < hi}
 
     def wname(key: str) -> str:
         lo, hi, closed = windows[key]
@@ -95,7 +117,8 @@ def compute_metrics(
         robot: {wname(k): _window_max(t, d, *windows[k]) for k in ("before", "through", "after")}
         for robot, t, d in (("unicycle", trace.odom_t, da), ("manipulator", trace.joint_t, db))
     }
-    spec_late = sc.constraints[sc.schedule[-1][1]]
+    late_name = trace.status_constraint[-1] if trace.status_constraint else sc.schedule[-1][1]
+    spec_late = sc.constraints[late_name] if late_name in sc.constraints else sc.constraints[sc.schedule[-1][1]]
     r2 = spec_late.params["radius"] ** 2 if spec_late.kind == "circle" else 1.0
     g_before = _window_max(trace.status_t, trace.status_g, *windows["before"])
     g_late = _window_max(trace.status_t, trace.status_g, *windows["late"])
@@ -113,27 +136,35 @@ def compute_metrics(
     lim = LIMITS[kind]
     checks = []
 
-    def check(name: str, value: float, limit: float) -> None:
+    def check(name: str, value: float, limit: float, window: str) -> None:
+        if window in outside or not math.isfinite(value):  # does not apply: say why, neither pass nor fail
+            why = f"outside the run [0, {end:g}] s" if window in outside else "no sample in the window"
+            checks.append({"name": name, "value": None, "limit": limit, "pass": None, "why": why})
+            return
         checks.append({"name": name, "value": value, "limit": limit, "pass": bool(value <= limit)})
 
     for robot in ("unicycle", "manipulator"):
-        for w, v in dist[robot].items():
-            check(f"{robot} distance to path on {w} [m]", v, lim["distance"])
-    check(f"|G| on {wname('before')}", g_before, lim["g_before"])
-    check(f"|G| / r^2 on {wname('late')}", g_late / r2, lim["g_late_r2"])
-    for w, v in ev.items():
-        check(f"|e_v| on {w} [m/s]", v, lim["e_v"])
-    sign_change = bool(len(x4) and np.min(x4) < 0.0 < np.max(x4))
-    checks.append(
-        {"name": "unicycle speed x4 changes sign after the switch", "value": sign_change, "pass": sign_change}
-    )
+        for key in ("before", "through", "after"):
+            check(f"{robot} distance to path on {wname(key)} [m]", dist[robot][wname(key)], lim["distance"], key)
+    check(f"|G| on {wname('before')}", g_before, lim["g_before"], "before")
+    check(f"|G| / r^2 on {wname('late')}", g_late / r2, lim["g_late_r2"], "late")
+    for key in ("before", "late"):
+        check(f"|e_v| on {wname(key)} [m/s]", ev[wname(key)], lim["e_v"], key)
+    name = "unicycle speed x4 changes sign after the switch"
+    if switches:
+        sign_change = bool(len(x4) and np.min(x4) < 0.0 < np.max(x4))
+        checks.append({"name": name, "value": sign_change, "pass": sign_change})
+    else:
+        checks.append({"name": name, "value": None, "pass": None, "why": "no switch recorded"})
 
     return {
         "scenario": sc.source,
         "plant": kind,
         "seed": None if sc.uncertainty.nominal else sc.uncertainty.seed,
         "control_rate_hz": sc.control_rate,
-        "switch_time_s": ts,
+        "switch_time_s": switches[0][0] if switches else None,
+        "switches": [{"time_s": t, "from": a, "to": b} for t, a, b in switches],
+        "end_s": end,
         "distance_to_path_max_m": dist,
         "g_max": {wname("before"): g_before, wname("late"): g_late},
         "g_late_over_r2": g_late / r2,
@@ -151,5 +182,5 @@ def compute_metrics(
             "tau_Nm": [float(v) for v in np.max(np.abs(trace.cmd_b), axis=0)],
         },
         "checks": checks,
-        "passed": all(c["pass"] for c in checks),
+        "passed": _verdict(checks),
     }
