@@ -59,6 +59,7 @@ def test_plot_redraws_from_the_bag(demo_out, tmp_path):
     again = json.loads((tmp_path / "figs" / "metrics.json").read_text())
     first = json.loads((out / "metrics.json").read_text())
     assert again["distance_to_path_max_m"] == first["distance_to_path_max_m"]
+    assert again["bag"] == str(out / "bag") and again["scenario"].endswith("(the scenario stored in the bag)")
 
 
 def test_an_existing_output_folder_is_never_overwritten(demo_out):
@@ -99,6 +100,32 @@ def test_bag_info_reports_like_ros2_bag_info(demo_out, tmp_path):
         assert f"Topic: {topic} | Type: {typ} | Count: 3001 | Serialization Format: cdr" in text
     missing = spfp("bag", "info", str(tmp_path / "nope"))
     assert missing.returncode == 2 and "no such bag folder" in missing.stderr
+    # the data file itself, as ros2 bag takes it: the same report; a data file outside its folder: refused
+    data_file = spfp("bag", "info", str(out / "bag" / "bag.mcap"))
+    assert data_file.returncode == 0 and data_file.stdout == text
+    stray = tmp_path / "stray.mcap"
+    stray.write_bytes((out / "bag" / "bag.mcap").read_bytes()[:1000])
+    for cmd in (
+        ("bag", "info", str(stray)),
+        ("bag", "play", str(stray)),
+        ("plot", str(stray), "--out", str(tmp_path / "p")),
+    ):
+        res = spfp(*cmd)
+        assert res.returncode == 2 and "bag reindex" in res.stderr and "Traceback" not in res.stderr, cmd
+
+
+def test_usage_errors_name_the_command_and_help_lists_every_command():
+    res = spfp("demo", "--seeds", "3")
+    assert res.returncode == 2 and "spfp demo: error: unrecognized arguments: --seeds 3" in res.stderr
+    res = spfp("constraint", "set", "circle", "--bogus")
+    assert res.returncode == 2 and "spfp constraint set: error: unrecognized arguments: --bogus" in res.stderr
+    helps = spfp("constraint", "set", "--help").stdout
+    assert "a constraint of the running scenario" in helps
+    top = spfp("--help").stdout
+    for name in ("demo", "sweep", "plot", "bag", "test", "build", "fmt"):
+        assert f"\n    {name} " in top, name
+    res = spfp("test")
+    assert res.returncode == 2 and "run it as ./spfp test" in res.stderr
 
 
 def test_ctrl_c_on_a_distributed_demo_keeps_the_bag_and_writes_no_metrics(tmp_path):

@@ -81,3 +81,27 @@ def test_start_outside_the_tube_is_named(raw):
 def test_schedule_must_name_defined_constraints_in_increasing_time(raw):
     _bad(raw, lambda d: d["schedule"].append({"time": 30.0, "constraint": "square"}), "schedule[2].constraint")
     _bad(raw, lambda d: d["schedule"].append({"time": 20.0, "constraint": "line"}), "schedule[2].time")
+
+
+def test_a_file_error_names_the_file_the_line_and_the_nearest_key(tmp_path):
+    from spfp_core.scenario import load_scenario
+
+    text = paper_scenario_path().read_text()
+    cases = [
+        ("control_rate:", "control_rat:", "control_rat", "unknown key (did you mean 'control_rate'?)"),
+        ("radius: 0.1", "radius: 100", "constraints.circle.radius", "does not fit"),
+        ("{time: 25.0, constraint: circle}", "{time: 25.0, constraint: circel}", "schedule[1].constraint", "circel"),
+    ]
+    for old, new, field, message in cases:
+        assert old in text
+        bad = tmp_path / "bad.yaml"
+        bad.write_text(text.replace(old, new, 1))
+        line = next(i for i, ln in enumerate(bad.read_text().splitlines(), start=1) if new in ln)
+        with pytest.raises(ConfigError) as err:
+            load_scenario(bad)
+        assert err.value.field == f"{bad}, line {line}: {field}", str(err.value)
+        assert message in err.value.message
+    weird = tmp_path / "weird.yaml"
+    weird.write_text(text.replace("control_rate:", "zzzz:", 1))
+    with pytest.raises(ConfigError, match=r"zzzz: unknown key \(valid here: .*control_rate"):
+        load_scenario(weird)

@@ -38,6 +38,22 @@ class BagError(SpfpError):
     """A bag folder is missing, unreadable or lacks the topics asked for."""
 
 
+def bag_folder(path: Path) -> Path:
+    """The bag folder of `path`: the folder itself, or for a data file (`x.mcap`, `x.db3`) as `ros2 bag`
+    takes it, the folder whose metadata.yaml lists that file."""
+    if not path.is_file():
+        return path
+    meta = path.parent / "metadata.yaml"
+    if meta.is_file():
+        info = yaml.safe_load(meta.read_text()).get("rosbag2_bagfile_information", {})
+        if path.name in (info.get("relative_file_paths") or []):
+            return path.parent
+    raise BagError(
+        f"{path}: a data file outside a bag folder (no metadata.yaml beside it lists it): put it in a folder "
+        "of its own and run ./spfp bag reindex FOLDER, which writes the metadata"
+    )
+
+
 def _metadata(bag: Path) -> dict:
     meta = bag / "metadata.yaml"
     if not meta.is_file():

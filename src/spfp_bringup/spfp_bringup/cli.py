@@ -226,10 +226,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from .bag_read import BagError
+    from .bag_read import BagError, bag_folder
     from .run_embedded import analyse
 
-    bag = Path(args.bag)
+    try:
+        bag = bag_folder(Path(args.bag))
+    except BagError as err:
+        raise UsageError(str(err)) from None
     if not (bag / "metadata.yaml").is_file():
         raise UsageError(f"{bag} is not a rosbag2 folder (no metadata.yaml)")
     out = _fresh_dir(Path(args.out))
@@ -312,10 +315,10 @@ def cmd_constraint(args: argparse.Namespace) -> int:
 
 def cmd_bag_info(args: argparse.Namespace) -> int:
     from .bag_info import bag_info
-    from .bag_read import BagError
+    from .bag_read import BagError, bag_folder
 
     try:
-        print(bag_info(Path(args.bag)))
+        print(bag_info(bag_folder(Path(args.bag))))
     except BagError as err:
         raise UsageError(str(err)) from None
     return 0
@@ -349,6 +352,7 @@ def cmd_bag_record(args: argparse.Namespace) -> int:
 
 def cmd_bag_play(args: argparse.Namespace) -> int:
     from .bag_play import PlayOptions, parse_remaps, play
+    from .bag_read import BagError, bag_folder
 
     opts = PlayOptions(
         rate=args.rate,
@@ -361,7 +365,11 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
         wait_for_node=args.wait_for_node,
         by_stamp=args.by_stamp,
     )
-    return play(Path(args.bag), opts)
+    try:
+        bag = bag_folder(Path(args.bag))
+    except BagError as err:
+        raise UsageError(str(err)) from None
+    return play(bag, opts)
 
 
 def cmd_bag_reindex(args: argparse.Namespace) -> int:
@@ -413,7 +421,7 @@ def _run_extras(p: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="spfp", description="Synchronized closed path following (ROS 2 Jazzy).")
-    sub = p.add_subparsers(dest="command", required=True)
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     d = sub.add_parser("demo", help="run the paper scenario; writes a bag, metrics.json and figures")
     d.add_argument("--out", help="output folder (new; default runs/demo-<time>)")
@@ -485,8 +493,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     co = sub.add_parser("constraint", help="switch the synchronization constraint of the running team")
     csub = co.add_subparsers(dest="verb", required=True)
-    cs = csub.add_parser("set")
-    cs.add_argument("name")
+    cs = csub.add_parser("set", help="switch the team to the constraint NAME (both controllers, the same step)")
+    cs.add_argument("name", help="a constraint of the running scenario (the paper's: line, circle, periodic, velocity)")
     cs.add_argument("--node", default="/manipulator_controller", help="either controller (both switch)")
     cs.set_defaults(func=cmd_constraint)
 
@@ -550,11 +558,38 @@ def build_parser() -> argparse.ArgumentParser:
     )
     b.add_argument("--json", help="also write the results to this JSON file")
     b.set_defaults(func=cmd_bench, scenario=None)
+    for name, text in WRAPPER_COMMANDS.items():  # listed here, run by ./spfp itself
+        w = sub.add_parser(name, help=text, add_help=False)
+        w.set_defaults(func=cmd_wrapper)
     return p
 
 
+WRAPPER_COMMANDS = {
+    "test": "ruff and every test (./spfp test [--fast] [pytest args]; --fast: the ROS-free tier)",
+    "build": "set up (the venv, the wheels' fix-ups) and build only",
+    "fmt": "ruff format and ruff check --fix",
+}
+
+
+def cmd_wrapper(args: argparse.Namespace) -> int:
+    raise UsageError(f"run it as ./spfp {args.command}: the ./spfp script itself does this one")
+
+
+def _subparser(parser: argparse.ArgumentParser, args: argparse.Namespace) -> argparse.ArgumentParser:
+    """The (sub)command's own parser, whose errors say `spfp demo: error: ...`."""
+    for action in parser._actions:  # argparse keeps its subparsers there only
+        if isinstance(action, argparse._SubParsersAction):
+            name = getattr(args, action.dest, None)
+            if name in action.choices:
+                return _subparser(action.choices[name], args)
+    return parser
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # named by the command they were given to (argparse would name only `spfp`)
+        _subparser(parser, args).error(f"unrecognized arguments: {' '.join(extra)}")
     try:
         return int(args.func(args))
     except UsageError as err:

@@ -66,7 +66,7 @@ def analyse(
         text = bag_scenario_text(bag)
         if text is None:
             raise BagError(f"{bag}: the bag holds no scenario (custom_data); pass one with --scenario")
-        scenario = parse_scenario(yaml.safe_load(text), source=str(bag))
+        scenario = parse_scenario(yaml.safe_load(text), source=f"{bag} (the scenario stored in the bag)")
     bar = Progress("analyse bag")
     bar(0.0)
     trace = read_trace(bag)
@@ -74,6 +74,7 @@ def analyse(
     da, db = distances(trace, scenario)
     bar(0.7)
     metrics = compute_metrics(trace, scenario, da, db)
+    metrics["bag"] = str(bag)
     metrics["sim_wall_time_s"] = sim_seconds
     metrics["sim_real_time_factor"] = scenario.duration / sim_seconds if sim_seconds == sim_seconds else None
     out.mkdir(parents=True, exist_ok=True)

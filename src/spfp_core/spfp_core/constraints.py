@@ -131,6 +131,12 @@ class Circle:
     def __post_init__(self) -> None:
         if not self.r > 0.0:
             raise ConfigError("radius", f"must be > 0, got {self.r}")
+        if not 2.0 * self.r < min(self.la, self.lb):  # no centre would do: the radius is what is wrong
+            raise ConfigError(
+                "radius",
+                f"{self.r:g} m: a circle of diameter {2.0 * self.r:.6g} m does not fit in (0, L_a = {self.la:.6g}) x "
+                f"(0, L_b = {self.lb:.6g}) (lengths are in metres)",
+            )
         if not (self.c1 - self.r > 0.0 and self.c1 + self.r < self.la):
             raise ConfigError(
                 "center",

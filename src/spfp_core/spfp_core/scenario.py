@@ -7,6 +7,7 @@ runs. SI units throughout (metres, seconds, radians).
 
 from __future__ import annotations
 
+import difflib
 import math
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -35,11 +36,14 @@ class _Fields:
             raise ConfigError(path, f"expected a mapping, got {type(data).__name__}")
         self.data = dict(data)
         self.path = path
+        self.asked: set[str] = set()  # every key read or looked for: the valid ones, for suggestions
 
     def _name(self, key: str) -> str:
+        self.asked.add(key)
         return f"{self.path}.{key}" if self.path else key
 
     def has(self, key: str) -> bool:
+        self.asked.add(key)
         return key in self.data
 
     def number(self, key: str, default: float | None = None, positive: bool = False) -> float:
@@ -90,7 +94,11 @@ class _Fields:
 
     def done(self) -> None:
         if self.data:
-            raise ConfigError(self._name(sorted(self.data)[0]), "unknown key")
+            key = str(sorted(self.data, key=str)[0])
+            valid = sorted(self.asked)
+            near = difflib.get_close_matches(key, valid, n=1, cutoff=0.6)
+            hint = f"did you mean {near[0]!r}?" if near else f"valid here: {', '.join(valid)}"
+            raise ConfigError(f"{self.path}.{key}" if self.path else key, f"unknown key ({hint})")
 
 
 def _number(val: Any, name: str, positive: bool = False) -> float:
@@ -246,7 +254,43 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ConfigError("scenario", f"cannot read {path}: {err.strerror}") from None
     except yaml.YAMLError as err:
         raise ConfigError("scenario", f"{path} is not valid YAML: {err}") from None
-    return parse_scenario(data, source=str(path))
+    try:
+        return parse_scenario(data, source=str(path))
+    except ConfigError as err:
+        line = _line_of(path.read_text(), err.field)
+        where = f"{path}, line {line}" if line else str(path)
+        raise ConfigError(f"{where}: {err.field}", err.message) from None
+
+
+def _line_of(text: str, field: str) -> int | None:
+    """The line of the YAML text where `field` (a path such as schedule[1].time) or its nearest enclosing
+    entry is written; None if neither is in the text (a default, or a check of the whole file)."""
+    lines: dict[str, int] = {}
+
+    def walk(node: yaml.Node, path: str) -> None:
+        if isinstance(node, yaml.MappingNode):
+            for k, v in node.value:
+                sub = f"{path}.{k.value}" if path else str(k.value)
+                lines[sub] = k.start_mark.line + 1
+                walk(v, sub)
+        elif isinstance(node, yaml.SequenceNode):
+            for i, v in enumerate(node.value):
+                sub = f"{path}[{i}]"
+                lines[sub] = v.start_mark.line + 1
+                walk(v, sub)
+
+    try:
+        root = yaml.compose(text)
+    except yaml.YAMLError:
+        return None
+    if root is not None:
+        walk(root, "")
+    while field:
+        if field in lines:
+            return lines[field]
+        cut = max(field.rfind("."), field.rfind("["))
+        field = field[:cut] if cut > 0 else ""
+    return None
 
 
 def parse_scenario(data: Any, source: str = "") -> Scenario:
