@@ -1,4 +1,4 @@
-"""spfp_bringup.stop_signals: Ctrl-C and SIGTERM become requests inside the block, and only there."""
+"""spfp_ros.stop_signals: Ctrl-C and SIGTERM become requests inside the block, and only there."""
 
 from __future__ import annotations
 
@@ -7,8 +7,7 @@ import signal
 import threading
 
 import pytest
-
-from spfp_bringup.stop_signals import stop_requests
+from spfp_ros.stop_signals import stop_requests
 
 
 @pytest.fixture(autouse=True)

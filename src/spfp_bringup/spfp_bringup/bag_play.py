@@ -39,10 +39,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from spfp_ros.stop_signals import stop_requests
 
 from .bag_qos import for_playback
 from .bag_read import BagError
-from .stop_signals import stop_requests
 
 DISCOVERY_S = 1.0  # [s] for this new participant to discover the subscribers already running (seen: > 0.3 s)
 # [s] with --clock, a message this late holds the player's time back (the process stalled); a shorter delay

@@ -38,11 +38,11 @@ from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rosbags.rosbag2 import StoragePlugin, Writer
+from spfp_ros.stop_signals import stop_requests
 from spfp_ros.topics import LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, TYPES
 
 from . import bag_qos
 from .msgdefs import typestore
-from .stop_signals import stop_requests
 from .topics import type_name
 
 CONTRACT = {topic: type_name(cls) for topic, cls in TYPES.items()}

@@ -11,9 +11,10 @@ import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from spfp_ros.stop_signals import stop_requests
+
 from spfp_core.scenario import Scenario
 
-from .stop_signals import stop_requests
 from .transport import transport_env
 
 NODES = {

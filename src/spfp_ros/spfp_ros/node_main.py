@@ -61,6 +61,18 @@ def stopped_by_signal(err: RuntimeError, wait_s: float = 1.0) -> bool:
     return True
 
 
+# SIGINT / SIGTERM received (run_nodes): the loops end at their next check, the nodes are destroyed and
+# the context shut down after them, never under a running callback
+_STOP: list[int] = []
+
+
+def running() -> bool:
+    """Whether a node's loop goes on: the context is up and no stop signal came."""
+    import rclpy
+
+    return rclpy.ok() and not _STOP
+
+
 def run_node(factory) -> None:  # noqa: ANN001
     """main() of a node: init, build it with `factory`, spin it (its own `run(executor)` loop if it has
     one, else the executor with `poll()` between callbacks), destroy it, shut down. A configuration error
@@ -69,28 +81,39 @@ def run_node(factory) -> None:  # noqa: ANN001
 
 
 def _spin_one(executor, nodes: list) -> None:  # noqa: ANN001
-    import rclpy
 
     (node,) = nodes
     if hasattr(node, "run"):
         node.run(executor)
         return
-    while rclpy.ok():
+    while running():
         executor.spin_once(timeout_sec=0.02)
         node.poll()
 
 
 def run_nodes(factories: list, spin, name: str | None = None, args: list[str] | None = None) -> None:  # noqa: ANN001
     """Build the nodes of `factories` in one process (in that order, on one executor), run `spin(executor,
-    nodes)`, destroy them, shut down. Ctrl-C or SIGTERM is a normal stop (exit 0), also when it lands in the
-    middle of a callback, whose next publish then raises rclpy's RCLError on the shut-down context; a
-    configuration error (SpfpError, or a parameter outside its descriptor's range) is printed with the
+    nodes)`, destroy them, shut down. Ctrl-C or SIGTERM is a normal stop (exit 0, nothing printed): the
+    loops see it through running() at their next check, between callbacks, and the context is shut down
+    only after the nodes are destroyed; a configuration error (SpfpError, or a parameter outside its descriptor's range) is printed with the
     program's name and exits 2. The profile (SPFP_PROFILE_DIR) is named `name`, by default the first node's."""
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    from .stop_signals import stop_requests
+
+    # Ctrl-C (in a terminal it reaches every process of the group at once) and SIGTERM are a request that
+    # the loops see: rclpy's own handler would shut the context down under a running callback
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    with stop_requests(_STOP):
+        _run(factories, spin, name)
+
+
+def _run(factories: list, spin, name: str | None) -> None:  # noqa: ANN001
     import rclpy
     from rclpy.exceptions import ParameterException
     from rclpy.executors import ExternalShutdownException
 
-    rclpy.init(args=args)
     nodes: list = []
     try:
         for factory in factories:

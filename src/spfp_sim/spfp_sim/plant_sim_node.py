@@ -17,14 +17,13 @@ import time
 from typing import Any
 
 import numpy as np
-import rclpy
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from spfp_ros.convert import MalformedMessageError, stamp_ns, yaw_to_quaternion
 from spfp_ros.diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
-from spfp_ros.node_main import run_node
+from spfp_ros.node_main import run_node, running
 from spfp_ros.stoppable_node import StoppableNode, log_line
 from spfp_ros.topics import (
     ARM_CMD,
@@ -114,7 +113,7 @@ class PlantSimNode(StoppableNode):
         wait for subscribers, then republish (lockstep) or tick (realtime) between callbacks."""
         plant, period = self.plant, 1.0 / self.sc.control_rate
         next_check = next_tick = time.monotonic()
-        while rclpy.ok() and not plant.finished:
+        while running() and not plant.finished:
             now = time.monotonic()
             self.diag.maybe_publish(plant.k * plant.dt_ns, self._report)
             if not plant.started:

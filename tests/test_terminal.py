@@ -1,0 +1,80 @@
+"""What a user sees at the terminal when they press Ctrl-C: the terminal sends SIGINT to the whole
+process group (the launcher and every node at once). Driven through a real pseudo-terminal that
+receives ^C (\\x03): no traceback, no FATAL, no process left, the exit code of the docs."""
+
+from __future__ import annotations
+
+import os
+import pty
+import select
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+RUNNING_S = 8.0  # [s] from the command's first line to ^C: the nodes are up and stepping (start-up ~2.5 s)
+
+
+def _session_members(sid: int) -> list[int]:
+    """Processes of session `sid` still alive (the pty's child leads its own session)."""
+    alive = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[3]) == sid and fields[0] != "Z":  # session id; a zombie is gone already
+            alive.append(int(stat.parent.name))
+    return alive
+
+
+def _ctrl_c_in_a_terminal(args: list[str], first_line: str) -> tuple[str, int, list[int]]:
+    pid, fd = pty.fork()
+    if pid == 0:  # the child: the command, on the pty as its controlling terminal
+        os.execv(sys.executable, [sys.executable, "-m", "spfp_bringup.cli", *args])
+    out, sent_at, deadline = b"", None, time.monotonic() + 240
+    try:
+        while time.monotonic() < deadline:
+            ready, _, _ = select.select([fd], [], [], 0.2)
+            if ready:
+                try:
+                    data = os.read(fd, 4096)
+                except OSError:  # the terminal's other side closed: every process is gone
+                    break
+                if not data:
+                    break
+                out += data
+            if sent_at is None and first_line.encode() in out:
+                sent_at = time.monotonic() + RUNNING_S
+            if sent_at is not None and time.monotonic() >= sent_at:
+                os.write(fd, b"\x03")  # what the terminal turns into SIGINT for the foreground group
+                sent_at = float("inf")
+        _, status = os.waitpid(pid, 0)
+        end = time.monotonic() + 10
+        left = _session_members(pid)
+        while left and time.monotonic() < end:
+            time.sleep(0.2)
+            left = _session_members(pid)
+    finally:
+        os.close(fd)
+    assert sent_at == float("inf"), f"the command never printed {first_line!r}: {out.decode(errors='replace')}"
+    return out.decode(errors="replace"), os.waitstatus_to_exitcode(status), left
+
+
+@pytest.mark.parametrize(
+    ("args", "first_line", "code"),
+    [
+        (["launch", "--nominal", "--duration", "120"], "Ctrl-C stops", 0),
+        (["demo", "--duration", "120", "--no-figures"], "spfp demo (3 nodes", 130),
+    ],
+)
+def test_ctrl_c_in_a_terminal_ends_every_process_quietly(args, first_line, code, tmp_path):
+    if args[0] == "demo":
+        args = [*args, "--out", str(tmp_path / "demo")]
+    text, exit_code, left = _ctrl_c_in_a_terminal(args, first_line)
+    assert "Traceback" not in text and "FATAL" not in text and "ERROR" not in text, text
+    assert exit_code == code, text
+    assert left == [], f"processes left: {left}"
+    lines = [ln for ln in text.splitlines() if ln.strip() and ln.strip() != "^C"]
+    assert len(lines) <= 4, text  # the header, the stop, (demo) where the bag is
