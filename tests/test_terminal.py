@@ -76,5 +76,6 @@ def test_ctrl_c_in_a_terminal_ends_every_process_quietly(args, first_line, code,
     assert "Traceback" not in text and "FATAL" not in text and "ERROR" not in text, text
     assert exit_code == code, text
     assert left == [], f"processes left: {left}"
-    lines = [ln for ln in text.splitlines() if ln.strip() and ln.strip() != "^C"]
-    assert len(lines) <= 4, text  # the header, the stop, (demo) where the bag is
+    lines = [ln for ln in text.replace("\r", "\n").splitlines() if ln.strip() and ln.strip() != "^C"]
+    assert any("interrupted" in ln for ln in lines) and any("exit codes:" in ln for ln in lines), text
+    assert all(ln.startswith(("spfp ", "simulate ", "^Cspfp ")) for ln in lines), text  # nothing else

@@ -15,6 +15,7 @@ from spfp_ros.stop_signals import stop_requests
 
 from spfp_core.scenario import Scenario
 
+from .progress import Progress
 from .transport import transport_env
 
 NODES = {
@@ -219,6 +220,26 @@ class Launch:
         return None
 
 
+def _print_summary(launch: Launch, codes: dict[str, int | None]) -> None:
+    """The run's closing line: simulated time, steps (and those on a safe input), wall time, the bag."""
+    import json
+
+    exits = ", ".join(f"{name} {code}" for name, code in codes.items())
+    print(f"spfp launch: exit codes: {exits}", file=sys.stderr)
+    path = launch.opts.summary_file
+    if path is None or not path.is_file():
+        return
+    s = json.loads(path.read_text())
+    rtf = s["sim_s"] / s["wall_s"] if s.get("wall_s") else 0.0
+    bag = f"; bag {launch.opts.record}" if launch.opts.record else ""
+    safe = s.get("safe_steps") or [0, 0]
+    print(
+        f"spfp launch: simulated {s['sim_s']:g} s ({s['steps']} steps; on a safe input: unicycle {safe[0]}, arm "
+        f"{safe[-1]}) in {s['wall_s']:.1f} s ({rtf:.2f}x real time){bag}",
+        file=sys.stderr,
+    )
+
+
 def run_launch(
     opts: LaunchOptions, sc: Scenario, timeout: float | None = None, stopped: list[int] | None = None
 ) -> int:
@@ -235,7 +256,11 @@ def run_launch(
         # controllers' parameter service: the plant starts step 0 only then (so no request is ever late)
         plant = {**opts.node_params.get("plant_sim", {}), "wait_for_clock_subscriber": LAUNCH_NODE}
         opts = replace(opts, node_params={**opts.node_params, "plant_sim": plant})
-    with stop_requests(stopped) as stop:
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp, stop_requests(stopped) as stop:
+        if opts.summary_file is None:  # the plant's figures for the closing line
+            opts = replace(opts, summary_file=Path(tmp) / "plant.json")
         return _supervise(Launch(opts, sc), schedule, stop, timeout)
 
 
@@ -246,13 +271,25 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
 
     from .schedule import ScheduleApplier
 
-    code, shut_down, applier = 0, False, None
+    code, shut_down, applier, bar = 0, False, None, None
+    end = launch.opts.duration or launch.sc.duration
     try:
         launch.start()
+        pids = ", ".join(f"{name} (pid {p.pid})" for name, p in launch.procs.items())
+        print(f"spfp launch: started {pids}", file=sys.stderr)
         applier = ScheduleApplier(schedule)  # while the processes start
         start = time.monotonic()
+        bar, first = Progress("simulate"), None
         while not stop:
             applier.spin_once(0.05)
+            for note in applier.notes:
+                bar.note(f"spfp launch: {note}")
+            applier.notes.clear()
+            if applier.now > 0.0 and not launch.opts.replay:
+                first = first or (time.monotonic(), applier.now)
+                rate = (applier.now - first[1]) / max(time.monotonic() - first[0], 1e-9)
+                left = f", about {(end - applier.now) / rate:.0f} s left" if rate > 0 else ""
+                bar(applier.now / end, f"t = {applier.now:.1f} of {end:g} s, {rate:.2f}x real time{left}")
             plant = launch.procs["plant_sim"]
             if plant.poll() is not None:
                 if plant.returncode != 0:
@@ -275,13 +312,16 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
     except ExternalShutdownException:  # the context shut down by whoever embeds the launch
         shut_down = True
     finally:
+        if bar is not None:
+            bar.end_line()
         if stop or shut_down:  # (Ctrl-C and SIGTERM only fill `stop`: stop_requests)
             print("spfp launch: interrupted, stopping the nodes", file=sys.stderr)
         if applier is not None:
             applier.close()
-        launch.stop()
+        codes = launch.stop()
     if applier is None:
         return code
+    _print_summary(launch, codes)
     for warning in applier.warnings:
         print(f"spfp launch: schedule: {warning}", file=sys.stderr)
     if applier.errors:

@@ -44,12 +44,15 @@ class ScheduleApplier:
         self._clock = None  # the /clock subscription, made once the service is found (spin_once)
         self._find_by = time.monotonic() + FIND_S
         self._future = None
+        self.notes: list[str] = []  # a line per switch taken, for the launcher to print
         self._last_sent = -1.0  # the newest switch sent: the next is sent only after it (one pending a node)
 
     def _on_clock(self, msg: Clock) -> None:
         self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
 
     def spin_once(self, timeout: float) -> None:
+        if self._clock is None and not self.pending:  # nothing to time: /clock for the progress at once
+            self._clock = self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         if self._clock is None and self.pending:
             found = self.client.service_is_ready()
             if found or time.monotonic() >= self._find_by:
@@ -67,7 +70,12 @@ class ScheduleApplier:
             res = self._future.result()
             if res is None or not res.result.successful:
                 self.errors.append(f"switch refused: {res.result.reason if res else 'no answer'}")
-            elif self._due is not None and self.now > self._due[0]:
+            elif self._due is not None and self.now <= self._due[0]:
+                t, name, sent_at, _ = self._due
+                self.notes.append(
+                    f"switch to {name} at t = {t:g} s (the scenario's schedule), accepted at t = {self.now:.3f} s"
+                )
+            elif self._due is not None:
                 t, name, sent_at, sent_wall = self._due
                 self.warnings.append(
                     f"the switch to {name} due at t = {t:g} s, sent at t = {sent_at:.3f} s, was answered at "

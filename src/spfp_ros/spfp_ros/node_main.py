@@ -95,8 +95,9 @@ def run_nodes(factories: list, spin, name: str | None = None, args: list[str] | 
     """Build the nodes of `factories` in one process (in that order, on one executor), run `spin(executor,
     nodes)`, destroy them, shut down. Ctrl-C or SIGTERM is a normal stop (exit 0, nothing printed): the
     loops see it through running() at their next check, between callbacks, and the context is shut down
-    only after the nodes are destroyed; a configuration error (SpfpError, or a parameter outside its descriptor's range) is printed with the
-    program's name and exits 2. The profile (SPFP_PROFILE_DIR) is named `name`, by default the first node's."""
+    only after the nodes are destroyed. A configuration error (SpfpError, or a parameter outside its
+    descriptor's range) is printed with the program's name and exits 2. The profile (SPFP_PROFILE_DIR) is
+    named `name`, by default the first node's."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
