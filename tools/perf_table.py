@@ -142,7 +142,8 @@ def render_bags(b: dict) -> str:
         f"{rp['topics_differing'] or 'no topic'}; timing difference p50 {tm['p50']:.2f} ms, p99 {tm['p99']:.2f} ms, "
         f"p99.9 {tm['p999']:.2f} ms, max {tm['max']:.1f} ms: {tm['within_5ms_percent']:.2f} % within 5 ms | |",
     ]
-    head = f"Measured on {b['date']} ({b['machine']['cpus']} cores, shared with the three nodes), `./spfp bench --bag`:"
+    when = g.get("date", b["date"])
+    head = f"Measured on {when} ({b['machine']['cpus']} cores, shared with the three nodes), `./spfp bench --bag`:"
     return "\n".join([head, "", *rows])
 
 

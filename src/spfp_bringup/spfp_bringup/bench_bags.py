@@ -24,8 +24,20 @@ import numpy as np
 from .bag_compare import compare, messages, missing_steps
 
 
-def _cli(*args: str) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "spfp_bringup.cli", *args], stderr=subprocess.DEVNULL)
+def _cli(*args: str, stderr: int = subprocess.DEVNULL) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "spfp_bringup.cli", *args], stderr=stderr, text=True)
+
+
+def _wait_until_recording(rec: subprocess.Popen, timeout: float = 60.0) -> None:
+    """Until the recorder says it records (its subscriptions exist), at most `timeout` seconds."""
+    import select
+
+    assert rec.stderr is not None
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and rec.poll() is None:
+        if select.select([rec.stderr], [], [], 0.5)[0] and "recording to" in rec.stderr.readline():
+            return
+    raise RuntimeError("the recorder did not start recording")
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -51,9 +63,9 @@ def bag_bench(seconds: float) -> dict:
             raise RuntimeError("the lockstep run failed")
         plant, rec = json.loads((t / "plant.json").read_text()), json.loads((t / "recorder.json").read_text())
         lost = missing_steps(t / "live", plant["steps"], int(round(1e9 / sc.control_rate)), last_answered=True)
-        again = _cli("bag", "record", "-o", str(t / "again"))
+        again = _cli("bag", "record", "-o", str(t / "again"), stderr=subprocess.PIPE)
         try:
-            time.sleep(3.0)
+            _wait_until_recording(again)
             played = subprocess.run(
                 [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(t / "wall")],
                 check=True, capture_output=True, text=True,
@@ -62,6 +74,8 @@ def bag_bench(seconds: float) -> dict:
         finally:
             _stop(again)
         differ, dt = compare(messages(t / "wall"), messages(t / "again"))
+        if len(dt) == 0:
+            raise RuntimeError("the recording of the played bag holds no message")
         realtime = _realtime_recording(sc, t, seconds)
         loop = _recorder_cost(t, seconds, sc)
     late = np.abs(dt - np.median(dt)) if len(dt) else np.zeros(1)
@@ -70,6 +84,7 @@ def bag_bench(seconds: float) -> dict:
     if m is None or n is None:
         raise RuntimeError(f"bag play printed no timing summary: {played.stderr[-300:]}")
     return {
+        "date": time.strftime("%Y-%m-%d %H:%M %Z"),
         "player": {
             "late_max_ms": float(m.group(1)),
             "late_p99_ms": float(m.group(2)),

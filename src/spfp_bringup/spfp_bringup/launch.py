@@ -288,8 +288,8 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
             if applier.now > 0.0 and not launch.opts.replay:
                 first = first or (time.monotonic(), applier.now)
                 rate = (applier.now - first[1]) / max(time.monotonic() - first[0], 1e-9)
-                left = f", about {(end - applier.now) / rate:.0f} s left" if rate > 0 else ""
-                bar(applier.now / end, f"t = {applier.now:.1f} of {end:g} s, {rate:.2f}x real time{left}")
+                speed = f", {rate:.2f}x real time, about {(end - applier.now) / rate:.0f} s left" if rate > 0 else ""
+                bar(applier.now / end, f"t = {applier.now:.1f} of {end:g} s{speed}")
             plant = launch.procs["plant_sim"]
             if plant.poll() is not None:
                 if plant.returncode != 0:
