@@ -285,11 +285,12 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
             for note in applier.notes:
                 bar.note(f"spfp launch: {note}")
             applier.notes.clear()
-            if applier.now > 0.0 and not launch.opts.replay:
-                first = first or (time.monotonic(), applier.now)
-                rate = (applier.now - first[1]) / max(time.monotonic() - first[0], 1e-9)
-                speed = f", {rate:.2f}x real time, about {(end - applier.now) / rate:.0f} s left" if rate > 0 else ""
-                bar(applier.now / end, f"t = {applier.now:.1f} of {end:g} s{speed}")
+            now = applier.seen
+            if now > 0.0 and not launch.opts.replay and (first is None or now > first[1]):
+                first = first or (time.monotonic(), now)
+                rate = (now - first[1]) / max(time.monotonic() - first[0], 1e-9)
+                speed = f", {rate:.2f}x real time, about {(end - now) / rate:.0f} s left" if rate > 0 else ""
+                bar(now / end, f"t = {now:.1f} of {end:g} s{speed}")
             plant = launch.procs["plant_sim"]
             if plant.poll() is not None:
                 if plant.returncode != 0:

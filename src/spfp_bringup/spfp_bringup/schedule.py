@@ -6,6 +6,7 @@ from __future__ import annotations
 import time
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.srv import SetParametersAtomically
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -45,14 +46,20 @@ class ScheduleApplier:
         self._find_by = time.monotonic() + FIND_S
         self._future = None
         self.notes: list[str] = []  # a line per switch taken, for the launcher to print
+        # [s] the newest simulated time seen, for the progress: /clock when subscribed, and the nodes'
+        # /diagnostics (1 Hz, stamped in simulated time), which cost the loop nothing
+        self.seen = 0.0
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
         self._last_sent = -1.0  # the newest switch sent: the next is sent only after it (one pending a node)
 
     def _on_clock(self, msg: Clock) -> None:
         self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
+        self.seen = max(self.seen, self.now)
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        self.seen = max(self.seen, msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
 
     def spin_once(self, timeout: float) -> None:
-        if self._clock is None and not self.pending:  # nothing to time: /clock for the progress at once
-            self._clock = self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         if self._clock is None and self.pending:
             found = self.client.service_is_ready()
             if found or time.monotonic() >= self._find_by:
