@@ -51,11 +51,8 @@ def _ctrl_c_in_a_terminal(args: list[str], first_line: str) -> tuple[str, int, l
                 os.write(fd, b"\x03")  # what the terminal turns into SIGINT for the foreground group
                 sent_at = float("inf")
         _, status = os.waitpid(pid, 0)
-        end = time.monotonic() + 10
+        # the terminal closed on every process's side (EOF above): one still alive has let it go but not ended
         left = _session_members(pid)
-        while left and time.monotonic() < end:
-            time.sleep(0.2)
-            left = _session_members(pid)
     finally:
         os.close(fd)
     assert sent_at == float("inf"), f"the command never printed {first_line!r}: {out.decode(errors='replace')}"

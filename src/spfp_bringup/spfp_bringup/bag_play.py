@@ -215,16 +215,11 @@ class Plan:
 
 def _indexed_timeline(bag: Path, topics: list[str]):  # noqa: ANN202
     """The Timeline of a bag of one uncompressed, indexed MCAP file; None for any other bag."""
-    import yaml
-
+    from .bag_read import single_mcap_file
     from .mcap_scan import McapScanError, timeline
 
-    info = yaml.safe_load((bag / "metadata.yaml").read_text()).get("rosbag2_bagfile_information", {})
-    files = info.get("relative_file_paths") or []
-    if info.get("storage_identifier") != "mcap" or info.get("compression_mode") or len(files) != 1:
-        return None
     try:
-        return timeline(bag / files[0], topics)
+        return timeline(single_mcap_file(bag), topics)
     except (McapScanError, OSError):
         return None
 

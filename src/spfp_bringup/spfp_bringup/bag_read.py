@@ -76,12 +76,18 @@ def read_trace(bag: Path, columns: bool = True) -> Trace:
     return _trace(bag, cols, names)
 
 
-def _read_columns(bag: Path) -> tuple[Columns, list[str]]:
+def single_mcap_file(bag: Path) -> Path:
+    """The data file of a bag of one MCAP file without file or message compression (what the column
+    readers take); McapScanError for any other bag."""
     info = _metadata(bag)
     files = info.get("relative_file_paths") or []
     if info.get("storage_identifier") != "mcap" or info.get("compression_mode") or len(files) != 1:
         raise McapScanError(f"{bag}: not a single uncompressed MCAP file")
-    buf, located = scan(bag / files[0], set(WANT))
+    return bag / files[0]
+
+
+def _read_columns(bag: Path) -> tuple[Columns, list[str]]:
+    buf, located = scan(single_mcap_file(bag), set(WANT))
     missing = [t for t in WANT if t not in located]
     if missing:
         raise BagError(f"{bag}: missing topics {missing}")
