@@ -7,9 +7,10 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin
 
 from spfp_bringup.bag_write import SCENARIO_KEY
+from spfp_bringup.bag_writer import JazzyWriter
 from spfp_bringup.msgdefs import typestore
 from spfp_bringup.topics import ARM_BASE_FRAME, ODOM_FRAME, TOPICS, UNICYCLE_FRAME, ZERO36, stamp_ns, yaw_quaternion
 from spfp_core.embedded import RunLog
@@ -33,7 +34,7 @@ def write_bag(
     profile = np.array(log.profile)
     n = len(log.t)
     count = 0
-    with Writer(out, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+    with JazzyWriter(out, version=9, storage_plugin=StoragePlugin.MCAP) as w:
         w.set_custom_data(SCENARIO_KEY, scenario_text)
         conn = {topic: w.add_connection(topic, typ, typestore=ts) for topic, typ in TOPICS.items()}
         ser = ts.serialize_cdr

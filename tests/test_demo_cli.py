@@ -95,6 +95,7 @@ def test_bag_info_reports_like_ros2_bag_info(demo_out, tmp_path):
     assert res.returncode == 0, res.stderr
     text = res.stdout
     assert "Storage id:        mcap" in text and "Duration:          3.000000000s" in text
+    assert "ROS Distro:        jazzy" in text  # the messages' distribution, as rosbag2 writes it
     assert f"Messages:          {3001 * len(TOPICS)}" in text
     for topic, typ in TOPICS.items():
         assert f"Topic: {topic} | Type: {typ} | Count: 3001 | Serialization Format: cdr" in text

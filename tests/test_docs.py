@@ -63,3 +63,13 @@ def test_the_performance_table_is_generated_from_the_committed_bench_result():
     assert res.returncode == 0, res.stderr
     table = (ROOT / "docs" / "performance.md").read_text().split("<!-- bench table")[1]
     assert "Measured on 20" in table and "transport" in table  # says when and on what it was measured
+
+
+def test_the_command_tables_are_generated_from_the_parser():
+    res = subprocess.run(
+        [sys.executable, str(ROOT / "tools" / "cli_table.py"), "--check"], capture_output=True, text=True
+    )
+    assert res.returncode == 0, res.stderr
+    table = (ROOT / "docs" / "cli.md").read_text().split("<!-- command table")[1]
+    for option in ("--transport", "--by-stamp", "--corners", "--param-type", "--once", "--hide-type"):
+        assert option in table, option  # every option --help lists

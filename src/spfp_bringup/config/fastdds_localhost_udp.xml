@@ -24,6 +24,14 @@
       </userTransports>
       <useBuiltinTransports>false</useBuiltinTransports>
       <builtin>
+        <discovery_config>
+          <!-- announced every 0.25 s (Fast DDS: 3 s): a participant that starts later, such as a command's
+               (`./spfp node list`, `param set`), discovers this one within about that -->
+          <leaseAnnouncement>
+            <sec>0</sec>
+            <nanosec>250000000</nanosec>
+          </leaseAnnouncement>
+        </discovery_config>
         <!-- a unicast locator of our own: no multicast discovery locator is created -->
         <metatrafficUnicastLocatorList>
           <locator>

@@ -42,6 +42,7 @@ from spfp_ros.stop_signals import stop_requests
 from spfp_ros.topics import LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, TYPES
 
 from . import bag_qos
+from .bag_writer import JazzyWriter
 from .msgdefs import typestore
 from .topics import type_name
 
@@ -80,7 +81,7 @@ class BagRecorder(Node):
         self.wanted = set(topics or ())
         self.exclude = re.compile(exclude) if exclude else None
         plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
-        self.writer = Writer(out, version=9, storage_plugin=plugin)
+        self.writer = JazzyWriter(out, version=9, storage_plugin=plugin)
         self.writer.open()
         for key, value in (custom_data or {}).items():
             self.writer.set_custom_data(key, value)

@@ -18,11 +18,12 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import NamedTuple
 
-from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2.metadata import parse_qos
 from rosbags.typesys import get_types_from_msg
 
 from .bag_read import BagError
+from .bag_writer import JazzyWriter
 from .msgdefs import typestore
 
 
@@ -111,7 +112,7 @@ def reindex(bag: Path) -> str:
         out = Path(tmp) / bag.name
         plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
         count = 0
-        with Writer(out, version=9, storage_plugin=plugin) as w:
+        with JazzyWriter(out, version=9, storage_plugin=plugin) as w:
             conns = {}
             for cid, t in topics.items():
                 if t.msgtype not in store.types:  # a type we do not ship: from the definition in the bag

@@ -201,6 +201,11 @@ def run_bench(args: argparse.Namespace) -> int:
 
         res["commands"] = command_times()
         print_command_times(res["commands"])
+    if args.params:
+        from .bench_commands import param_times, print_param_times
+
+        res["params"] = param_times()
+        print_param_times(res["params"])
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
         print(f"wrote {args.json}")

@@ -11,7 +11,9 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from . import cli_graph
 from .transport import DEFAULT_TRANSPORT, TRANSPORTS
+from .usage import UsageError
 
 # spfp_core (and numpy with it) is imported by the commands that need it, not by the parser: `param set`
 # and the other commands that do not use it start without it (0.5 s less here)
@@ -21,10 +23,6 @@ def default_scenario() -> Path:
     from spfp_core.scenario import default_scenario_path
 
     return default_scenario_path()
-
-
-class UsageError(Exception):
-    """Bad input on the command line (exit code 2)."""
 
 
 def _fresh_dir(path: Path) -> Path:
@@ -297,22 +295,6 @@ def cmd_launch(args: argparse.Namespace) -> int:
     return code
 
 
-def cmd_param(args: argparse.Namespace) -> int:
-    from .param_tool import set_parameter
-
-    code, message = set_parameter(args.node, args.name, args.value)
-    print(message)
-    return code
-
-
-def cmd_constraint(args: argparse.Namespace) -> int:
-    from .param_tool import set_parameter
-
-    code, message = set_parameter(args.node, "constraint", args.name)
-    print(message)
-    return code
-
-
 def cmd_bag_info(args: argparse.Namespace) -> int:
     from .bag_info import bag_info
     from .bag_read import BagError, bag_folder
@@ -424,14 +406,16 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     d = sub.add_parser("demo", help="run the paper scenario; writes a bag, metrics.json and figures")
-    d.add_argument("--out", help="output folder (new; default runs/demo-<time>)")
-    d.add_argument("--scenario", help="scenario YAML (default: the paper's, share/spfp_core/scenarios/paper.yaml)")
+    d.add_argument("--out", metavar="DIR", help="output folder (new; default runs/demo-<time>)")
+    d.add_argument(
+        "--scenario", metavar="FILE", help="scenario YAML (default: the paper's, share/spfp_core/scenarios/paper.yaml)"
+    )
     g = d.add_mutually_exclusive_group()
     g.add_argument("--nominal", action="store_true", help="plant = the controllers' model (no uncertainty)")
-    g.add_argument("--seed", type=int, help="seed of the uncertainty draw")
+    g.add_argument("--seed", type=int, metavar="N", help="seed of the uncertainty draw")
     _run_extras(d)
-    d.add_argument("--duration", type=float, help="override the duration [s]")
-    d.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
+    d.add_argument("--duration", type=float, metavar="S", help="override the duration [s]")
+    d.add_argument("--control-rate", type=float, metavar="HZ", help="override the control rate [Hz]")
     d.add_argument("--embedded", action="store_true", help="run in one process without DDS")
     d.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="distributed mode")
     d.add_argument("--verbose", action="store_true", help="nodes log at info level")
@@ -440,7 +424,7 @@ def build_parser() -> argparse.ArgumentParser:
     d.set_defaults(func=cmd_demo)
 
     sw = sub.add_parser("sweep", help="the scenario over many uncertainty draws or the box's corners (no bags)")
-    sw.add_argument("--scenario", help="scenario YAML (default: the paper's)")
+    sw.add_argument("--scenario", metavar="FILE", help="scenario YAML (default: the paper's)")
     g = sw.add_mutually_exclusive_group()
     g.add_argument("--seeds", type=int, default=20, metavar="N", help="this many seeds of the draw (default 20)")
     g.add_argument("--corners", action="store_true", help="the 8 corners of the box, without and with the observer")
@@ -448,9 +432,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument(
         "--jobs", type=int, default=os.cpu_count() or 1, metavar="J", help="parallel processes (default: CPUs)"
     )
-    sw.add_argument("--out", help="output folder (new; default runs/sweep-<time>)")
-    sw.add_argument("--duration", type=float, help="override the duration [s]")
-    sw.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
+    sw.add_argument("--out", metavar="DIR", help="output folder (new; default runs/sweep-<time>)")
+    sw.add_argument("--duration", type=float, metavar="S", help="override the duration [s]")
+    sw.add_argument("--control-rate", type=float, metavar="HZ", help="override the control rate [Hz]")
     sw.add_argument(
         "--observer", type=float, nargs="?", const=OBSERVER_DEFAULT, metavar="RAD_S",
         help="the seeds' runs with the disturbance observer at this bandwidth [rad/s] (100 if none given); with "
@@ -461,50 +445,39 @@ def build_parser() -> argparse.ArgumentParser:
 
     pl = sub.add_parser("plot", help="Figures 3-7 and metrics.json from a bag with the spfp topics")
     pl.add_argument("bag", help="rosbag2 folder")
-    pl.add_argument("--out", required=True, help="output folder (new)")
-    pl.add_argument("--scenario", help="scenario YAML (default: the one stored in the bag)")
+    pl.add_argument("--out", required=True, metavar="DIR", help="output folder (new)")
+    pl.add_argument("--scenario", metavar="FILE", help="scenario YAML (default: the one stored in the bag)")
     pl.set_defaults(func=cmd_plot)
 
     la = sub.add_parser("launch", help="start the three nodes (and a recorder); apply the schedule")
-    la.add_argument("--scenario", help="scenario YAML (default: the paper's)")
+    la.add_argument("--scenario", metavar="FILE", help="scenario YAML (default: the paper's)")
     la.add_argument("--mode", choices=("lockstep", "realtime"), help="default lockstep (realtime with --replay)")
     la.add_argument(
         "--replay",
         metavar="BAG",
         help="no unicycle: play BAG's /unicycle/path_state (and its clock) into a live arm controller and plant",
     )
-    la.add_argument("--record", help="record the contract topics into this new bag folder")
+    la.add_argument("--record", metavar="DIR", help="record the contract topics into this new bag folder")
     _run_extras(la)
-    la.add_argument("--duration", type=float, help="override the duration [s]")
-    la.add_argument("--control-rate", type=float, help="override the control rate [Hz]")
+    la.add_argument("--duration", type=float, metavar="S", help="override the duration [s]")
+    la.add_argument("--control-rate", type=float, metavar="HZ", help="override the control rate [Hz]")
     g = la.add_mutually_exclusive_group()
     g.add_argument("--nominal", action="store_true", help="plant = the controllers' model")
-    g.add_argument("--seed", type=int, help="seed of the uncertainty draw")
+    g.add_argument("--seed", type=int, metavar="N", help="seed of the uncertainty draw")
     la.add_argument("--verbose", action="store_true", help="nodes log at info level")
     la.set_defaults(func=cmd_launch)
 
-    pa = sub.add_parser("param", help="set a parameter like `ros2 param set` (exit 2 on a rejection)")
-    psub = pa.add_subparsers(dest="verb", required=True)
-    ps = psub.add_parser("set")
-    ps.add_argument("node")
-    ps.add_argument("name")
-    ps.add_argument("value")
-    ps.set_defaults(func=cmd_param)
+    cli_graph.add_parsers(sub)
 
-    co = sub.add_parser("constraint", help="switch the synchronization constraint of the running team")
-    csub = co.add_subparsers(dest="verb", required=True)
-    cs = csub.add_parser("set", help="switch the team to the constraint NAME (both controllers, the same step)")
-    cs.add_argument("name", help="a constraint of the running scenario (the paper's: line, circle, periodic, velocity)")
-    cs.add_argument("--node", default="/manipulator_controller", help="either controller (both switch)")
-    cs.set_defaults(func=cmd_constraint)
-
-    bg = sub.add_parser("bag", help="rosbag2 tools: record, play, info, reindex (like ros2 bag)")
+    bg = sub.add_parser("bag", help="rosbag2 tools without ros2cli: record, play, info, reindex (like `ros2 bag`)")
     bsub = bg.add_subparsers(dest="verb", required=True)
     bi = bsub.add_parser("info", help="what `ros2 bag info` prints")
     bi.add_argument("bag", help="rosbag2 folder")
     bi.set_defaults(func=cmd_bag_info)
     br = bsub.add_parser("record", help="record live topics into a new bag folder (Ctrl-C or SIGTERM stops)")
-    br.add_argument("-o", "--output", help="new bag folder (default rosbag2_<date>-<time>); never overwritten")
+    br.add_argument(
+        "-o", "--output", metavar="DIR", help="new bag folder (default rosbag2_<date>-<time>); never overwritten"
+    )
     br.add_argument("--topics", nargs="+", metavar="T", help="topics to record (default: the spfp contract topics)")
     br.add_argument("-a", "--all", action="store_true", help="every topic on the graph, also those appearing later")
     br.add_argument("--exclude", metavar="REGEX", help="with -a: topics not to record")
@@ -534,13 +507,15 @@ def build_parser() -> argparse.ArgumentParser:
     bx.set_defaults(func=cmd_bag_reindex)
 
     vw = sub.add_parser("view", help="live web view of the topics on http://127.0.0.1:PORT/ (live or a bag played)")
-    vw.add_argument("--port", type=int, default=8765, help="port on 127.0.0.1 (0: any free one; default 8765)")
+    vw.add_argument(
+        "--port", type=int, default=8765, metavar="PORT", help="port on 127.0.0.1 (0: any free one; default 8765)"
+    )
     vw.add_argument("--bag", help="take the curves from this bag's stored scenario (to watch it played)")
     vw.set_defaults(func=cmd_view)
 
-    b = sub.add_parser("bench", help="benchmark: embedded speed and per-step controller times")
-    b.add_argument("--duration", type=float, default=50.0, help="simulated seconds (default 50)")
-    b.add_argument("--runs", type=int, default=3, help="how many times to run the scenario (default 3)")
+    b = sub.add_parser("bench", help="speeds and latencies against their targets (docs/performance.md)")
+    b.add_argument("--duration", type=float, default=50.0, metavar="S", help="simulated seconds (default 50)")
+    b.add_argument("--runs", type=int, default=3, metavar="N", help="how many times to run the scenario (default 3)")
     b.add_argument(
         "--lockstep", type=float, default=0.0, metavar="S", help="also time S simulated seconds of lockstep over DDS"
     )
@@ -556,7 +531,10 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="also time the whole `demo --embedded` and `plot` against the simulation",
     )
-    b.add_argument("--json", help="also write the results to this JSON file")
+    b.add_argument(
+        "--params", action="store_true", help="also time the parameter commands on a running launch (target 1.5 s)"
+    )
+    b.add_argument("--json", metavar="FILE", help="also write the results to this JSON file")
     b.set_defaults(func=cmd_bench, scenario=None)
     for name, text in WRAPPER_COMMANDS.items():  # listed here, run by ./spfp itself
         w = sub.add_parser(name, help=text, add_help=False)

@@ -8,6 +8,8 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -136,6 +138,20 @@ class Launch:
     def env(self) -> dict[str, str]:
         """The environment of every process started (the launch's own, on the chosen transports)."""
         return dict(self._env)
+
+    @contextmanager
+    def own_transport(self) -> Iterator[None]:
+        """While in the block, this process's environment is that of its nodes' transport, so that the
+        launcher's node made in it (its process's first DDS participant reads it) talks and announces itself
+        as they do (every 0.25 s on UDP: a command's `node list` sees it at once); put back afterwards."""
+        saved = dict(os.environ)
+        os.environ.clear()
+        os.environ.update(self._env)
+        try:
+            yield
+        finally:
+            os.environ.clear()
+            os.environ.update(saved)
 
     def streams(self) -> list[str]:
         """The stream topics that have a publisher in this run (a replay has no unicycle plant or controller:
@@ -277,7 +293,8 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
         launch.start()
         pids = ", ".join(f"{name} (pid {p.pid})" for name, p in launch.procs.items())
         print(f"spfp launch: started {pids}", file=sys.stderr)
-        applier = ScheduleApplier(schedule)  # while the processes start
+        with launch.own_transport():
+            applier = ScheduleApplier(schedule, initial=launch.sc.schedule[0][1] if launch.sc.schedule else None)
         start = time.monotonic()
         bar, first = Progress("simulate"), None
         while not stop:

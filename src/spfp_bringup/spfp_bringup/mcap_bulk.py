@@ -14,6 +14,8 @@ from rosbags.interfaces import Connection
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.storage_mcap import McapWriter, write_record, write_string, write_uint32, write_uint64
 
+from .bag_writer import JazzyWriter
+
 CHUNK_BYTES = 1 << 20  # uncompressed chunk size, as rosbags' writer closes its chunks
 _MESSAGE = 0x05
 _RECORD_PREFIX = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, log time, publish time
@@ -108,8 +110,8 @@ class _BulkMcap(McapWriter):
         self.bulk = _IndexedChunk()
 
 
-class BulkWriter(Writer):
-    """rosbags' Writer (MCAP) plus `write_steps`."""
+class BulkWriter(JazzyWriter):
+    """rosbags' Writer (MCAP, as JazzyWriter) plus `write_steps`."""
 
     STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _BulkMcap}
 

@@ -1,14 +1,42 @@
-"""`./spfp param set NODE NAME VALUE` and `./spfp constraint set NAME`: the same parameter service and
-the same output as `ros2 param set` (values parsed with yaml.safe_load), but exit code 2 on a rejection."""
+"""`./spfp param get|list|dump|set` and `./spfp constraint set`: the nodes' parameter services, with
+`ros2 param`'s arguments and output (values parsed with yaml.safe_load), but exit code 2 on a rejection,
+an unknown node or an unset parameter. Each returns (exit code, the text to print)."""
 
 from __future__ import annotations
 
-import rclpy
 import yaml
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+
+from .ros_graph import FIND_TIMEOUT, absolute_name, cli_node, find_node, nodes_with_service, settled_node_names
+
+NOT_FOUND = "Node not found"
+_TYPE_NAMES = {  # ros2param's get_parameter_type_string
+    ParameterType.PARAMETER_NOT_SET: "not set",
+    ParameterType.PARAMETER_BOOL: "boolean",
+    ParameterType.PARAMETER_INTEGER: "integer",
+    ParameterType.PARAMETER_DOUBLE: "double",
+    ParameterType.PARAMETER_STRING: "string",
+    ParameterType.PARAMETER_BYTE_ARRAY: "byte array",
+    ParameterType.PARAMETER_BOOL_ARRAY: "boolean array",
+    ParameterType.PARAMETER_INTEGER_ARRAY: "integer array",
+    ParameterType.PARAMETER_DOUBLE_ARRAY: "double array",
+    ParameterType.PARAMETER_STRING_ARRAY: "string array",
+}
+_LABELS = {  # `ros2 param get`'s label and the field of each type
+    ParameterType.PARAMETER_BOOL: ("Boolean value is:", "bool_value"),
+    ParameterType.PARAMETER_INTEGER: ("Integer value is:", "integer_value"),
+    ParameterType.PARAMETER_DOUBLE: ("Double value is:", "double_value"),
+    ParameterType.PARAMETER_STRING: ("String value is:", "string_value"),
+    ParameterType.PARAMETER_BYTE_ARRAY: ("Byte values are:", "byte_array_value"),
+    ParameterType.PARAMETER_BOOL_ARRAY: ("Boolean values are:", "bool_array_value"),
+    ParameterType.PARAMETER_INTEGER_ARRAY: ("Integer values are:", "integer_array_value"),
+    ParameterType.PARAMETER_DOUBLE_ARRAY: ("Double values are:", "double_array_value"),
+    ParameterType.PARAMETER_STRING_ARRAY: ("String values are:", "string_array_value"),
+}
 
 
 def parameter_value(text: str) -> ParameterValue:
@@ -37,28 +65,131 @@ def parameter_value(text: str) -> ParameterValue:
     return pv
 
 
-def set_parameter(node_name: str, name: str, text: str, timeout: float = 5.0) -> tuple[int, str]:
+def python_value(pv: ParameterValue):  # noqa: ANN201
+    """The value as `ros2 param dump` writes it (arrays as lists); None when not set."""
+    if pv.type not in _LABELS:
+        return None
+    value = getattr(pv, _LABELS[pv.type][1])
+    return value if isinstance(value, bool | int | float | str) else list(value)
+
+
+def _call(node: Node, srv, service: str, request, timeout: float):  # noqa: ANN001, ANN202
+    """The response of `service`, or None when it does not answer within `timeout`."""
+    client = node.create_client(srv, service)
+    try:
+        if not client.wait_for_service(timeout_sec=timeout):
+            return None
+        executor = SingleThreadedExecutor(context=node.context)
+        executor.add_node(node)
+        try:
+            fut = client.call_async(request)
+            executor.spin_until_future_complete(fut, timeout_sec=timeout)
+        finally:
+            executor.shutdown(timeout_sec=0)
+        return fut.result() if fut.done() else None
+    finally:
+        node.destroy_client(client)
+
+
+def _names(node: Node, target: str, timeout: float, prefixes: list[str] = ()) -> list[str] | None:  # noqa: B006
+    req = ListParameters.Request(prefixes=list(prefixes))
+    res = _call(node, ListParameters, f"{target}/list_parameters", req, timeout)
+    return None if res is None else sorted(res.result.names)
+
+
+def _values(node: Node, target: str, names: list[str], timeout: float) -> list[ParameterValue] | None:
+    res = _call(node, GetParameters, f"{target}/get_parameters", GetParameters.Request(names=names), timeout)
+    return None if res is None else list(res.values)
+
+
+def _no_answer(target: str) -> tuple[int, str]:
+    return 2, f"{target}: the node's parameter services did not answer"
+
+
+def get_parameter(node_name: str, name: str, hide_type: bool = False, timeout: float = FIND_TIMEOUT) -> tuple[int, str]:
+    target = absolute_name(node_name)
+    with cli_node() as node:
+        if not find_node(node, target, timeout):
+            return 2, NOT_FOUND
+        values = _values(node, target, [name], timeout)
+    if values is None:
+        return _no_answer(target)
+    if not values or values[0].type not in _LABELS:
+        return 2, "Parameter not set."
+    label, _ = _LABELS[values[0].type]
+    value = python_value(values[0])
+    return 0, str(value) if hide_type else f"{label} {value}"
+
+
+def list_parameters(
+    node_name: str | None,
+    param_type: bool = False,
+    prefixes: list[str] = (),
+    timeout: float = FIND_TIMEOUT,  # noqa: B006
+) -> tuple[int, str]:
+    """`ros2 param list [NODE]`: every node's names (each node's under its name) or one node's."""
+    lines: list[str] = []
+    with cli_node() as node:
+        if node_name is not None:
+            targets = [absolute_name(node_name)]
+            if not find_node(node, targets[0], timeout):
+                return 2, NOT_FOUND
+        else:
+            targets = nodes_with_service(node, settled_node_names(node), "list_parameters")  # as ros2cli
+        for target in targets:
+            names = _names(node, target, timeout if node_name else 1.0, prefixes)
+            if names is None:
+                if node_name is not None:
+                    return _no_answer(target)
+                continue  # a node without parameter services (or gone meanwhile), as ros2cli skips it
+            if node_name is None:
+                lines.append(f"{target}:")
+            types = {}
+            if param_type and names:
+                res = _call(node, DescribeParameters, f"{target}/describe_parameters",
+                            DescribeParameters.Request(names=names), timeout)  # fmt: skip
+                types = {d.name: _TYPE_NAMES.get(d.type, "unknown") for d in res.descriptors} if res else {}
+            lines += [f"  {n} (type: {types.get(n, 'unknown')})" if param_type else f"  {n}" for n in names]
+    return 0, "\n".join(lines)
+
+
+def _nest(tree: dict, dotted: str, value) -> None:  # noqa: ANN001
+    head, _, rest = dotted.partition(".")
+    if rest:
+        _nest(tree.setdefault(head, {}), rest, value)
+    else:
+        tree[head] = value
+
+
+def dump_parameters(node_name: str, timeout: float = FIND_TIMEOUT) -> tuple[int, str]:
+    """`ros2 param dump NODE`: the node's parameters as a parameters file (`--params-file`), dotted names
+    nested."""
+    target = absolute_name(node_name)
+    with cli_node() as node:
+        if not find_node(node, target, timeout):
+            return 2, NOT_FOUND
+        names = _names(node, target, timeout)
+        values = None if names is None else _values(node, target, names, timeout)
+    if values is None:
+        return _no_answer(target)
+    params: dict = {}
+    for name, pv in zip(names, values, strict=True):
+        _nest(params, name, python_value(pv))
+    return 0, yaml.dump({target: {"ros__parameters": params}}, default_flow_style=False)
+
+
+def set_parameter(node_name: str, name: str, text: str, timeout: float = FIND_TIMEOUT) -> tuple[int, str]:
     """(exit code, message): 0 "Set parameter successful", 2 "Setting parameter failed: ..." or
     "Node not found"."""
-    node_name = node_name if node_name.startswith("/") else "/" + node_name
-    owns = not rclpy.ok()
-    if owns:
-        rclpy.init()
-    node = Node("spfp_param_client")
-    try:
-        client = node.create_client(SetParameters, f"{node_name}/set_parameters")
-        if not client.wait_for_service(timeout_sec=timeout):
-            return 2, "Node not found"
+    target = absolute_name(node_name)
+    with cli_node() as node:
+        if not find_node(node, target, timeout):
+            return 2, NOT_FOUND
         req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=parameter_value(text))])
-        fut = client.call_async(req)
-        rclpy.spin_until_future_complete(node, fut, timeout_sec=timeout)
-        if not fut.done() or fut.result() is None:
-            return 2, "Setting parameter failed: no answer from the node"
-        res = fut.result().results[0]
-        if res.successful:
-            return 0, "Set parameter successful"
-        return 2, f"Setting parameter failed: {res.reason}"
-    finally:
-        node.destroy_node()
-        if owns:
-            rclpy.try_shutdown()
+        res = _call(node, SetParameters, f"{target}/set_parameters", req, timeout)
+    if res is None:
+        return 2, "Setting parameter failed: no answer from the node"
+    result = res.results[0]
+    if result.successful:
+        return 0, "Set parameter successful"
+    return 2, f"Setting parameter failed: {result.reason}"

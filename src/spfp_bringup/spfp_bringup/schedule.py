@@ -3,19 +3,23 @@ services (rcl_interfaces/srv/SetParametersAtomically), as `ros2 param set` would
 
 from __future__ import annotations
 
+import struct
 import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import ParameterEvent
 from rcl_interfaces.srv import SetParametersAtomically
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_parameter_events
 from rosgraph_msgs.msg import Clock
 
 CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE)
 
 TARGET = "/manipulator_controller"
+CONTROLLERS = ("/unicycle_controller", "/manipulator_controller")
 # the launcher's node: it subscribes to /clock once it has found TARGET's parameter service, and with a
 # schedule the plant starts the run only once this node subscribes to /clock (launch.py)
 LAUNCH_NODE = "spfp_launch"
@@ -25,9 +29,12 @@ FIND_S = 30.0  # [s, wall] at most for finding the service; then /clock is subsc
 
 class ScheduleApplier:
     """Sends each scheduled switch (after t = 0) ahead of time with switch_time set, so that both
-    controllers switch exactly at the scheduled step."""
+    controllers switch exactly at the scheduled step. Notes each switch for the launcher to print: the
+    schedule's when accepted, any other (a `param set` or `constraint set` from anywhere) when the first
+    controller's `constraint` parameter changes (/parameter_events), with the node it was asked of."""
 
-    def __init__(self, schedule: tuple[tuple[float, str], ...]) -> None:
+    def __init__(self, schedule: tuple[tuple[float, str], ...], initial: str | None = None) -> None:
+        """`schedule`: the switches to send; `initial`: the constraint the run starts with."""
         if not rclpy.ok():
             # Ctrl-C and SIGTERM stay the launch's (stop_signals): it stops its nodes itself (rclpy's handler
             # would shut this context down first and make the next spin raise instead)
@@ -35,7 +42,13 @@ class ScheduleApplier:
 
             rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
         self.node = Node(LAUNCH_NODE)  # simulated time from its own /clock subscription below
+        self.executor = SingleThreadedExecutor()
+        self.executor.add_node(self.node)
+        self._events = 0  # messages taken: spin_once goes on while it takes some
         self.pending = [(t, name) for t, name in schedule if t > 0.0]
+        self.active = initial  # the team's constraint, as the controllers' parameters last said
+        self._asked: list[str] = []  # the schedule's switches sent, not yet seen on /parameter_events
+        self._from = self.active  # the constraint before the schedule's switch in flight
         self.now = 0.0
         self.errors: list[str] = []
         self.warnings: list[str] = []
@@ -51,12 +64,34 @@ class ScheduleApplier:
         self.seen = 0.0
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diagnostics, 10)
         self._last_sent = -1.0  # the newest switch sent: the next is sent only after it (one pending a node)
+        self.node.create_subscription(
+            ParameterEvent, "/parameter_events", self._on_parameter_event, qos_profile_parameter_events
+        )
 
-    def _on_clock(self, msg: Clock) -> None:
-        self.now = msg.clock.sec + 1e-9 * msg.clock.nanosec
+    def _on_parameter_event(self, msg: ParameterEvent) -> None:
+        self._events += 1
+        if msg.node not in CONTROLLERS:
+            return
+        for p in msg.changed_parameters:
+            if p.name != "constraint" or p.value.string_value == self.active:
+                continue  # the teammate adopting a switch already noted
+            name, before, self.active = p.value.string_value, self.active, p.value.string_value
+            if name in self._asked:  # the schedule's own: its note comes with the answer
+                self._asked.remove(name)
+                continue
+            t = msg.stamp.sec + 1e-9 * msg.stamp.nanosec
+            self.notes.append(f"switch {before} -> {name} asked of {msg.node} at t = {t:.3f} s (a parameter set)")
+
+    def _on_clock(self, raw: bytes) -> None:
+        self._events += 1
+        if len(raw) < 12:
+            return  # not a Clock (CDR: a 4-byte header, int32 sec, uint32 nanosec): ignored
+        sec, nanosec = struct.unpack_from("<iI" if raw[1] == 1 else ">iI", raw, 4)
+        self.now = sec + 1e-9 * nanosec
         self.seen = max(self.seen, self.now)
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        self._events += 1
         self.seen = max(self.seen, msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
 
     def spin_once(self, timeout: float) -> None:
@@ -69,10 +104,13 @@ class ScheduleApplier:
                         "it, a scheduled switch may come late"
                     )
                 # only the newest time matters: depth 1, so that a backlog of /clock never delays a switch
-                self._clock = self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
-        rclpy.spin_once(self.node, timeout_sec=timeout)
-        for _ in range(20):  # and whatever else is ready (bounded)
-            rclpy.spin_once(self.node, timeout_sec=0.0)
+                self._clock = self.node.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS, raw=True)
+        self.executor.spin_once(timeout_sec=timeout)
+        for _ in range(20):  # and whatever else is ready, until nothing is (bounded)
+            before = self._events
+            self.executor.spin_once(timeout_sec=0.0)
+            if self._events == before:
+                break
         if self._future is not None and self._future.done():
             res = self._future.result()
             if res is None or not res.result.successful:
@@ -80,7 +118,8 @@ class ScheduleApplier:
             elif self._due is not None and self.now <= self._due[0]:
                 t, name, sent_at, _ = self._due
                 self.notes.append(
-                    f"switch to {name} at t = {t:g} s (the scenario's schedule), accepted at t = {self.now:.3f} s"
+                    f"switch {self._from} -> {name} at t = {t:g} s (the scenario's schedule), accepted at "
+                    f"t = {self.now:.3f} s"
                 )
             elif self._due is not None:
                 t, name, sent_at, sent_wall = self._due
@@ -102,8 +141,11 @@ class ScheduleApplier:
                 Parameter("constraint", value=name).to_parameter_msg(),
             ]
             self._future, self._due = self.client.call_async(req), (t, name, self.now, time.monotonic())
+            self._from = self.active
+            self._asked.append(name)
             self._last_sent = t
 
     def close(self) -> None:
+        self.executor.shutdown(timeout_sec=0)
         self.node.destroy_node()
         rclpy.try_shutdown()
