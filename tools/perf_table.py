@@ -2,7 +2,7 @@
 
 `python3 tools/perf_table.py` rewrites the tables between the markers in docs/performance.md and
 docs/bags.md from docs/data/bench.json (written by `./spfp bench --runs 3 --lockstep 10 --realtime
-5 --commands --bag 10 --json docs/data/bench.json`); `--check` exits 1 if a table is not the one that
+5 --commands --params --bag 10 --json docs/data/bench.json`); `--check` exits 1 if a table is not the one that
 file gives (tests/test_docs.py runs that). Each table says the date and the machine it was measured on.
 """
 
@@ -105,10 +105,18 @@ def render(b: dict) -> str:
             f"{cm['plot_over_simulation']:.2f}x | <= {ct['plot_over_simulation']:g}x: "
             f"{_met(cm['plot_over_simulation'] <= ct['plot_over_simulation'])} |"
         )
+    for name, times in (b.get("params") or {}).get("times_s", {}).items():
+        target = b["params"]["target_s"]
+        rows.append(
+            f"| {name}: the whole command on a running launch ({len(times)} runs) | median "
+            f"{statistics.median(times):.2f} s, max {max(times):.2f} s | <= {target:g} s: "
+            f"{_met(max(times) <= target)} |"
+        )
     head = (
         f"Measured on {b['date']} ({m['cpus']} cores, Python {m['python']}; the launches on the "
         f"`{b['transport']}` transport), `./spfp bench --runs {len(rt['runs'])}` with `--lockstep` and `--realtime`"
         + (" and `--commands`" if cm else "")
+        + (" and `--params`" if b.get("params") else "")
         + ":"
     )
     return "\n".join([head, "", *rows])

@@ -18,6 +18,7 @@ from rclpy.signals import SignalHandlerOptions
 SPIN_TIME = 0.6  # [s] ros2cli's --spin-time: the least time given to discovery before a list is printed
 SETTLE = 0.3  # [s] and the graph unchanged for this long
 FIND_TIMEOUT = 3.5  # [s] the most a command waits for a node it was named, while no node at all is seen
+NOT_FOUND_AFTER = 0.75  # [s] a named node not seen by then, with others seen, is not there (3 announcements)
 
 
 @contextmanager
@@ -81,8 +82,8 @@ def settled_topics(node: Node, spin_time: float = SPIN_TIME) -> list[tuple[str, 
 
 
 def find_node(node: Node, name: str, timeout: float = FIND_TIMEOUT) -> bool:
-    """Whether the node `name` is on the graph: True as soon as it is seen; False once SPIN_TIME + SETTLE
-    have passed, other nodes have been seen and the graph has been unchanged for SETTLE without it, or after
+    """Whether the node `name` is on the graph: True as soon as it is seen; False once NOT_FOUND_AFTER has
+    passed, other nodes have been seen and the graph has been unchanged for SETTLE without it, or after
     `timeout` with no node at all."""
     target = absolute_name(name)
     t0 = time.monotonic()
@@ -94,7 +95,7 @@ def find_node(node: Node, name: str, timeout: float = FIND_TIMEOUT) -> bool:
         now = time.monotonic()
         if names != last:
             last, changed = names, now
-        if names and now - changed >= SETTLE and now - t0 >= SPIN_TIME + SETTLE:
+        if names and now - changed >= SETTLE and now - t0 >= NOT_FOUND_AFTER:
             return False
         if now - t0 >= timeout:
             return False
