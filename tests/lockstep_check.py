@@ -6,8 +6,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+from spfp_bags.bag_read import read_trace
 
-from spfp_bringup.bag_read import read_trace
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.scenario import Uncertainty, load_scenario
 

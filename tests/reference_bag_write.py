@@ -1,4 +1,4 @@
-"""The reference for spfp_bringup.bag_write: a run written message by message with rosbags' message
+"""The reference for spfp_bags.bag_write: a run written message by message with rosbags' message
 objects, serializer and Writer (tests/test_bag_write.py compares the two bags)."""
 
 from __future__ import annotations
@@ -8,11 +8,11 @@ from pathlib import Path
 
 import numpy as np
 from rosbags.rosbag2 import StoragePlugin
+from spfp_bags.bag_write import SCENARIO_KEY
+from spfp_bags.bag_writer import JazzyWriter
+from spfp_bags.msgdefs import typestore
+from spfp_bags.topics import ARM_BASE_FRAME, ODOM_FRAME, TOPICS, UNICYCLE_FRAME, ZERO36, stamp_ns, yaw_quaternion
 
-from spfp_bringup.bag_write import SCENARIO_KEY
-from spfp_bringup.bag_writer import JazzyWriter
-from spfp_bringup.msgdefs import typestore
-from spfp_bringup.topics import ARM_BASE_FRAME, ODOM_FRAME, TOPICS, UNICYCLE_FRAME, ZERO36, stamp_ns, yaw_quaternion
 from spfp_core.embedded import RunLog
 
 

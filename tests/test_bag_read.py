@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+from spfp_bags.bag_read import read_trace
+from spfp_bags.bag_write import write_bag
+from spfp_bags.cdr_columns import ColumnError, ColumnReader
+from spfp_bags.mcap_scan import McapScanError, scan
 from trace_compare import assert_traces_equal
 
-from spfp_bringup.bag_read import read_trace
-from spfp_bringup.bag_write import write_bag
-from spfp_bringup.cdr_columns import ColumnError, ColumnReader
-from spfp_bringup.mcap_scan import McapScanError, scan
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.scenario import default_scenario_path, load_scenario
 

@@ -11,10 +11,10 @@ import pytest
 import yaml
 from reference_bag_write import write_bag as reference_write_bag
 from rosbags.highlevel import AnyReader
+from spfp_bags.bag_write import write_bag
+from spfp_bags.msgdefs import typestore
 
-from spfp_bringup import cdr_columns
-from spfp_bringup.bag_write import write_bag
-from spfp_bringup.msgdefs import typestore
+from spfp_bags import cdr_columns
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.scenario import default_scenario_path, load_scenario
 

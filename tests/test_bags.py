@@ -25,10 +25,9 @@ from clockwatch import ClockWatch
 from conftest import paper_scenario_path
 from lockstep_check import assert_lockstep_equals_embedded
 from rosbags.highlevel import AnyReader
-
-from spfp_bringup.bag_compare import compare, header_stamps, messages, missing_steps
-from spfp_bringup.bag_read import read_trace
-from spfp_bringup.msgdefs import typestore
+from spfp_bags.bag_compare import compare, header_stamps, messages, missing_steps
+from spfp_bags.bag_read import read_trace
+from spfp_bags.msgdefs import typestore
 
 STEPS = 10_000  # 10 s at 1 kHz
 STREAMS = [
@@ -243,7 +242,7 @@ print(f.result().message)
 def test_the_launch_recorder_is_ready_only_once_its_topics_have_a_matched_publisher(tmp_path):
     """What `launch --record`'s plant waits for before step 0 (docs/bags.md)."""
     rec = subprocess.Popen(
-        [sys.executable, "-m", "spfp_bringup.bag_record", str(tmp_path / "bag"), "/unicycle/odom",
+        [sys.executable, "-m", "spfp_bags.bag_record", str(tmp_path / "bag"), "/unicycle/odom",
          "--node-name", "ready_rec", "--ready-when-matched", "/unicycle/odom"],
         stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
@@ -379,7 +378,8 @@ def test_replay_in_the_loop_synchronizes_a_live_arm_to_the_recorded_unicycle(liv
 
 def _embedded_bag(out: Path, duration: float, every: int) -> Path:
     """`duration` s of the paper scenario written by the embedded run, every `every`-th step (8 topics)."""
-    from spfp_bringup.bag_write import write_bag
+    from spfp_bags.bag_write import write_bag
+
     from spfp_core.embedded import EmbeddedRun
     from spfp_core.scenario import load_scenario
 
@@ -469,7 +469,7 @@ def _skewed_copy(src: Path, out: Path, skews: dict[str, tuple[float, float]]) ->
 def test_by_stamp_puts_two_topics_logged_apart_back_in_stamp_order(small, tmp_path):
     """One topic logged 0.3 s behind its stamps, the other on them: by log time the two interleave 0.3 s
     apart; --by-stamp yields every message in stamp order (no ROS involved: the player's plan)."""
-    from spfp_bringup.bag_play import Plan, PlayOptions
+    from spfp_bags.bag_play import Plan, PlayOptions
 
     skewed = tmp_path / "skewed"
     _skewed_copy(small, skewed, {"/manipulator/path_state": (0.0, 0.0), "/unicycle/path_state": (0.0, 0.3)})
@@ -592,8 +592,8 @@ def test_play_start_paused_waits_for_resume(small, tmp_path):
 def test_reindex_survives_a_data_file_cut_anywhere(live, tmp_path):
     """A recorder can die in the middle of any record: reindex recovers what precedes the cut, or says
     there is nothing to recover; it never fails otherwise."""
-    from spfp_bringup.bag_read import BagError
-    from spfp_bringup.bag_reindex import reindex
+    from spfp_bags.bag_read import BagError
+    from spfp_bags.bag_reindex import reindex
 
     data = (live / f"{live.name}.mcap").read_bytes()
     cuts = sorted({8, 20, 100, 1000, len(data) // 3, len(data) // 2, len(data) - 1, *range(60_000, 60_400, 37)})

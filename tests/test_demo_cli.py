@@ -9,8 +9,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 from rosbags.highlevel import AnyReader
-
-from spfp_bringup.topics import TOPICS
+from spfp_bags.topics import TOPICS
 
 
 def spfp(*args, cwd=None):

@@ -20,8 +20,8 @@ import yaml
 from clock_wait import clock_now, wait_for_clock
 from conftest import paper_scenario_path
 from lockstep_check import assert_lockstep_equals_embedded
+from spfp_bags.bag_read import read_trace
 
-from spfp_bringup.bag_read import read_trace
 from spfp_core.scenario import Uncertainty, load_scenario
 
 
@@ -89,7 +89,7 @@ class Nodes:
 
 def _left_over() -> str:
     """Our processes on this test's DDS domain still running (pgrep's output)."""
-    pattern = "lib/spfp_(sim|unicycle|manipulator)/|spfp_bringup.(bag_record|composed)"
+    pattern = "lib/spfp_(sim|unicycle|manipulator)/|spfp_bags.bag_record|spfp_bringup.composed"
     pids = subprocess.run(["pgrep", "-f", pattern], capture_output=True, text=True).stdout.split()
     ours = f"ROS_DOMAIN_ID={os.environ['ROS_DOMAIN_ID']}".encode()
     return "".join(f"{p}\n" for p in pids if ours in _environ(p))

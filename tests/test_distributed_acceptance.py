@@ -15,8 +15,7 @@ import subprocess
 import sys
 
 import numpy as np
-
-from spfp_bringup.bag_read import read_trace
+from spfp_bags.bag_read import read_trace
 
 
 def test_the_realtime_distributed_demo_meets_the_figures_of_the_uncertain_plant(tmp_path):

@@ -16,8 +16,8 @@ import yaml
 from clock_wait import ClockWaiter
 from conftest import paper_scenario_path
 from rosbags.highlevel import AnyReader
+from spfp_bags.bag_read import read_trace
 
-from spfp_bringup.bag_read import read_trace
 from spfp_bringup.launch import Launch, LaunchOptions, _die_with_parent
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.metrics import distances

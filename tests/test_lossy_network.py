@@ -17,8 +17,8 @@ import pytest
 import yaml
 from conftest import paper_scenario_path
 from netns import TestNetwork, unavailable
+from spfp_bags.bag_read import read_trace
 
-from spfp_bringup.bag_read import read_trace
 from spfp_bringup.launch import NODES, Launch, LaunchOptions, _die_with_parent, _params, executable
 from spfp_core.metrics import distances
 from spfp_core.scenario import Uncertainty, load_scenario

@@ -130,7 +130,7 @@ def test_lockstep_with_the_observer_equals_the_embedded_run(tmp_path):
         capture_output=True, text=True, timeout=240,
     )  # fmt: skip
     assert res.returncode == 0, res.stderr
-    from spfp_bringup.bag_read import read_trace
+    from spfp_bags.bag_read import read_trace
 
     tr = read_trace(tmp_path / "bag")
     sc = load_scenario(sc_path).with_options(uncertainty=Uncertainty(0.01, 0.01, 0.005, 4))

@@ -9,9 +9,9 @@ import numpy as np
 import yaml
 from conftest import paper_scenario_path
 from rosbags.highlevel import AnyReader
+from spfp_bags.msgdefs import typestore
 
 from spfp_bringup.launch import LaunchOptions, run_launch
-from spfp_bringup.msgdefs import typestore
 from spfp_core.scenario import load_scenario
 
 EXTRA = ("/unicycle/path", "/manipulator/path", "/unicycle/markers", "/manipulator/markers")

@@ -3,7 +3,7 @@
 <package format="3">
   <name>spfp_bringup</name>
   <version>0.1.0</version>
-  <description>Tools and bringup of spfp: the ./spfp command line, scenarios, bag writing, figures and metrics.</description>
+  <description>Bringup of spfp: the launcher, the ./spfp command line and what it runs (demo, sweep, bench, the graph commands).</description>
   <maintainer email="dev@spfp.invalid">spfp developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -14,6 +14,8 @@
   <exec_depend>spfp_sim</exec_depend>
   <exec_depend>spfp_manipulator</exec_depend>
   <exec_depend>spfp_msgs</exec_depend>
+  <exec_depend>spfp_bags</exec_depend>
+  <exec_depend>spfp_viz</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -15,7 +15,7 @@ setup(
     zip_safe=True,
     maintainer="spfp developers",
     maintainer_email="dev@spfp.invalid",
-    description="Tools of spfp: command line, scenarios, bags, figures, metrics.",
+    description="Bringup of spfp: the launcher, the ./spfp command line and what it runs.",
     license="Apache-2.0",
     entry_points={"console_scripts": ["spfp = spfp_bringup.cli:main"]},
 )

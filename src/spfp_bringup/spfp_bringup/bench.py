@@ -18,7 +18,7 @@ import numpy as np
 
 from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
 from spfp_core.embedded import EmbeddedRun
-from spfp_core.scenario import Scenario, load_scenario
+from spfp_core.scenario import Scenario, default_scenario_path, load_scenario
 from spfp_core.team.pair import arm_member, pair_settings, schedule_requests, unicycle_member
 from spfp_core.team.plant import PlantSession
 from spfp_core.team.robots import ArmState
@@ -74,14 +74,13 @@ def lockstep_bench(seconds: float, clock_every: int = 1, composed: bool = False)
     import sys
     import tempfile
 
-    from .cli import default_scenario
     from .launch import LaunchOptions, run_launch
 
-    sc = load_scenario(default_scenario()).with_options(duration=seconds)
+    sc = load_scenario(default_scenario_path()).with_options(duration=seconds)
     with tempfile.TemporaryDirectory() as tmp:
         summary = Path(tmp) / "summary.json"
         opts = LaunchOptions(
-            default_scenario(), duration=seconds, nominal=True, summary_file=summary, clock_every=clock_every,
+            default_scenario_path(), duration=seconds, nominal=True, summary_file=summary, clock_every=clock_every,
             composed=composed,
         )  # fmt: skip
         code = run_launch(opts, sc)
@@ -112,9 +111,8 @@ def lockstep_bench(seconds: float, clock_every: int = 1, composed: bool = False)
 
 
 def run_bench(args: argparse.Namespace) -> int:
-    from .cli import default_scenario
 
-    sc = load_scenario(default_scenario()).with_options(duration=args.duration)
+    sc = load_scenario(default_scenario_path()).with_options(duration=args.duration)
     factors = []
     for _ in range(args.runs):
         run = EmbeddedRun(sc)

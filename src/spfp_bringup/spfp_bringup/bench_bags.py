@@ -20,8 +20,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+from spfp_bags.bag_compare import compare, messages, missing_steps
 
-from .bag_compare import compare, messages, missing_steps
+from spfp_core.scenario import default_scenario_path
 
 
 def _cli(*args: str, stderr: int = subprocess.DEVNULL) -> subprocess.Popen:
@@ -48,9 +49,7 @@ def _stop(proc: subprocess.Popen) -> None:
 def bag_bench(seconds: float) -> dict:
     from spfp_core.scenario import load_scenario
 
-    from .cli import default_scenario
-
-    sc = load_scenario(default_scenario()).with_options(duration=seconds)
+    sc = load_scenario(default_scenario_path()).with_options(duration=seconds)
     with tempfile.TemporaryDirectory() as tmp:
         t = Path(tmp)
         user = _cli("bag", "record", "-o", str(t / "wall"))
@@ -118,11 +117,10 @@ def bag_bench(seconds: float) -> dict:
 
 
 def _lockstep_recorded(t: Path, seconds: float, sc) -> int:  # noqa: ANN001
-    from .cli import default_scenario
     from .launch import LaunchOptions, run_launch
 
     opts = LaunchOptions(
-        default_scenario(),
+        default_scenario_path(),
         duration=seconds,
         nominal=True,
         record=t / "live",
@@ -135,7 +133,6 @@ def _lockstep_recorded(t: Path, seconds: float, sc) -> int:  # noqa: ANN001
 def _recorder_cost(t: Path, seconds: float, sc) -> dict:  # noqa: ANN001
     """The lockstep loop's wall time without and with the launch's live recorder (the main job, `demo`,
     records live), two runs of each, alternated; the cost is the ratio of the medians less 1."""
-    from .cli import default_scenario
     from .launch import LaunchOptions, run_launch
 
     walls: dict[str, list[float]] = {"without": [], "with": []}
@@ -143,7 +140,7 @@ def _recorder_cost(t: Path, seconds: float, sc) -> dict:  # noqa: ANN001
         how = ("without", "with")[k % 2]
         summary = t / f"cost-{k}.json"
         opts = LaunchOptions(
-            default_scenario(), duration=seconds, nominal=True, summary_file=summary,
+            default_scenario_path(), duration=seconds, nominal=True, summary_file=summary,
             record=t / f"cost-{k}" if how == "with" else None,
         )  # fmt: skip
         if run_launch(opts, sc) != 0:

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from spfp_core.embedded import EmbeddedRun
-from spfp_core.scenario import Scenario
+from spfp_core.scenario import Scenario, default_scenario_path
 
 
 def projection_times(sc: Scenario, calls: int = 20_000) -> dict[str, dict[str, float]]:
@@ -37,14 +37,18 @@ def realtime_latency(rate: float, seconds: float) -> dict:
     """A realtime launch (three processes, no recorder) at `rate` Hz for `seconds`; plant_sim's figures."""
     from spfp_core.scenario import load_scenario
 
-    from .cli import default_scenario
     from .launch import LaunchOptions, run_launch
 
-    sc = load_scenario(default_scenario()).with_options(duration=seconds, control_rate=rate)
+    sc = load_scenario(default_scenario_path()).with_options(duration=seconds, control_rate=rate)
     with tempfile.TemporaryDirectory() as tmp:
         summary = Path(tmp) / "summary.json"
         opts = LaunchOptions(
-            default_scenario(), mode="realtime", duration=seconds, control_rate=rate, nominal=True, summary_file=summary
+            default_scenario_path(),
+            mode="realtime",
+            duration=seconds,
+            control_rate=rate,
+            nominal=True,
+            summary_file=summary,
         )
         if run_launch(opts, sc) != 0 or not summary.is_file():
             raise RuntimeError(f"the realtime run at {rate:g} Hz failed")

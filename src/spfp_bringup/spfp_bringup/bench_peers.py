@@ -6,7 +6,7 @@ from __future__ import annotations
 from concurrent.futures import ProcessPoolExecutor
 
 from spfp_core.peers import PEERS, STALL_AT, STALL_S, run_peer, table_row
-from spfp_core.scenario import load_scenario
+from spfp_core.scenario import default_scenario_path, load_scenario
 
 LABELS = {
     "paper": "paper (path following)",
@@ -17,10 +17,9 @@ LABELS = {
 
 
 def _one(job: tuple[str, bool, float]) -> dict:
-    from .cli import default_scenario
 
     peer, stalled, duration = job
-    sc = load_scenario(default_scenario()).with_options(duration=duration)
+    sc = load_scenario(default_scenario_path()).with_options(duration=duration)
     m = run_peer(sc, peer, stalled)
     out = {"peer": peer, "stalled": stalled, **table_row(m)}
     if stalled:

@@ -224,7 +224,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
-    from .bag_read import BagError, bag_folder
+    from spfp_bags.bag_read import BagError, bag_folder
+
     from .run_embedded import analyse
 
     try:
@@ -254,8 +255,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
     tmp = None
     if args.replay:
-        from .bag_play import Plan, PlayOptions
-        from .bag_read import bag_scenario_text
+        from spfp_bags.bag_play import Plan, PlayOptions
+        from spfp_bags.bag_read import bag_scenario_text
 
         if args.mode == "lockstep":
             raise UsageError("--replay runs in realtime: the recorded robot does not wait for the live one")
@@ -296,8 +297,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
 
 def cmd_bag_info(args: argparse.Namespace) -> int:
-    from .bag_info import bag_info
-    from .bag_read import BagError, bag_folder
+    from spfp_bags.bag_info import bag_info
+    from spfp_bags.bag_read import BagError, bag_folder
 
     try:
         print(bag_info(bag_folder(Path(args.bag))))
@@ -308,8 +309,7 @@ def cmd_bag_info(args: argparse.Namespace) -> int:
 
 def cmd_bag_record(args: argparse.Namespace) -> int:
     from rclpy.validate_full_topic_name import validate_full_topic_name
-
-    from .bag_record import DEFAULT_TOPICS, default_output, record
+    from spfp_bags.bag_record import DEFAULT_TOPICS, default_output, record
 
     if args.all and args.topics:
         raise UsageError("give either --topics or -a, not both")
@@ -333,8 +333,8 @@ def cmd_bag_record(args: argparse.Namespace) -> int:
 
 
 def cmd_bag_play(args: argparse.Namespace) -> int:
-    from .bag_play import PlayOptions, parse_remaps, play
-    from .bag_read import BagError, bag_folder
+    from spfp_bags.bag_play import PlayOptions, parse_remaps, play
+    from spfp_bags.bag_read import BagError, bag_folder
 
     opts = PlayOptions(
         rate=args.rate,
@@ -355,14 +355,14 @@ def cmd_bag_play(args: argparse.Namespace) -> int:
 
 
 def cmd_bag_reindex(args: argparse.Namespace) -> int:
-    from .bag_reindex import reindex
+    from spfp_bags.bag_reindex import reindex
 
     print(reindex(Path(args.bag)))
     return 0
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    from .view import main
+    from spfp_viz.view import main
 
     return main(["--port", str(args.port), *(["--bag", args.bag] if args.bag else [])])
 

@@ -163,9 +163,9 @@ class Launch:
     def recorder_command(self) -> list[str]:
         """The launch's recorder: `./spfp bag record`'s, on simulated time (the bag's timeline is the run's),
         ready once it has matched every stream of the run (bag_record's ready_when_matched)."""
-        cmd = [sys.executable, "-m", "spfp_bringup.bag_record", str(self.opts.record)]
+        cmd = [sys.executable, "-m", "spfp_bags.bag_record", str(self.opts.record)]
         if self.opts.record_extra:
-            from .bag_record import DEFAULT_TOPICS
+            from spfp_bags.bag_record import DEFAULT_TOPICS
 
             cmd += [*DEFAULT_TOPICS, *self.opts.record_extra]  # positional, right after the folder
         if not self.opts.record_wall_clock:
@@ -186,7 +186,7 @@ class Launch:
         if self.opts.record:
             self.procs["recorder"] = subprocess.Popen(self.recorder_command(), env=env, preexec_fn=_die_with_parent)
         if self.opts.view_port is not None:
-            cmd = [sys.executable, "-m", "spfp_bringup.view", "--port", str(self.opts.view_port)]
+            cmd = [sys.executable, "-m", "spfp_viz.view", "--port", str(self.opts.view_port)]
             self.procs["view"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
         if self.opts.composed:  # one process for the three nodes, supervised as the plant (its end is the run's)
             cmd = [sys.executable, "-m", "spfp_bringup.composed", *_composed_params(self.opts, self.sc)]

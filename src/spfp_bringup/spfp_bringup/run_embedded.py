@@ -10,13 +10,13 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from spfp_bags.bag_read import BagError, bag_scenario_text, read_trace
+from spfp_bags.bag_write import write_bag
 
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.metrics import compute_metrics, distances
 from spfp_core.scenario import Scenario, parse_scenario
 
-from .bag_read import BagError, bag_scenario_text, read_trace
-from .bag_write import write_bag
 from .progress import Progress
 
 
@@ -80,7 +80,7 @@ def analyse(
     out.mkdir(parents=True, exist_ok=True)
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     if figures:
-        from .figures import draw_figures  # matplotlib: only when figures are drawn
+        from spfp_viz.figures import draw_figures  # matplotlib: only when figures are drawn
 
         draw_figures(trace, scenario, da, db, out / "figures")
     bar.done()

@@ -194,10 +194,9 @@ def curves_of_bag(bag: str) -> dict:
     from pathlib import Path
 
     import yaml
+    from spfp_bags.bag_read import bag_scenario_text
 
     from spfp_core.scenario import parse_scenario
-
-    from .bag_read import bag_scenario_text
 
     text = bag_scenario_text(Path(bag))
     if text is None:

@@ -326,11 +326,11 @@ def _record(  # noqa: PLR0913
 
 
 def main(argv: list[str] | None = None) -> int:
-    """python -m spfp_bringup.bag_record OUT [--storage S] [--sim-time] [--scenario F] [--summary F] [TOPIC ...]
+    """python -m spfp_bags.bag_record OUT [--storage S] [--sim-time] [--scenario F] [--summary F] [TOPIC ...]
     (what ./spfp launch --record starts; users run ./spfp bag record)."""
     import argparse
 
-    p = argparse.ArgumentParser(prog="spfp_bringup.bag_record")
+    p = argparse.ArgumentParser(prog="spfp_bags.bag_record")
     p.add_argument("out")
     p.add_argument("topics", nargs="*")
     p.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"))

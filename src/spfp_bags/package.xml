@@ -1,0 +1,25 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>spfp_bags</name>
+  <version>0.1.0</version>
+  <description>spfp's rosbag2 work-alike: record, play, info, reindex, and the bag reader and writers (column encoders, MCAP layout).</description>
+  <maintainer email="dev@spfp.invalid">spfp developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>spfp_core</exec_depend>
+  <exec_depend>spfp_ros</exec_depend>
+  <exec_depend>spfp_msgs</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <test_depend>python3-pytest</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
