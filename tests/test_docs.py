@@ -73,3 +73,41 @@ def test_the_command_tables_are_generated_from_the_parser():
     table = (ROOT / "docs" / "cli.md").read_text().split("<!-- command table")[1]
     for option in ("--transport", "--by-stamp", "--corners", "--param-type", "--once", "--hide-type"):
         assert option in table, option  # every option --help lists
+
+
+def _shell_commands(text: str) -> list[str]:
+    """The `./spfp ...` commands of a page's ```bash blocks, comments and shell plumbing cut off."""
+    out, inside = [], False
+    for line in text.splitlines():
+        if line.startswith("```"):
+            inside = line.strip() == "```bash" and not inside
+            continue
+        if inside:
+            for part in re.split(r"\s(?:&&|&|\|\||\||;)\s|\s&$", re.sub(r"\s+#.*$", "", line)):
+                part = re.sub(r"\s[12]?>>?\s?\S+", "", part).strip()  # redirections
+                if part.startswith("./spfp "):
+                    out.append(part)
+    return out
+
+
+def test_every_spfp_command_of_the_readme_and_the_docs_parses_with_the_current_options():
+    import shlex
+
+    from spfp_bringup.cli import WRAPPER_COMMANDS, build_parser
+
+    checked, bad = 0, []
+    for page in [ROOT / "README.md", *DOCS]:
+        for cmd in _shell_commands(page.read_text()):
+            argv = shlex.split(cmd)[1:]
+            if not argv or argv[0] in WRAPPER_COMMANDS or argv[0].startswith("_"):
+                continue
+            parser = build_parser()
+            try:
+                _, extra = parser.parse_known_args(argv)
+            except SystemExit:
+                extra = ["(argparse refused it)"]
+            checked += 1
+            if extra:
+                bad.append(f"{page.name}: {cmd}: {extra}")
+    assert checked >= 30, checked
+    assert not bad, bad
