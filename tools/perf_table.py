@@ -60,6 +60,14 @@ def render(b: dict) -> str:
         f"| manipulator controller with the disturbance observer | median {s['median']:.1f} us, "
         f"p99 {s['p99']:.1f} us | |"
     )
+    for name in ("unicycle", "manipulator"):  # the sampled-data law (docs/sampled-data.md), where measured
+        s = st.get(f"{name}_midpoint")
+        if s is not None:
+            ratio = s["median"] / st[name]["median"]
+            rows.append(
+                f"| {name} controller with `discretization: midpoint` | median {s['median']:.1f} us, p99 "
+                f"{s['p99']:.1f} us: {ratio:.2f}x the held law's | <= 1.5x: {_met(ratio <= 1.5)} |"
+            )
     rows.append(
         f"| projection varpi (4), per call, warm-started | unicycle median {pr['unicycle']['median_us']:.1f} us "
         f"(p99 {pr['unicycle']['p99_us']:.1f}), arm median {pr['manipulator']['median_us']:.1f} us "

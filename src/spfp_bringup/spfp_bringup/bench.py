@@ -122,6 +122,8 @@ def run_bench(args: argparse.Namespace) -> int:
     steps = controller_step_times(sc)
     sc_obs = sc.with_options(arm_gains=replace(sc.arm_gains, observer_bandwidth=DEFAULT_BANDWIDTH))
     steps["manipulator_with_observer"] = controller_step_times(sc_obs)["manipulator"]
+    for name, times in controller_step_times(sc.with_options(discretization="midpoint")).items():
+        steps[f"{name}_midpoint"] = times  # the sampled-data law (docs/sampled-data.md)
     res = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "processor": platform.processor()},
         "date": time.strftime("%Y-%m-%d %H:%M %Z"),
@@ -151,6 +153,9 @@ def run_bench(args: argparse.Namespace) -> int:
     for name, st in res["step_time_us"].items():
         target = TARGETS.get(f"{name}_step_median_us")
         tail = f"   [target median <= {target:g} us]" if target else ""
+        if name.endswith("_midpoint"):
+            held = res["step_time_us"][name.removesuffix("_midpoint")]["median"]
+            tail = f"   {st['median'] / held:.2f}x the held law's [target <= 1.5x]"
         print(f"  {name:26s} controller step: median {st['median']:.1f} us, p99 {st['p99']:.1f} us{tail}")
     for name, st in res["projection_us"].items():
         print(f"  {name:26s} projection varpi (4): median {st['median_us']:.1f} us, p99 {st['p99_us']:.1f} us per call")

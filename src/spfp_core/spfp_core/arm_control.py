@@ -121,12 +121,17 @@ class ArmController:
 
     def observe(self, q: np.ndarray, v: np.ndarray) -> ArmPath:
         """Path coordinates of (q, qdot) (updates the projection warm start)."""
+        p = self.path_at(q, v, self.warm.guess())
+        self.warm.update(p.lam)
+        return p
+
+    def path_at(self, q: np.ndarray, v: np.ndarray, guess: float | None) -> ArmPath:
+        """Path coordinates of (q, qdot), the projection started from the curve parameter `guess`."""
         yl, rows, (ax, ay, az) = self.kin.output_lists(q.tolist(), v.tolist())
         j = [r[:3] for r in rows]
         v0, v1, v2, v3 = v.tolist()
         ydot = [r[0] * v0 + r[1] * v1 + r[2] * v2 for r in j]
-        po = path_output(self.curve, yl, ydot, self.warm.guess())
-        self.warm.update(po.proj.lam)
+        po = path_output(self.curve, yl, ydot, guess)
         (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = j
         cj, b = [], []
         for (c0, c1, c2), quad in zip((po.grad_pi, po.ds[0], po.ds[1]), (po.pi_quad, *po.s_quad)):
@@ -149,7 +154,31 @@ class ArmController:
         """Joint torques [N m] giving d^2(eta1)/dt^2 = v_par and the linear transversal loops of (7).
         With the observer: minus its estimate, updated by the state's stamp [ns] and the torque the plant
         reports it applied over the last period (`applied`; None: the one this controller commanded)."""
-        tau = self._command(p, q, v, v_par)
+        return self._observed(self.dyn.inverse(q, v, self.accel(p, v_par)), q, v, stamp_ns, applied)
+
+    def command_ahead(
+        self,
+        p: ArmPath,
+        q: np.ndarray,
+        v: np.ndarray,
+        v_par: float,
+        v_ahead: float,
+        ahead: float,
+        stamp_ns: int | None = None,
+        applied: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The torques of `command` evaluated at the state predicted `ahead` [s] past (q, qdot) on the nominal
+        model with the joint accelerations the law gives now (docs/sampled-data.md), for the tangential
+        command `v_ahead` of that moment; the observer's estimate as in `command`."""
+        qdd = self.accel(p, v_par)
+        qa = q + ahead * (v + 0.5 * ahead * qdd)
+        va = v + ahead * qdd
+        pa = self.path_at(qa, va, p.lam)
+        return self._observed(self.dyn.inverse(qa, va, self.accel(pa, v_ahead)), q, v, stamp_ns, applied)
+
+    def _observed(
+        self, tau: np.ndarray, q: np.ndarray, v: np.ndarray, stamp_ns: int | None, applied: np.ndarray | None
+    ) -> np.ndarray:
         obs = self.observer
         if obs is None or stamp_ns is None:
             return tau
@@ -157,11 +186,12 @@ class ArmController:
         obs.commanded(tau)
         return tau
 
-    def _command(self, p: ArmPath, q: np.ndarray, v: np.ndarray, v_par: float) -> np.ndarray:
+    def accel(self, p: ArmPath, v_par: float) -> np.ndarray:
+        """The joint accelerations [rad/s^2] of (7): d^2(eta1)/dt^2 = v_par, the linear transversal loops."""
         k1, k2 = self.gains.transversal
         z1, z2 = self.gains.zeta
         s1, s2, ds1, ds2 = p.xi
         b0, b1, b2 = p.b
         x = _solve3(p.cj, [v_par - b0, k1 * s1 + k2 * ds1 - b1, k1 * s2 + k2 * ds2 - b2])
         qdd4 = z1 * p.zeta[0] + z2 * p.zeta[1] - x[1] - x[2]
-        return self.dyn.inverse(q, v, np.array([x[0], x[1], x[2], qdd4]))
+        return np.array([x[0], x[1], x[2], qdd4])

@@ -218,6 +218,10 @@ class Scenario:
     constraints: dict[str, ConstraintSpec]
     schedule: tuple[tuple[float, str], ...]
     uncertainty: Uncertainty
+    # how the controllers turn the continuous laws into a command held for a period: "hold" evaluates them
+    # at the sampled state (the paper's, residuals O(h)), "midpoint" at the state predicted half a period
+    # ahead on the nominal model (residuals O(h^2); docs/sampled-data.md)
+    discretization: str = "hold"
     source: str = field(default="", compare=False)
 
     @property
@@ -232,6 +236,7 @@ class Scenario:
         return replace(self, **kw)
 
 
+DISCRETIZATIONS = ("hold", "midpoint")
 SCENARIOS = Path(__file__).resolve().parent / "scenarios"  # package data: the paper's and the examples
 
 
@@ -300,6 +305,9 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
     rate = f.number("control_rate", 1000.0, positive=True)
     substeps = f.integer("plant_substeps", 2, minimum=2)
     record_rate = f.number("record_rate", rate, positive=True)
+    discretization = f.string("discretization", "hold")
+    if discretization not in DISCRETIZATIONS:
+        raise ConfigError("discretization", f"must be one of {', '.join(DISCRETIZATIONS)}, got {discretization!r}")
     if record_rate > rate:
         raise ConfigError("record_rate", f"must not exceed control_rate ({rate}), got {record_rate}")
 
@@ -392,6 +400,7 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
         constraints,
         tuple(schedule),
         uncertainty,
+        discretization,
         source,
     )
     validate_geometry(sc)

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from .bump import bump, sinc
 from .curve import ClosedCurve, WarmStart
 from .records import record_eq, record_repr
-from .unicycle import UnicycleInput, UnicycleState
+from .unicycle import UnicycleInput, UnicycleState, unicycle_step
 
 MODE_STARTUP = 0
 MODE_NORMAL_FORM = 1
@@ -64,10 +64,11 @@ class UnicyclePath:
     """The unicycle in path coordinates (8) and normal form (6).
 
     eta1 [m], eta2 [m/s], l [m], theta [rad], xi = (l, x4 sin theta); kappa [1/m], dkappa [1/m^2] at eta1;
-    d = 1 - kappa l; lam: raw curve parameter (warm start of the next projection); distance [m].
+    d = 1 - kappa l; lam: raw curve parameter (warm start of the next projection); distance [m]; state: the
+    unicycle state these are the coordinates of.
     """
 
-    __slots__ = ("d", "distance", "dkappa", "eta1", "eta2", "kappa", "l", "lam", "theta", "x4", "xi2")
+    __slots__ = ("d", "distance", "dkappa", "eta1", "eta2", "kappa", "l", "lam", "state", "theta", "x4", "xi2")
 
     def __init__(
         self,
@@ -82,7 +83,9 @@ class UnicyclePath:
         x4: float,
         lam: float,
         distance: float,
+        state: UnicycleState | None = None,
     ) -> None:
+        self.state = state
         self.eta1 = eta1
         self.eta2 = eta2
         self.l = l
@@ -113,7 +116,7 @@ def unicycle_path_state(curve: ClosedCurve, x: UnicycleState, warm_lam: float | 
         theta = math.pi  # arg maps to (-pi, pi]
     d = 1.0 - kappa * l
     c, s = math.cos(theta), math.sin(theta)
-    return UnicyclePath(pr.s, x.x4 * c / d, l, theta, x.x4 * s, kappa, dkappa, d, x.x4, pr.lam, pr.distance)
+    return UnicyclePath(pr.s, x.x4 * c / d, l, theta, x.x4 * s, kappa, dkappa, d, x.x4, pr.lam, pr.distance, x)
 
 
 def singular_law(p: UnicyclePath, k1: float, k2: float) -> float:
@@ -191,3 +194,19 @@ class UnicycleController:
         self.mode = MODE_NORMAL_FORM
         k1, k2 = g.transversal
         return normal_form_input(p, v_par, k1 * p.l + k2 * p.xi2)
+
+    def command_ahead(self, p: UnicyclePath, v_par: float, v_ahead: float, ahead: float) -> UnicycleInput:
+        """`command`, evaluated at the state predicted `ahead` [s] past p's on (1) with the input `command`
+        gives now, for the tangential command `v_ahead` of that moment (docs/sampled-data.md); in the normal
+        form only: during the start-up and in M_delta the input of the sampled state."""
+        u = self.command(p, v_par)
+        if self.mode == MODE_STARTUP or p.state is None:
+            return u
+        g = self.gains
+        pa = unicycle_path_state(self.curve, unicycle_step(p.state, u, ahead, 1), p.lam)
+        if self.mode == MODE_SINGULAR:  # the region as decided at the sample, its law (9), (13) ahead
+            return singular_input(pa, v_ahead, singular_law(pa, g.k1, g.k2))
+        if pa.x4 * p.x4 <= 0.0:  # the speed would change sign: the normal form's x4 = 0 singularity in between
+            return u
+        k1, k2 = g.transversal
+        return normal_form_input(pa, v_ahead, k1 * pa.l + k2 * pa.xi2)

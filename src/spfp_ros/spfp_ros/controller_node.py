@@ -51,7 +51,11 @@ class SyncedControllerNode(StoppableNode):
             self.sc = self.sc.with_options(control_rate=g("control_rate").value)
         self.mode = g("mode").value
         settings = session_settings(
-            self.sc.control_rate, self.mode, **{k: g(k).value for k in settings_names}, follow_peer=self.follows_peer()
+            self.sc.control_rate,
+            self.mode,
+            **{k: g(k).value for k in settings_names},
+            follow_peer=self.follows_peer(),
+            discretization=self.sc.discretization,
         )
         self.kinds = sync_params.declare(self, self.sc)
         self.shared = sync_params.shared_names(self.kinds)

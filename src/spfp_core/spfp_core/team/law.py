@@ -35,6 +35,10 @@ class Law:
     ) -> SyncOutput:  # fmt: skip
         raise NotImplementedError
 
+    def component(self, so: SyncOutput, index: int) -> float:
+        """Member `index`'s tangential command [m/s^2] in the law's output."""
+        raise NotImplementedError
+
 
 class PairLaw(Law):
     """(19)+(26) for position constraints, (27) for velocity ones (sync_control.tangential_commands), between
@@ -73,3 +77,6 @@ class PairLaw(Law):
         other = teammates[1 - index]
         eta_a, eta_b = (own, other) if index == 0 else (other, own)
         return tangential_commands(built[0], eta_a, eta_b, t, built[1], self.gains, starting, accel)
+
+    def component(self, so: SyncOutput, index: int) -> float:
+        return so.va if index == 0 else so.vb

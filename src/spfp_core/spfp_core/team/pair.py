@@ -46,6 +46,7 @@ def pair_law(sc: Scenario, la: float, lb: float) -> PairLaw:
 def pair_settings(sc: Scenario, mode: str, index: int, **overrides: Any) -> SessionSettings:
     """The settings of member `index` with the nodes' defaults; `overrides` are session_settings' arguments."""
     degraded = UNICYCLE_DEGRADED_SPEED if index == 0 else ARM_DEGRADED_SPEED
+    overrides.setdefault("discretization", sc.discretization)
     return session_settings(sc.control_rate, mode, overrides.pop("degraded_speed", degraded), **overrides)
 
 

@@ -58,6 +58,11 @@ class Robot:
     def command(self, obs: Any, v_par: float, stamp_ns: int) -> Any:
         raise NotImplementedError
 
+    def command_ahead(self, obs: Any, v_par: float, v_ahead: float, ahead: float, stamp_ns: int) -> Any:
+        """The command for the law evaluated `ahead` [s] past the sampled state (v_ahead: the tangential
+        input of that moment; v_par: of the sampled state), docs/sampled-data.md."""
+        raise NotImplementedError
+
     def reset(self) -> None:
         raise NotImplementedError
 
@@ -87,14 +92,28 @@ class UnicycleRobot(Robot):
         return so.va
 
     def command(self, p: UnicyclePath, v_par: float, stamp_ns: int) -> UnicycleInput:
-        u = self.ctrl.command(p, v_par)
-        if not (math.isfinite(u.u1) and math.isfinite(u.u2)):
-            raise ValueError(f"non-finite unicycle input ({u.u1}, {u.u2})")
-        return u
+        return _finite_input(self.ctrl.command(p, v_par))
+
+    def command_ahead(
+        self, p: UnicyclePath, v_par: float, v_ahead: float, ahead: float, stamp_ns: int
+    ) -> UnicycleInput:
+        return _finite_input(self.ctrl.command_ahead(p, v_par, v_ahead, ahead))
 
     def reset(self) -> None:
         """A restarted plant comes back from its initial state: the start-up law again."""
         self.ctrl = UnicycleController(self.curve, self.gains)
+
+
+def _finite_input(u: UnicycleInput) -> UnicycleInput:
+    if not (math.isfinite(u.u1) and math.isfinite(u.u2)):
+        raise ValueError(f"non-finite unicycle input ({u.u1}, {u.u2})")
+    return u
+
+
+def _finite_torques(tau: np.ndarray) -> np.ndarray:
+    if not all(math.isfinite(x) for x in tau.tolist()):
+        raise ValueError(f"non-finite joint torques {tau.tolist()}")
+    return tau
 
 
 class ArmState:
@@ -139,10 +158,11 @@ class ArmRobot(Robot):
         return so.vb
 
     def command(self, o: ArmObservation, v_par: float, stamp_ns: int) -> np.ndarray:
-        tau = self.ctrl.command(o.path, o.q, o.v, v_par, stamp_ns, o.applied)
-        if not all(math.isfinite(x) for x in tau.tolist()):
-            raise ValueError(f"non-finite joint torques {tau.tolist()}")
-        return tau
+        return _finite_torques(self.ctrl.command(o.path, o.q, o.v, v_par, stamp_ns, o.applied))
+
+    def command_ahead(self, o: ArmObservation, v_par: float, v_ahead: float, ahead: float, stamp_ns: int) -> np.ndarray:
+        tau = self.ctrl.command_ahead(o.path, o.q, o.v, v_par, v_ahead, ahead, stamp_ns, o.applied)
+        return _finite_torques(tau)
 
     def reset(self) -> None:
         """A restarted plant: its mismatch is learnt again."""

@@ -20,6 +20,7 @@ from typing import Any
 
 from ..errors import ConfigError, ControlError, SpfpError
 from ..sync_config import SyncConfig, newest, select_active
+from ..sync_control import SyncOutput
 from .law import Law
 from .messages import (
     ERROR,
@@ -50,7 +51,9 @@ class SessionSettings:
     degrades; peer_wait [s]: lockstep, the wait for a teammate's path state of a step before commanding
     without it; plant_timeout [s]: no plant state for this long, plant lost; degraded_speed [m/s] and
     degraded_gain [1/s]: the motion along the path while degraded; follow_peer: the teammate's motion is
-    given (a bag), its acceleration estimated."""
+    given (a bag), its acceleration estimated; ahead [s]: the laws are evaluated at the team's state
+    predicted this far past the sampled one (0: at the sampled state, the paper's zero-order hold; half a
+    period: the midpoint of the interval the command is held over, docs/sampled-data.md)."""
 
     mode: str
     period_ns: int
@@ -61,6 +64,7 @@ class SessionSettings:
     degraded_speed: float
     degraded_gain: float
     follow_peer: bool = False
+    ahead: float = 0.0
 
 
 def session_settings(
@@ -72,6 +76,7 @@ def session_settings(
     plant_timeout: float = 0.5,
     degraded_gain: float = 1.0,
     follow_peer: bool = False,
+    discretization: str = "hold",
 ) -> SessionSettings:
     """Settings with the defaults of the nodes' parameters (peer_timeout 0: 5 control periods in lockstep,
     0.05 s in realtime); ConfigError naming the parameter that is out of range."""
@@ -85,10 +90,17 @@ def session_settings(
     timeout = peer_timeout or (5 * period if mode == "lockstep" else 0.05)
     if mode == "realtime" and timeout < 2 * period:
         raise ConfigError("peer_timeout", f"must be at least 2 control periods ({2 * period:g} s) in realtime")
+    if discretization not in ("hold", "midpoint"):
+        raise ConfigError("discretization", f"must be hold or midpoint, got {discretization!r}")
     return SessionSettings(
         mode, int(round(period * 1e9)), period, int(round(timeout * 1e9)), float(peer_wait), float(plant_timeout),
-        float(degraded_speed), float(degraded_gain), follow_peer,
+        float(degraded_speed), float(degraded_gain), follow_peer, 0.5 * period if discretization == "midpoint" else 0.0,
     )  # fmt: skip
+
+
+def _moved(eta: tuple[float, float], length: float, accel: float, h: float) -> tuple[float, float]:
+    """(eta1, eta2) after h [s] of the double integrator (15) at the tangential acceleration `accel`."""
+    return (eta[0] + (eta[1] + 0.5 * accel * h) * h) % length, eta[1] + accel * h
 
 
 class Teammate:
@@ -360,8 +372,10 @@ class MemberSession:
         own_eta = self.robot.own_eta(obs)
         t = self._time(ns)
         so = None
+        starting = False
+        etas: dict[int, tuple[float, float]] = {}
+        accel = 0.0
         if not missing:
-            etas: dict[int, tuple[float, float]] = {}
             for i, m in enumerate(self.mates.values()):  # got[i] is mate i's (none is missing)
                 eta = self._carried(m, got[i][0], ns)
                 if eta is None:
@@ -380,12 +394,23 @@ class MemberSession:
                 self.bounded_steps += 1
         # degraded (peer lost): the transversal loop stays as it is, the motion along the path slows down
         s = self.s
+        v_ahead: float | None = None
         if self.peer_lost or so is None:  # (so is None only when a teammate is missing: then peer_lost)
             v_par = s.degraded_gain * (s.degraded_speed - own_eta[1])
         else:
             v_par = self.robot.pick(so)
+            if s.ahead > 0.0 and not starting:
+                try:
+                    so_ahead = self._law_ahead(so, own_eta, etas, t, accel)
+                except ControlError as err:
+                    self._log(ERROR, f"no command at t = {t:.3f} s: {err}", now, "law")
+                    return
+                v_ahead = self.robot.pick(so_ahead)
         try:
-            cmd = self.robot.command(obs, v_par, ns)
+            if v_ahead is None:
+                cmd = self.robot.command(obs, v_par, ns)
+            else:
+                cmd = self.robot.command_ahead(obs, v_par, v_ahead, s.ahead, ns)
         except ValueError as err:  # a non-finite command is never sent
             self._log(ERROR, f"no command at t = {t:.3f} s: {err}", now, "command")
             return
@@ -394,6 +419,17 @@ class MemberSession:
         self._answered = (ns, own, cmd)
         values = (so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm) if so is not None else (0.0,) * 6
         out.status = self._status(ns, values)
+
+    def _law_ahead(
+        self, so: SyncOutput, own_eta: tuple[float, float], etas: dict[int, tuple[float, float]], t: float,
+        accel: float,
+    ) -> SyncOutput:  # fmt: skip
+        """The law at the team's state predicted `ahead` past the sampled one (docs/sampled-data.md): each
+        member's (eta1, eta2) moved on (15) with its tangential command of `so` held, at time t + ahead."""
+        h = self.s.ahead
+        own = _moved(own_eta, self.robot.length, self.law.component(so, self.index), h)
+        mates = {i: _moved(eta, self.mates[i].path_length, self.law.component(so, i), h) for i, eta in etas.items()}
+        return self.law.evaluate(self.built, self.index, own, mates, t + h, False, accel)
 
     def _time(self, ns: int) -> float:
         """The law's time [s] of a stamp: k * period on the control grid (as the scenario's dt), else ns * 1e-9."""
