@@ -63,7 +63,7 @@ def render(results: list[tuple[str, float, dict]]) -> str:
             cells.append(f"{f[n]:.2g}{ratio}")
         rows.append(f"| {how} | {rate:g} Hz | " + " | ".join(cells) + f" | {f['checks']} |")
     head = (
-        f"Measured on {time.strftime('%Y-%m-%d')} ({platform.python_version()}, `tools/sampled_data_table.py`): "
+        f"Measured on {time.strftime('%Y-%m-%d')} (Python {platform.python_version()}, `tools/sampled_data_table.py`): "
         "the worst of each figure over the paper's windows; in brackets, the ratio to the row at half the rate."
     )
     return "\n".join([head, "", *rows])
