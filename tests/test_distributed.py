@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from clock_wait import clock_now, wait_for_clock
 from conftest import paper_scenario_path
@@ -39,12 +40,15 @@ def _scenario(tmp_path, **changes) -> Path:
     return path
 
 
-def test_composed_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path):
-    """The paper's first 10 s with a switch to the circle at 7 s, the three nodes in one process. The same
-    with three processes: test_bags.py's live recording."""
+@pytest.mark.parametrize("discretization", ["hold", "midpoint"])
+def test_composed_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path, discretization):
+    """The paper's first 10 s with a switch to the circle at 7 s, the three nodes in one process, with the
+    paper's law and with the sampled-data law (the nodes take the scenario's key). The same with three
+    processes: test_bags.py's live recording."""
     sc_path = _scenario(
-        tmp_path, duration=10.0, schedule=[{"time": 0.0, "constraint": "line"}, {"time": 7.0, "constraint": "circle"}]
-    )
+        tmp_path, duration=10.0, schedule=[{"time": 0.0, "constraint": "line"}, {"time": 7.0, "constraint": "circle"}],
+        discretization=discretization,
+    )  # fmt: skip
     res = spfp("launch", "--scenario", str(sc_path), "--nominal", "--record", str(tmp_path / "bag"), "--composed")
     assert res.returncode == 0, res.stderr
     assert "taken effect late" not in res.stderr, res.stderr[-3000:]

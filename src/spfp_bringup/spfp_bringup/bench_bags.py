@@ -66,7 +66,10 @@ def bag_bench(seconds: float) -> dict:
         try:
             _wait_until_recording(again)
             played = subprocess.run(
-                [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(t / "wall")],
+                # the second recorder on the graph and subscribed first: discovery of a new participant takes
+                # up to Fast DDS's 3 s announcement period, whose messages would be lost
+                [sys.executable, "-m", "spfp_bringup.cli", "bag", "play", str(t / "wall"), "--wait-for-node",
+                 "spfp_recorder"],
                 check=True, capture_output=True, text=True,
             )  # fmt: skip
             time.sleep(0.5)
