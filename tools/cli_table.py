@@ -9,9 +9,10 @@ every command with its one-line help, docs/cli.md's every (sub)command with its 
 from __future__ import annotations
 
 import argparse
-import re
 import sys
 from pathlib import Path
+
+from doc_tables import replaced
 
 from spfp_bringup.cli import WRAPPER_COMMANDS, build_parser
 
@@ -64,19 +65,12 @@ def full_table(parser: argparse.ArgumentParser) -> str:
     return "\n".join(rows)
 
 
-def _replace(text: str, table: str) -> str:
-    pattern = re.compile(re.escape(BEGIN) + r"\n.*?\n" + re.escape(END), re.S)
-    if not pattern.search(text):
-        raise SystemExit(f"the markers {BEGIN!r} ... {END!r} are missing")
-    return pattern.sub(lambda _: f"{BEGIN}\n{table}\n{END}", text)
-
-
 def main(argv: list[str]) -> int:
     parser = build_parser()
     stale = []
     for doc, table in ((ROOT / "README.md", readme_table(parser)), (ROOT / "docs" / "cli.md", full_table(parser))):
         text = doc.read_text()
-        new = _replace(text, table)
+        new = replaced(text, BEGIN, END, table)
         if new != text:
             stale.append(doc.name)
             if "--check" not in argv:

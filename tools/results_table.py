@@ -11,11 +11,12 @@ Six 50 s runs in 2 processes (about 20 s on 2 cores). The embedded run equals th
 from __future__ import annotations
 
 import platform
-import re
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+from doc_tables import rewrite
 
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.metrics import LIMITS, compute_metrics, trace_from_log
@@ -72,11 +73,7 @@ def main() -> int:
         metrics = list(ex.map(_run, (0, *SEEDS)))
     runs = [("nominal", metrics[0])] + [(f"seed {s}", m) for s, m in zip(SEEDS, metrics[1:], strict=True)]
     table = render(runs)
-    text = DOC.read_text()
-    pattern = re.compile(re.escape(BEGIN) + r"\n.*?\n" + re.escape(END), re.S)
-    if not pattern.search(text):
-        raise SystemExit(f"{DOC}: the markers are missing")
-    DOC.write_text(pattern.sub(lambda _: f"{BEGIN}\n{table}\n{END}", text))
+    rewrite(DOC, BEGIN, END, table)
     print(table)
     return 0
 

@@ -10,11 +10,12 @@ the paper's windows, and the ratio to the row at twice the period (h^2: 0.25, h:
 from __future__ import annotations
 
 import platform
-import re
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+
+from doc_tables import rewrite
 
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.metrics import compute_metrics, trace_from_log
@@ -73,11 +74,7 @@ def main() -> int:
     with ProcessPoolExecutor(max_workers=2) as ex:
         results = list(ex.map(_run, RUNS))
     table = render(results)
-    text = DOC.read_text()
-    pattern = re.compile(re.escape(BEGIN) + r"\n.*?\n" + re.escape(END), re.S)
-    if not pattern.search(text):
-        raise SystemExit(f"{DOC}: the markers are missing")
-    DOC.write_text(pattern.sub(lambda _: f"{BEGIN}\n{table}\n{END}", text))
+    rewrite(DOC, BEGIN, END, table)
     print(table)
     return 0
 
