@@ -189,3 +189,21 @@ def test_plot_of_a_bag_without_a_scenario_is_exit_2_with_one_line(demo_out, tmp_
         res.stderr.strip()
         == f"spfp plot: error: {bare}: the bag holds no scenario (custom_data); pass one with --scenario"
     )
+
+
+def test_discretization_on_the_command_line_runs_the_sampled_data_law_and_is_stored_with_the_run(tmp_path):
+    import yaml
+    from spfp_bags.bag_read import bag_scenario_text
+
+    runs = {}
+    for how in ("hold", "midpoint"):
+        out = tmp_path / how
+        res = spfp("demo", "--embedded", "--nominal", "--duration", "30", "--control-rate", "100",
+                   "--discretization", how, "--no-figures", "--out", str(out))  # fmt: skip
+        assert res.returncode == 0, res.stderr
+        assert yaml.safe_load(bag_scenario_text(out / "bag"))["discretization"] == how
+        runs[how] = json.loads((out / "metrics.json").read_text())
+    # at 100 Hz the sampled-data law is several times closer to G^-1(0) than the held one (test_sampled_data)
+    assert runs["midpoint"]["g_max"]["[15, 25)"] * 5 < runs["hold"]["g_max"]["[15, 25)"]
+    bad = spfp("demo", "--embedded", "--discretization", "euler")
+    assert bad.returncode == 2 and "invalid choice: 'euler'" in bad.stderr

@@ -18,6 +18,7 @@ from conftest import paper_scenario_path
 from spfp_core.scenario import load_scenario
 
 LAUNCH = ["launch", "--composed", "--mode", "realtime", "--nominal", "--duration", "300"]
+LAUNCH += ["--discretization", "midpoint"]  # passed on to the controllers as their read-only parameter
 
 
 def spfp(*args: str, timeout: float = 60) -> subprocess.CompletedProcess:
@@ -78,6 +79,8 @@ def test_topic_list_with_types_as_ros2_topic_list_t(team):
 def test_param_get_list_and_dump_agree(team):
     get = spfp("param", "get", "/unicycle_controller", "constraint")
     assert get.returncode == 0 and get.stdout.strip() == "String value is: line", get.stdout
+    how = spfp("param", "get", "/manipulator_controller", "discretization")  # the launch's --discretization
+    assert how.stdout.strip() == "String value is: midpoint", how.stdout
     center = spfp("param", "get", "unicycle_controller", "constraints.circle.center", "--hide-type")
     assert center.returncode == 0, center.stdout
     listed = spfp("param", "list", "/unicycle_controller", "--param-type")

@@ -61,6 +61,8 @@ def _load(args: argparse.Namespace):  # noqa: ANN202
         if not args.control_rate > 0:
             raise UsageError(f"--control-rate must be > 0, got {args.control_rate}")
         sc = sc.with_options(control_rate=args.control_rate, record_rate=min(sc.record_rate, args.control_rate))
+    if getattr(args, "discretization", None) is not None:
+        sc = sc.with_options(discretization=args.discretization)
     if getattr(args, "observer", None) is OBSERVER_DEFAULT:
         args.observer = DEFAULT_BANDWIDTH
     if getattr(args, "observer", None) is not None:
@@ -106,6 +108,7 @@ def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None)
         mode=getattr(args, "mode", "lockstep"),
         duration=sc.duration,
         control_rate=args.control_rate,
+        discretization=getattr(args, "discretization", None),
         nominal=bool(getattr(args, "nominal", False)),
         seed=getattr(args, "seed", None),
         observer=sc.arm_gains.observer_bandwidth,
@@ -401,6 +404,14 @@ def _run_extras(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _discretization(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--discretization", choices=("hold", "midpoint"),
+        help="how the controllers make a command: hold (the paper's law at the sampled state) or midpoint (at the "
+        "state predicted half a period ahead: residuals O(h^2), docs/sampled-data.md); default: the scenario's",
+    )  # fmt: skip
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="spfp", description="Synchronized closed path following (ROS 2 Jazzy).")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -416,6 +427,7 @@ def build_parser() -> argparse.ArgumentParser:
     _run_extras(d)
     d.add_argument("--duration", type=float, metavar="S", help="override the duration [s]")
     d.add_argument("--control-rate", type=float, metavar="HZ", help="override the control rate [Hz]")
+    _discretization(d)
     d.add_argument("--embedded", action="store_true", help="run in one process without DDS")
     d.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep", help="distributed mode")
     d.add_argument("--verbose", action="store_true", help="nodes log at info level")
@@ -435,6 +447,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--out", metavar="DIR", help="output folder (new; default runs/sweep-<time>)")
     sw.add_argument("--duration", type=float, metavar="S", help="override the duration [s]")
     sw.add_argument("--control-rate", type=float, metavar="HZ", help="override the control rate [Hz]")
+    _discretization(sw)
     sw.add_argument(
         "--observer", type=float, nargs="?", const=OBSERVER_DEFAULT, metavar="RAD_S",
         help="the seeds' runs with the disturbance observer at this bandwidth [rad/s] (100 if none given); with "
@@ -461,6 +474,7 @@ def build_parser() -> argparse.ArgumentParser:
     _run_extras(la)
     la.add_argument("--duration", type=float, metavar="S", help="override the duration [s]")
     la.add_argument("--control-rate", type=float, metavar="HZ", help="override the control rate [Hz]")
+    _discretization(la)
     g = la.add_mutually_exclusive_group()
     g.add_argument("--nominal", action="store_true", help="plant = the controllers' model")
     g.add_argument("--seed", type=int, metavar="N", help="seed of the uncertainty draw")

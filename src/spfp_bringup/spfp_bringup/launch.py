@@ -51,6 +51,7 @@ class LaunchOptions:
     mode: str = "lockstep"
     duration: float | None = None
     control_rate: float | None = None
+    discretization: str | None = None  # hold | midpoint; None: the scenario's
     nominal: bool = False
     seed: int | None = None
     observer: float = 0.0  # [rad/s] the arm's disturbance observer (0: off, the paper's controller)
@@ -96,6 +97,8 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
         p["observer_bandwidth"] = str(float(opts.observer))
     if node != "plant_sim" and opts.control_rate:
         p["control_rate"] = str(float(opts.control_rate))
+    if node != "plant_sim" and opts.discretization:
+        p["discretization"] = opts.discretization
     if node == "plant_sim":
         p["duration"] = str(float(opts.duration or sc.duration))
         if opts.control_rate:

@@ -35,6 +35,7 @@ def scenario_text(sc: Scenario, raw: str) -> str:
     data["control_rate"] = sc.control_rate
     data["record_rate"] = sc.record_rate
     data["duration"] = sc.duration
+    data["discretization"] = sc.discretization
     data.setdefault("manipulator", {}).setdefault("gains", {})["observer_bandwidth"] = sc.arm_gains.observer_bandwidth
     return yaml.safe_dump(data, sort_keys=False)
 

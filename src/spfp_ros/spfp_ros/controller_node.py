@@ -49,6 +49,8 @@ class SyncedControllerNode(StoppableNode):
         self.declare_robot_parameters()
         if g("control_rate").value > 0:
             self.sc = self.sc.with_options(control_rate=g("control_rate").value)
+        if g("discretization").value:
+            self.sc = self.sc.with_options(discretization=g("discretization").value)
         self.mode = g("mode").value
         settings = session_settings(
             self.sc.control_rate,

@@ -25,6 +25,9 @@ def declare_member_parameters(node: Any, publish_status: bool, degraded_speed: f
     p("scenario", str(default_scenario_path()), read_only("scenario YAML (curves, gains, initial constraint)"))
     p("mode", "lockstep", read_only("lockstep: wait for the peer's path state of each step; realtime: the latest"))
     p("control_rate", 0.0, read_only("[Hz] (0: the scenario's)", ranged=True))
+    p("discretization", "", read_only(
+        "how a command is made from the laws: hold (the paper's) or midpoint (at the state predicted half a "
+        "period ahead, docs/sampled-data.md); empty: the scenario's"))  # fmt: skip
     p("publish_status", publish_status, read_only("publish /sync/status"))
     p("switch_delay", 0.0, ParameterDescriptor(
         description="delay [s, simulated] before a parameter change of the constraint takes effect (realtime: "
