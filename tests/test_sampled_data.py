@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor
 
+import numpy as np
 import pytest
 
 from spfp_core.embedded import EmbeddedRun
@@ -86,3 +87,21 @@ def test_the_scenario_names_a_discretization_it_does_not_know(paper):
     with pytest.raises(ConfigError) as err:
         parse_scenario(data)
     assert err.value.field == "discretization" and "hold, midpoint" in str(err.value)
+
+
+def test_realtime_at_100_hz_with_a_late_teammate_keeps_the_embedded_synchronization():
+    """Realtime in simulated time, every message 1 ms late: each member commands its step with the
+    teammate's path state of the step before, carried to its own stamp on (15) with the acceleration the law
+    gave it. e_v on [15, 25) stays at the embedded run's 1.5e-7 m/s (a teammate carried at its speed alone
+    left 2.6e-5 m/s there in a realtime run over DDS at 100 Hz)."""
+    from team_runs import run, scenario
+
+    from spfp_core.team.transport import LinkModel, Transport
+
+    sc = scenario(25.0, 100.0).with_options(discretization="midpoint")
+    rec = run(sc, "realtime", transport=Transport(LinkModel(delay=0.001)))
+    st = rec.status_array(1)
+    window = (st[:, 1] >= 15.0) & (st[:, 1] < 25.0)
+    assert window.sum() > 900 and set(st[window, 2]) == {0}  # synchronized throughout
+    assert np.max(np.abs(st[window, 4])) < 5e-6, np.max(np.abs(st[window, 4]))
+    assert np.max(np.abs(st[window, 3])) < 2e-5

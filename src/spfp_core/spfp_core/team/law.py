@@ -36,8 +36,9 @@ class Law:
         raise NotImplementedError
 
     def component(self, so: SyncOutput, index: int) -> float:
-        """Member `index`'s tangential command [m/s^2] in the law's output."""
-        raise NotImplementedError
+        """Member `index`'s tangential command [m/s^2] in the law's output; a law that does not say gives 0:
+        its teammates' states are then carried and predicted at their speed alone."""
+        return 0.0
 
 
 class PairLaw(Law):

@@ -161,6 +161,9 @@ class MemberSession:
         self.peer_lost = self.plant_lost = False
         self.peer_age = 0.0
         self.peer_losses = self.deadline_misses = self.forced_steps = self.bounded_steps = self.dropped = 0
+        # each teammate's tangential command [m/s^2] in the law's last output: a teammate's path state older
+        # than ours (realtime) is carried to our stamp on (15) with it, its speed too
+        self._mate_accel: dict[int, float] = {}
 
     # --- inputs -------------------------------------------------------------------------------------
     def on_plant_state(self, ns: int, state: Any, now: float) -> Outbox:
@@ -392,6 +395,7 @@ class MemberSession:
                 return
             if so.scale < 1.0:
                 self.bounded_steps += 1
+            self._mate_accel = {} if starting else {i: self.law.component(so, i) for i in etas}
         # degraded (peer lost): the transversal loop stays as it is, the motion along the path slows down
         s = self.s
         v_ahead: float | None = None
@@ -437,17 +441,15 @@ class MemberSession:
         return k * self.s.period if rest == 0 else ns * 1e-9
 
     def _carried(self, m: Teammate, p: PeerState, ns: int) -> tuple[float, float] | None:
-        """A teammate's (eta1, eta2) carried from its stamp to ours at its speed (follow_peer: and its
-        acceleration); None if that is not finite (an absurd speed times the lag)."""
+        """A teammate's (eta1, eta2) carried from its stamp to ours on (15): at its speed and the acceleration
+        the law last commanded it (follow_peer: the acceleration estimated from its path states); None if
+        that is not finite (an absurd speed times the lag)."""
         age = ns - p.stamp_ns
         if not age:
             return p.eta1, p.eta2
         lag = age * 1e-9
-        if self.s.follow_peer:
-            acc = m.accel
-            eta = ((p.eta1 + (p.eta2 + 0.5 * acc * lag) * lag) % p.path_length, p.eta2 + acc * lag)
-        else:
-            eta = ((p.eta1 + p.eta2 * lag) % p.path_length, p.eta2)
+        acc = m.accel if self.s.follow_peer else self._mate_accel.get(m.index, 0.0)
+        eta = ((p.eta1 + (p.eta2 + 0.5 * acc * lag) * lag) % p.path_length, p.eta2 + acc * lag)
         return eta if math.isfinite(eta[0]) else None
 
     def _estimate_accel(self, m: Teammate, ns: int, eta2: float) -> None:
@@ -524,6 +526,7 @@ class MemberSession:
         for m in self.mates.values():
             m.forget()
         self.peer_lost, self.peer_age = False, 0.0
+        self._mate_accel = {}
         self.robot.reset()
 
     def _log(self, level: int, text: str, now: float | None = None, key: str | None = None) -> None:
