@@ -54,15 +54,15 @@ def node_names(node: Node, include_hidden: bool = False) -> list[str]:
 
 
 def _settled(snapshot, spin_time: float, limit: float) -> list:  # noqa: ANN001
-    """Poll `snapshot()` until at least `spin_time` has passed and it has not changed for SETTLE (or until
-    `limit`, if it stays empty); its last value."""
+    """Poll `snapshot()` until at least `spin_time` has passed and it has not changed for SETTLE (and, while
+    it is empty, until `limit`), at most spin_time + FIND_TIMEOUT; its last value."""
     t0 = time.monotonic()
     last, changed = snapshot(), t0
     while True:
         now = time.monotonic()
         if now - t0 >= spin_time and now - changed >= SETTLE and (last or now - t0 >= limit):
             return last
-        if now - t0 >= max(limit, spin_time + SETTLE):
+        if now - t0 >= spin_time + FIND_TIMEOUT:  # a graph that never settles
             return last
         time.sleep(0.02)
         value = snapshot()

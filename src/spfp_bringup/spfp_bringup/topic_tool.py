@@ -10,6 +10,8 @@ import importlib
 import statistics
 import sys
 import time
+from collections import deque
+from collections.abc import Sequence
 
 import numpy as np
 import yaml
@@ -164,7 +166,7 @@ def echo(topic: str, type_name: str | None, once: bool = False, field: str | Non
     return 0
 
 
-def rate_line(stamps: list[float]) -> str:
+def rate_line(stamps: Sequence[float]) -> str:
     """`ros2 topic hz`'s report of the arrival times `stamps` [s]."""
     gaps = np.diff(stamps)
     mean = float(np.mean(gaps))
@@ -179,14 +181,13 @@ def hz(topic: str, window: int = 10000, timeout: float = 5.0) -> int:
     """Print the arrival rate of `topic` (wall clock) once a second until Ctrl-C."""
     with stop_requests() as stop, cli_node() as node:
         cls = message_class(_topic_type(node, topic, timeout))
-        stamps: list[float] = []
+        stamps: deque[float] = deque(maxlen=window)
         last = [time.monotonic(), 0]  # the last report's time, and how many messages had arrived then
         total = [0]
 
         def on_message(_msg) -> None:  # noqa: ANN001
             stamps.append(time.monotonic())
             total[0] += 1
-            del stamps[:-window]
 
         def report() -> None:
             now = time.monotonic()

@@ -405,7 +405,7 @@ class MemberSession:
             v_par = self.robot.pick(so)
             if s.ahead > 0.0 and not starting:
                 try:
-                    so_ahead = self._law_ahead(so, own_eta, etas, t, accel)
+                    so_ahead = self._law_ahead(own_eta, v_par, etas, t, accel)
                 except ControlError as err:
                     self._log(ERROR, f"no command at t = {t:.3f} s: {err}", now, "law")
                     return
@@ -425,14 +425,15 @@ class MemberSession:
         out.status = self._status(ns, values)
 
     def _law_ahead(
-        self, so: SyncOutput, own_eta: tuple[float, float], etas: dict[int, tuple[float, float]], t: float,
+        self, own_eta: tuple[float, float], v_par: float, etas: dict[int, tuple[float, float]], t: float,
         accel: float,
     ) -> SyncOutput:  # fmt: skip
         """The law at the team's state predicted `ahead` past the sampled one (docs/sampled-data.md): each
-        member's (eta1, eta2) moved on (15) with its tangential command of `so` held, at time t + ahead."""
+        member's (eta1, eta2) moved on (15) with its tangential command of the sampled state held (ours
+        v_par, each teammate's _mate_accel), at time t + ahead."""
         h = self.s.ahead
-        own = _moved(own_eta, self.robot.length, self.law.component(so, self.index), h)
-        mates = {i: _moved(eta, self.mates[i].path_length, self.law.component(so, i), h) for i, eta in etas.items()}
+        own = _moved(own_eta, self.robot.length, v_par, h)
+        mates = {i: _moved(eta, self.mates[i].path_length, self._mate_accel[i], h) for i, eta in etas.items()}
         return self.law.evaluate(self.built, self.index, own, mates, t + h, False, accel)
 
     def _time(self, ns: int) -> float:
