@@ -40,7 +40,7 @@ def _scenario(tmp_path, **changes) -> Path:
     return path
 
 
-@pytest.mark.parametrize("discretization", ["hold", "midpoint"])
+@pytest.mark.parametrize("discretization", ["hold", "midpoint", "extrapolate"])
 def test_composed_lockstep_equals_the_embedded_run_including_a_scheduled_switch(tmp_path, discretization):
     """The paper's first 10 s with a switch to the circle at 7 s, the three nodes in one process, with the
     paper's law and with the sampled-data law (the nodes take the scenario's key). The same with three

@@ -111,7 +111,11 @@ def test_a_set_through_param_set_is_read_back_and_bad_requests_exit_2_with_one_l
     assert ok.returncode == 0 and ok.stdout.strip() == "Set parameter successful", ok.stdout
     get = spfp("param", "get", "/manipulator_controller", "velocity_profile.mean")
     assert get.stdout.strip() == "Double value is: 0.04", get.stdout
+    latency = spfp("param", "set", "/manipulator_controller", "command_latency", "0.002")  # settable while running
+    assert latency.returncode == 0 and latency.stdout.strip() == "Set parameter successful", latency.stdout
     for args, message in [
+        (("param", "set", "/manipulator_controller", "command_latency", "0.5"), "Setting parameter failed: "
+         "command_latency: must be in [0, 0.05] s"),  # 10 periods at 200 Hz; the accepted value stays
         (("param", "get", "/manipulator_controller", "no_such_parameter"), "Parameter not set."),
         (("param", "get", "/no_such_node", "constraint"), "Node not found"),
         (("param", "dump", "/no_such_node"), "Node not found"),
@@ -122,6 +126,8 @@ def test_a_set_through_param_set_is_read_back_and_bad_requests_exit_2_with_one_l
         _clean(res)
         assert res.returncode == 2 and res.stdout.strip().startswith(message), (args, res.stdout, res.stderr)
         assert len(res.stdout.strip().splitlines()) == 1, res.stdout
+    kept = spfp("param", "get", "/manipulator_controller", "command_latency")
+    assert kept.stdout.strip() == "Double value is: 0.002", kept.stdout
 
 
 def test_topic_echo_once_prints_one_message_as_yaml(team):

@@ -406,9 +406,10 @@ def _run_extras(p: argparse.ArgumentParser) -> None:
 
 def _discretization(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--discretization", choices=("hold", "midpoint"),
-        help="how the controllers make a command: hold (the paper's law at the sampled state) or midpoint (at the "
-        "state predicted half a period ahead: residuals O(h^2), docs/sampled-data.md); default: the scenario's",
+        "--discretization", choices=("hold", "midpoint", "extrapolate"),
+        help="how the controllers make a command: hold (the paper's law at the sampled state), midpoint (at the "
+        "state predicted half a period ahead) or extrapolate (the last two samples' commands extrapolated half a "
+        "period ahead); both residuals O(h^2), docs/sampled-data.md; default: the scenario's",
     )  # fmt: skip
 
 

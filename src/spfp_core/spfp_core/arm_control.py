@@ -98,8 +98,9 @@ def _solve3(m: list[list[float]], w: list[float]) -> list[float]:
 
 
 class ArmController:
-    """tau = k(q, qdot, v_par, memory); memory is the projection's warm start, and the disturbance
-    observer's state where one is enabled (it needs the control period)."""
+    """tau = k(q, qdot, v_par, memory); memory is the projection's warm start, the last nominal torques
+    (command_extrapolated), and the disturbance observer's state where one is enabled (it needs the
+    control period)."""
 
     def __init__(self, arm: ArmModel, curve: ClosedCurve, gains: ArmGains, period: float | None = None) -> None:
         self.arm = arm
@@ -113,6 +114,7 @@ class ArmController:
         self.kin = ArmKinematics(arm)
         self.dyn = ArmDynamics(arm)
         self.warm = WarmStart()
+        self.last_torque: np.ndarray | None = None  # command_extrapolated's last nominal torques
         rng = np.random.default_rng(0)
         for _ in range(3):
             jac = self.kin.output(rng.uniform(-2, 2, 4), np.zeros(4))[1]
@@ -175,6 +177,24 @@ class ArmController:
         va = v + ahead * qdd
         pa = self.path_at(qa, va, p.lam)
         return self._observed(self.dyn.inverse(qa, va, self.accel(pa, v_ahead)), q, v, stamp_ns, applied)
+
+    def command_extrapolated(
+        self,
+        p: ArmPath,
+        q: np.ndarray,
+        v: np.ndarray,
+        v_par: float,
+        factor: float,
+        stamp_ns: int | None = None,
+        applied: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """The nominal torques of `command` plus `factor` times their change since the last call's (0, or no
+        last call: those torques, held; docs/sampled-data.md); the observer's estimate as in `command`."""
+        tau = self.dyn.inverse(q, v, self.accel(p, v_par))
+        last = self.last_torque
+        self.last_torque = tau
+        out = tau + factor * (tau - last) if factor > 0.0 and last is not None else tau
+        return self._observed(out, q, v, stamp_ns, applied)
 
     def _observed(
         self, tau: np.ndarray, q: np.ndarray, v: np.ndarray, stamp_ns: int | None, applied: np.ndarray | None

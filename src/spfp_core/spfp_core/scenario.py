@@ -220,7 +220,8 @@ class Scenario:
     uncertainty: Uncertainty
     # how the controllers turn the continuous laws into a command held for a period: "hold" evaluates them
     # at the sampled state (the paper's, residuals O(h)), "midpoint" at the state predicted half a period
-    # ahead on the nominal model (residuals O(h^2); docs/sampled-data.md)
+    # ahead on the nominal model, "extrapolate" extrapolates the commands of the last two samples half a
+    # period ahead (both: residuals O(h^2); docs/sampled-data.md)
     discretization: str = "hold"
     source: str = field(default="", compare=False)
 
@@ -236,7 +237,7 @@ class Scenario:
         return replace(self, **kw)
 
 
-DISCRETIZATIONS = ("hold", "midpoint")
+DISCRETIZATIONS = ("hold", "midpoint", "extrapolate")
 SCENARIOS = Path(__file__).resolve().parent / "scenarios"  # package data: the paper's and the examples
 
 

@@ -157,8 +157,8 @@ def in_singular_region(p: UnicyclePath, delta: float) -> bool:
 class UnicycleController:
     """u_a = k(x_a, v_par, memory): the paper's unicycle controller with our start-up law.
 
-    Memory (explicit): `mode` (STARTUP until the hand-over, then NORMAL_FORM or SINGULAR by region) and
-    the warm start of the projection.
+    Memory (explicit): `mode` (STARTUP until the hand-over, then NORMAL_FORM or SINGULAR by region), the
+    warm start of the projection, and the last input with its mode (command_extrapolated).
     """
 
     def __init__(self, curve: ClosedCurve, gains: UnicycleGains) -> None:
@@ -166,6 +166,8 @@ class UnicycleController:
         self.gains = gains
         self.mode = MODE_STARTUP
         self.warm = WarmStart()
+        self.last_input: UnicycleInput | None = None
+        self.last_mode = MODE_STARTUP
 
     def observe(self, x: UnicycleState) -> UnicyclePath:
         """Path coordinates of the current state (updates the projection warm start)."""
@@ -210,3 +212,13 @@ class UnicycleController:
             return u
         k1, k2 = g.transversal
         return normal_form_input(pa, v_ahead, k1 * pa.l + k2 * pa.xi2)
+
+    def command_extrapolated(self, p: UnicyclePath, v_par: float, factor: float) -> UnicycleInput:
+        """`command` plus `factor` times its change since the last call's (docs/sampled-data.md); that input,
+        held, for factor 0, during the start-up and where the mode changed in between (a law of its own)."""
+        u = self.command(p, v_par)
+        last, same = self.last_input, self.last_mode == self.mode
+        self.last_input, self.last_mode = u, self.mode
+        if factor <= 0.0 or last is None or not same or self.mode == MODE_STARTUP:
+            return u
+        return UnicycleInput(u.u1 + factor * (u.u1 - last.u1), u.u2 + factor * (u.u2 - last.u2))

@@ -19,7 +19,7 @@ from rclpy.qos import QoSProfile
 from spfp_core.errors import SpfpError
 from spfp_core.scenario import Scenario, load_scenario
 from spfp_core.team.messages import Outbox
-from spfp_core.team.session import MemberSession, session_settings
+from spfp_core.team.session import MemberSession, check_latency, session_settings
 from spfp_msgs.msg import PathState, SyncStatus
 
 from . import cdr, cdr_write, param_service, sync_params
@@ -58,6 +58,7 @@ class SyncedControllerNode(StoppableNode):
             **{k: g(k).value for k in settings_names},
             follow_peer=self.follows_peer(),
             discretization=self.sc.discretization,
+            command_latency=g("command_latency").value,
         )
         self.kinds = sync_params.declare(self, self.sc)
         self.shared = sync_params.shared_names(self.kinds)
@@ -182,6 +183,12 @@ class SyncedControllerNode(StoppableNode):
             self._mirroring = False
 
     def _check_parameters(self, params: list) -> SetParametersResult:
+        for p in params:
+            if p.name == "command_latency":
+                try:
+                    check_latency(p.value, self.session.s.period)
+                except SpfpError as err:
+                    return SetParametersResult(successful=False, reason=str(err))
         if self._mirroring:
             return SetParametersResult(successful=True)
         values = sync_params.current_values(self, self.shared)
@@ -200,6 +207,10 @@ class SyncedControllerNode(StoppableNode):
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, params: list) -> None:
+        for p in params:
+            if p.name == "command_latency":
+                self.session.set_latency(p.value)
+                self.get_logger().info(f"command latency {p.value:g} s: commands made {self.session.s.ahead:g} s ahead")
         if self._mirroring or not any(p.name in self.shared for p in params):
             return
         cfg = sync_params.config_from(sync_params.current_values(self, self.shared), self.kinds)

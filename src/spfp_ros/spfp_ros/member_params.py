@@ -1,5 +1,5 @@
 """The parameters every controller node declares besides the constraints' (sync_params): what its session's
-settings and its topics are made from. Read-only except switch_delay (see docs/nodes.md)."""
+settings and its topics are made from. Read-only except switch_delay and command_latency (docs/nodes.md)."""
 
 from __future__ import annotations
 
@@ -26,8 +26,13 @@ def declare_member_parameters(node: Any, publish_status: bool, degraded_speed: f
     p("mode", "lockstep", read_only("lockstep: wait for the peer's path state of each step; realtime: the latest"))
     p("control_rate", 0.0, read_only("[Hz] (0: the scenario's)", ranged=True))
     p("discretization", "", read_only(
-        "how a command is made from the laws: hold (the paper's) or midpoint (at the state predicted half a "
-        "period ahead, docs/sampled-data.md); empty: the scenario's"))  # fmt: skip
+        "how a command is made from the laws: hold (the paper's), midpoint (at the state predicted half a "
+        "period ahead) or extrapolate (the last two samples' commands extrapolated half a period ahead), "
+        "docs/sampled-data.md; empty: the scenario's"))  # fmt: skip
+    p("command_latency", 0.0, ParameterDescriptor(
+        description="[s] from a plant state's stamp to the moment its command is applied: the command is made "
+        "for that moment (at most 10 control periods; the plant simulator reports the latency it sees on "
+        "/diagnostics); settable while running", floating_point_range=NON_NEGATIVE))  # fmt: skip
     p("publish_status", publish_status, read_only("publish /sync/status"))
     p("switch_delay", 0.0, ParameterDescriptor(
         description="delay [s, simulated] before a parameter change of the constraint takes effect (realtime: "

@@ -40,7 +40,7 @@ from spfp_ros.topics import (
 
 from spfp_core.errors import ConfigError
 from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
-from spfp_core.team.plant import PlantSession, PlantStates
+from spfp_core.team.plant import ROBOT_NAMES, PlantSession, PlantStates
 from spfp_msgs.msg import UnicycleCommand
 from spfp_ros import cdr, cdr_write, param_service
 
@@ -166,6 +166,7 @@ class PlantSimNode(StoppableNode):
                 json.dump({
                     "steps": steps, "wall_s": wall, "sim_s": sim, "mode": self.mode, "republished": plant.republished,
                     "safe_steps": plant.safe_steps, "state_to_command_latency": latency,
+                    "command_age_s": {n: plant.command_age_values(r) for r, n in enumerate(ROBOT_NAMES)},
                 }, f)  # fmt: skip
 
     def _ready(self) -> bool:

@@ -112,6 +112,9 @@ class PlantSession:
         self._published_k = -1
         self._sent_at: list[tuple[int, float]] = [(-1, 0.0)] * LATENCY_RING
         self.latency: tuple[list[float], list[float]] = ([], [])  # state-to-command [s of `now`] per robot
+        # per robot, the age [ns, simulated] of the command applied from each step's state: the command
+        # latency d a controller's command_latency covers (0 in lockstep); its sum, count and largest
+        self.command_age = [[0, 0, 0], [0, 0, 0]]
         self.logs: list[tuple[int, str]] = []  # (level 0 info / 1 warning / 2 error, text), drained by the adapter
 
     # --- inputs -------------------------------------------------------------------------------------
@@ -253,6 +256,11 @@ class PlantSession:
                 stale = stamp - self.cmd_stamp[r] > self.command_timeout * 1e9
                 if on and stale != self.safe[r]:
                     self._set_safe(r, stale)
+        now_ns = self.k * self.dt_ns
+        for r, on in enumerate(self.robots):
+            if on and not self.safe[r] and self.cmd_stamp[r] >= 0:
+                age, rec = now_ns - self.cmd_stamp[r], self.command_age[r]
+                rec[0], rec[1], rec[2] = rec[0] + age, rec[1] + 1, max(rec[2], age)
         if self.robots[0]:
             u = self.cmd_a
             if self.safe[0] or u is None:
@@ -307,6 +315,13 @@ class PlantSession:
                 "safe_steps": self.safe_steps[r], "command_timeout [s]": self.command_timeout,
                 "dropped_commands": self.dropped, "clipped_commands": self.clipped,
                 "republished_states": self.republished,
+                **self.command_age_values(r),
             }  # fmt: skip
             out.append((ROBOT_NAMES[r], level, msg, values))
         return out
+
+    def command_age_values(self, r: int) -> dict[str, float]:
+        """Robot r's command age [s, simulated]: how old the command applied from a step's state was (the
+        latency of its controller's command_latency parameter), mean and largest."""
+        total, n, top = self.command_age[r]
+        return {"command_age_mean [s]": total / n * 1e-9 if n else 0.0, "command_age_max [s]": top * 1e-9}

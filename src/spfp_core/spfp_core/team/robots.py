@@ -63,6 +63,11 @@ class Robot:
         input of that moment; v_par: of the sampled state), docs/sampled-data.md."""
         raise NotImplementedError
 
+    def command_extrapolated(self, obs: Any, v_par: float, stamp_ns: int, factor: float) -> Any:
+        """The command of `command` plus `factor` times its change since the last call's (0: that command, held;
+        docs/sampled-data.md)."""
+        raise NotImplementedError
+
     def reset(self) -> None:
         raise NotImplementedError
 
@@ -98,6 +103,9 @@ class UnicycleRobot(Robot):
         self, p: UnicyclePath, v_par: float, v_ahead: float, ahead: float, stamp_ns: int
     ) -> UnicycleInput:
         return _finite_input(self.ctrl.command_ahead(p, v_par, v_ahead, ahead))
+
+    def command_extrapolated(self, p: UnicyclePath, v_par: float, stamp_ns: int, factor: float) -> UnicycleInput:
+        return _finite_input(self.ctrl.command_extrapolated(p, v_par, factor))
 
     def reset(self) -> None:
         """A restarted plant comes back from its initial state: the start-up law again."""
@@ -164,7 +172,12 @@ class ArmRobot(Robot):
         tau = self.ctrl.command_ahead(o.path, o.q, o.v, v_par, v_ahead, ahead, stamp_ns, o.applied)
         return _finite_torques(tau)
 
+    def command_extrapolated(self, o: ArmObservation, v_par: float, stamp_ns: int, factor: float) -> np.ndarray:
+        tau = self.ctrl.command_extrapolated(o.path, o.q, o.v, v_par, factor, stamp_ns, o.applied)
+        return _finite_torques(tau)
+
     def reset(self) -> None:
-        """A restarted plant: its mismatch is learnt again."""
+        """A restarted plant: its mismatch is learnt again, nothing is extrapolated from before."""
+        self.ctrl.last_torque = None
         if self.ctrl.observer is not None:
             self.ctrl.observer.reset()

@@ -15,10 +15,11 @@ only: peer_wait, plant_timeout. The session never reads a clock.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from ..errors import ConfigError, ControlError, SpfpError
+from ..scenario import DISCRETIZATIONS
 from ..sync_config import SyncConfig, newest, select_active
 from ..sync_control import SyncOutput
 from .law import Law
@@ -51,9 +52,11 @@ class SessionSettings:
     degrades; peer_wait [s]: lockstep, the wait for a teammate's path state of a step before commanding
     without it; plant_timeout [s]: no plant state for this long, plant lost; degraded_speed [m/s] and
     degraded_gain [1/s]: the motion along the path while degraded; follow_peer: the teammate's motion is
-    given (a bag), its acceleration estimated; ahead [s]: the laws are evaluated at the team's state
-    predicted this far past the sampled one (0: at the sampled state, the paper's zero-order hold; half a
-    period: the midpoint of the interval the command is held over, docs/sampled-data.md)."""
+    given (a bag), its acceleration estimated; discretization: how a command is made of the laws
+    (docs/sampled-data.md): hold (the paper's: at the sampled state), midpoint (at the team's state predicted
+    `ahead` past the sampled one) or extrapolate (the commands of the last two samples extrapolated to
+    `ahead`); latency [s]: from a state's stamp to the moment its command is applied (the prediction covers
+    it); ahead [s]: latency, plus half a period unless the discretization is hold."""
 
     mode: str
     period_ns: int
@@ -64,7 +67,30 @@ class SessionSettings:
     degraded_speed: float
     degraded_gain: float
     follow_peer: bool = False
+    discretization: str = "hold"
+    latency: float = 0.0
     ahead: float = 0.0
+
+    def with_latency(self, latency: Any) -> SessionSettings:
+        """These settings with the command latency `latency` [s] (ConfigError naming command_latency)."""
+        check_latency(latency, self.period)
+        half = 0.0 if self.discretization == "hold" else 0.5 * self.period
+        return replace(self, latency=float(latency), ahead=half + float(latency))
+
+
+MAX_LATENCY_PERIODS = 10  # a command latency beyond this many control periods is refused
+
+
+def check_latency(latency: Any, period: float) -> None:
+    """ConfigError naming command_latency unless it is a finite number in [0, MAX_LATENCY_PERIODS periods]."""
+    if isinstance(latency, bool) or not isinstance(latency, float | int) or not math.isfinite(latency):
+        raise ConfigError("command_latency", f"must be a finite number of seconds, got {latency!r}")
+    if not 0.0 <= latency <= MAX_LATENCY_PERIODS * period:
+        raise ConfigError(
+            "command_latency",
+            f"must be in [0, {MAX_LATENCY_PERIODS * period:g}] s ({MAX_LATENCY_PERIODS} control periods), "
+            f"got {latency:g}",
+        )
 
 
 def session_settings(
@@ -77,6 +103,7 @@ def session_settings(
     degraded_gain: float = 1.0,
     follow_peer: bool = False,
     discretization: str = "hold",
+    command_latency: Any = 0.0,
 ) -> SessionSettings:
     """Settings with the defaults of the nodes' parameters (peer_timeout 0: 5 control periods in lockstep,
     0.05 s in realtime); ConfigError naming the parameter that is out of range."""
@@ -90,12 +117,12 @@ def session_settings(
     timeout = peer_timeout or (5 * period if mode == "lockstep" else 0.05)
     if mode == "realtime" and timeout < 2 * period:
         raise ConfigError("peer_timeout", f"must be at least 2 control periods ({2 * period:g} s) in realtime")
-    if discretization not in ("hold", "midpoint"):
-        raise ConfigError("discretization", f"must be hold or midpoint, got {discretization!r}")
+    if discretization not in DISCRETIZATIONS:
+        raise ConfigError("discretization", f"must be one of {', '.join(DISCRETIZATIONS)}, got {discretization!r}")
     return SessionSettings(
         mode, int(round(period * 1e9)), period, int(round(timeout * 1e9)), float(peer_wait), float(plant_timeout),
-        float(degraded_speed), float(degraded_gain), follow_peer, 0.5 * period if discretization == "midpoint" else 0.0,
-    )  # fmt: skip
+        float(degraded_speed), float(degraded_gain), follow_peer, discretization,
+    ).with_latency(command_latency)  # fmt: skip
 
 
 def _moved(eta: tuple[float, float], length: float, accel: float, h: float) -> tuple[float, float]:
@@ -164,6 +191,8 @@ class MemberSession:
         # each teammate's tangential command [m/s^2] in the law's last output: a teammate's path state older
         # than ours (realtime) is carried to our stamp on (15) with it, its speed too
         self._mate_accel: dict[int, float] = {}
+        # extrapolate: (stamp, active config, degraded, starting) of the last command
+        self._extrapolated: tuple[int, SyncConfig, bool, bool] | None = None
 
     # --- inputs -------------------------------------------------------------------------------------
     def on_plant_state(self, ns: int, state: Any, now: float) -> Outbox:
@@ -315,6 +344,11 @@ class MemberSession:
         self.latest = cfg._replace(version=base.version + 1, effective_ns=effective, origin=self.index)
         return self.latest
 
+    def set_latency(self, latency: Any) -> None:
+        """The command latency [s] the prediction covers from the next step on (ConfigError naming
+        command_latency if out of range: the settings stay as they were)."""
+        self.s = self.s.with_latency(latency)
+
     # --- reports ------------------------------------------------------------------------------------
     def report(self) -> tuple[int, str, dict[str, Any]]:
         """(level, message, values) for /diagnostics."""
@@ -403,7 +437,7 @@ class MemberSession:
             v_par = s.degraded_gain * (s.degraded_speed - own_eta[1])
         else:
             v_par = self.robot.pick(so)
-            if s.ahead > 0.0 and not starting:
+            if s.ahead > 0.0 and not starting and s.discretization != "extrapolate":
                 try:
                     so_ahead = self._law_ahead(own_eta, v_par, etas, t, accel)
                 except ControlError as err:
@@ -411,7 +445,11 @@ class MemberSession:
                     return
                 v_ahead = self.robot.pick(so_ahead)
         try:
-            if v_ahead is None:
+            if s.discretization == "extrapolate":
+                cmd = self.robot.command_extrapolated(
+                    obs, v_par, ns, self._extrapolation(ns, self.peer_lost or so is None, starting)
+                )
+            elif v_ahead is None:
                 cmd = self.robot.command(obs, v_par, ns)
             else:
                 cmd = self.robot.command_ahead(obs, v_par, v_ahead, s.ahead, ns)
@@ -435,6 +473,18 @@ class MemberSession:
         own = _moved(own_eta, self.robot.length, v_par, h)
         mates = {i: _moved(eta, self.mates[i].path_length, self._mate_accel[i], h) for i, eta in etas.items()}
         return self.law.evaluate(self.built, self.index, own, mates, t + h, False, accel)
+
+    def _extrapolation(self, ns: int, degraded: bool, starting: bool) -> float:
+        """The factor the robot extrapolates its commands of this sample and the last by (docs/sampled-data.md):
+        ahead over the time between them; 0 (the command of the sample, held) on the first step, after a gap
+        of more than two periods, and where the law changed in between (a switch of the constraint, the
+        degraded or the start-up law on one side only)."""
+        last = self._extrapolated
+        self._extrapolated = (ns, self.active, degraded, starting)
+        if last is None or last[1] is not self.active or last[2] != degraded or last[3] != starting:
+            return 0.0
+        gap = ns - last[0]
+        return self.s.ahead / (gap * 1e-9) if 0 < gap <= 2 * self.s.period_ns else 0.0
 
     def _time(self, ns: int) -> float:
         """The law's time [s] of a stamp: k * period on the control grid (as the scenario's dt), else ns * 1e-9."""
@@ -528,6 +578,7 @@ class MemberSession:
             m.forget()
         self.peer_lost, self.peer_age = False, 0.0
         self._mate_accel = {}
+        self._extrapolated = None
         self.robot.reset()
 
     def _log(self, level: int, text: str, now: float | None = None, key: str | None = None) -> None:
