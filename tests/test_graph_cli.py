@@ -114,8 +114,10 @@ def test_a_set_through_param_set_is_read_back_and_bad_requests_exit_2_with_one_l
     latency = spfp("param", "set", "/manipulator_controller", "command_latency", "0.002")  # settable while running
     assert latency.returncode == 0 and latency.stdout.strip() == "Set parameter successful", latency.stdout
     for args, message in [
-        (("param", "set", "/manipulator_controller", "command_latency", "0.5"), "Setting parameter failed: "
-         "command_latency: must be in [0, 0.05] s"),  # 10 periods at 200 Hz; the accepted value stays
+        (
+            ("param", "set", "/manipulator_controller", "command_latency", "0.5"),
+            "Setting parameter failed: command_latency: must be in [0, 0.05] s",
+        ),  # 10 periods at 200 Hz; the accepted value stays
         (("param", "get", "/manipulator_controller", "no_such_parameter"), "Parameter not set."),
         (("param", "get", "/no_such_node", "constraint"), "Node not found"),
         (("param", "dump", "/no_such_node"), "Node not found"),
