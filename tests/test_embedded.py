@@ -26,8 +26,8 @@ def _run(args):
 
     corner = (mass sign, armature-and-damping sign) puts every parameter at the edge of the paper's
     box (+-0.5 % masses, +-1 % armature and damping) instead of drawing it."""
-    path, nominal, seed, rate, corner = args
-    sc = load_scenario(path)
+    path, nominal, seed, rate, corner, *how = args
+    sc = load_scenario(path).with_options(**({"discretization": how[0]} if how else {}))
     sc = sc.with_options(uncertainty=Uncertainty() if nominal else Uncertainty(0.01, 0.01, 0.005, seed))
     if rate:
         sc = sc.with_options(control_rate=rate, record_rate=rate)
@@ -57,24 +57,26 @@ def paper_runs():
     from conftest import paper_scenario_path
 
     p = str(paper_scenario_path())
-    jobs = [(p, True, 0, None, None), (p, True, 0, 500.0, None)]
+    jobs = [(p, True, 0, None, None), (p, True, 0, None, None, "hold"), (p, True, 0, 500.0, None, "hold")]
     jobs += [(p, False, s, None, None) for s in (1, 2, 3, 4, 5)]
     jobs += [(p, False, 0, None, c) for c in ((1, -1), (-1, 1))]
     with ProcessPoolExecutor(max_workers=2) as ex:
         res = list(ex.map(_run, jobs))
-    return {"nominal": res[0], "nominal_500hz": res[1], "seeds": res[2:7], "corners": res[7:]}
+    return {"nominal": res[0], "hold": res[1], "hold_500hz": res[2], "seeds": res[3:8], "corners": res[8:]}
 
 
-def test_nominal_plant_meets_the_issue_figures(paper_runs):
-    m = paper_runs["nominal"]
+@pytest.mark.parametrize("law", ["nominal", "hold"])
+def test_nominal_plant_meets_the_issue_figures(paper_runs, law):
+    """With the default discretization (extrapolate) and with the paper's law held."""
+    m = paper_runs[law]
     failed = [c for c in m["checks"] if not c["pass"]]
     assert not failed, failed
     assert m["unicycle"]["singular_region_steps"] > 0
     assert m["unicycle"]["distance_max_in_singular_region_m"] < LIMITS["nominal"]["distance"]
 
 
-def test_halving_the_control_period_halves_each_residual(paper_runs):
-    fine, coarse = paper_runs["nominal"], paper_runs["nominal_500hz"]
+def test_halving_the_control_period_halves_each_residual_of_the_paper_law_held(paper_runs):
+    fine, coarse = paper_runs["hold"], paper_runs["hold_500hz"]
     pairs = []
     for robot in ("unicycle", "manipulator"):
         for w in fine["distance_to_path_max_m"][robot]:

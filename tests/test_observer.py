@@ -81,8 +81,10 @@ def test_a_bad_bandwidth_is_refused_with_its_name(arm, curve_b, bad):
 
 
 def _figures(case):
-    """One full paper run with the observer on: (e_v [m/s], |G2|, |G3| / r^2, arm distance [m])."""
-    sc = load_scenario(paper_scenario_path())
+    """One full paper run with the observer on and the paper's law held (the residual of the nominal plant is
+    then the hold's, which the uncertain plant's is compared with): (e_v [m/s], |G2|, |G3| / r^2, arm
+    distance [m])."""
+    sc = load_scenario(paper_scenario_path()).with_options(discretization="hold")
     sc = sc.with_options(arm_gains=replace(sc.arm_gains, observer_bandwidth=DEFAULT_BANDWIDTH))
     sc = sc.with_options(uncertainty=Uncertainty(0.01, 0.01, 0.005, case) if isinstance(case, int) else Uncertainty())
     run = EmbeddedRun(sc)

@@ -85,7 +85,7 @@ def test_the_scenario_names_a_discretization_it_does_not_know(paper):
     from conftest import paper_scenario_path
 
     data = yaml.safe_load(paper_scenario_path().read_text())
-    assert paper.discretization == "hold"  # the paper's law stays the default
+    assert paper.discretization == "extrapolate"  # the default: every figure of the paper's hold, at h^2
     data["discretization"] = "euler"
     with pytest.raises(ConfigError) as err:
         parse_scenario(data)

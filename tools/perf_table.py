@@ -49,7 +49,8 @@ def render(b: dict) -> str:
         f"median {rt['median']:.1f}x (min {rt['min']:.1f}x, max {rt['max']:.1f}x) | "
         f">= {t['embedded_real_time_factor']:g}x: {_met(rt['median'] >= t['embedded_real_time_factor'])} |",
     ]
-    for name, label in (("unicycle", "unicycle controller"), ("manipulator", "manipulator controller")):
+    held = (("unicycle", "unicycle controller, `discretization: hold`"), ("manipulator", "manipulator controller"))
+    for name, label in held:
         s, target = st[name], t[f"{name}_step_median_us"]
         rows.append(
             f"| {label}, time per step (its session: observe, (19), command) | median {s['median']:.1f} us, "
@@ -60,14 +61,15 @@ def render(b: dict) -> str:
         f"| manipulator controller with the disturbance observer | median {s['median']:.1f} us, "
         f"p99 {s['p99']:.1f} us | |"
     )
-    for name in ("unicycle", "manipulator"):  # the sampled-data law (docs/sampled-data.md), where measured
-        s = st.get(f"{name}_midpoint")
-        if s is not None:
-            ratio = s["median"] / st[name]["median"]
-            rows.append(
-                f"| {name} controller with `discretization: midpoint` | median {s['median']:.1f} us, p99 "
-                f"{s['p99']:.1f} us: {ratio:.2f}x the held law's | <= 1.5x: {_met(ratio <= 1.5)} |"
-            )
+    for how in ("midpoint", "extrapolate"):  # the sampled-data laws (docs/sampled-data.md), where measured
+        for name in ("unicycle", "manipulator"):
+            s = st.get(f"{name}_{how}")
+            if s is not None:
+                ratio = s["median"] / st[name]["median"]
+                rows.append(
+                    f"| {name} controller with `discretization: {how}` | median {s['median']:.1f} us, p99 "
+                    f"{s['p99']:.1f} us: {ratio:.2f}x the held law's | <= 1.5x: {_met(ratio <= 1.5)} |"
+                )
     rows.append(
         f"| projection varpi (4), per call, warm-started | unicycle median {pr['unicycle']['median_us']:.1f} us "
         f"(p99 {pr['unicycle']['p99_us']:.1f}), arm median {pr['manipulator']['median_us']:.1f} us "

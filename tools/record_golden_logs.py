@@ -29,6 +29,7 @@ def golden_cases() -> dict[str, object]:
         "seed1": paper,
         "observer": paper.with_options(arm_gains=replace(paper.arm_gains, observer_bandwidth=100.0)),
         "spline": spline,
+        "hold": paper.with_options(discretization="hold"),  # the paper's law held, seed 1
     }
 
 

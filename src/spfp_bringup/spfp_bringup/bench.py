@@ -32,7 +32,9 @@ TARGETS = {  # issue 6
     "manipulator_step_median_us": 80.0,
     "lockstep_step_over_round_trip": 1.5,
     "launch_startup_s": 3.0,  # issue 15: from the command to the first control step
+    "sampled_data_step_over_held": 1.5,  # issue 17: a controller's step with a sampled-data law / held
 }
+SAMPLED_DATA_LAWS = ("midpoint", "extrapolate")
 
 
 def controller_step_times(sc: Scenario, seconds: float = 10.0) -> dict[str, np.ndarray]:
@@ -119,11 +121,13 @@ def run_bench(args: argparse.Namespace) -> int:
         t0 = time.perf_counter()
         run.run()
         factors.append(sc.duration / (time.perf_counter() - t0))
-    steps = controller_step_times(sc)
-    sc_obs = sc.with_options(arm_gains=replace(sc.arm_gains, observer_bandwidth=DEFAULT_BANDWIDTH))
+    held = sc.with_options(discretization="hold")  # the paper's law: the cost the sampled-data laws are held to
+    steps = controller_step_times(held)
+    sc_obs = held.with_options(arm_gains=replace(sc.arm_gains, observer_bandwidth=DEFAULT_BANDWIDTH))
     steps["manipulator_with_observer"] = controller_step_times(sc_obs)["manipulator"]
-    for name, times in controller_step_times(sc.with_options(discretization="midpoint")).items():
-        steps[f"{name}_midpoint"] = times  # the sampled-data law (docs/sampled-data.md)
+    for how in SAMPLED_DATA_LAWS:  # docs/sampled-data.md
+        for name, times in controller_step_times(sc.with_options(discretization=how)).items():
+            steps[f"{name}_{how}"] = times
     res = {
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "processor": platform.processor()},
         "date": time.strftime("%Y-%m-%d %H:%M %Z"),
@@ -153,9 +157,10 @@ def run_bench(args: argparse.Namespace) -> int:
     for name, st in res["step_time_us"].items():
         target = TARGETS.get(f"{name}_step_median_us")
         tail = f"   [target median <= {target:g} us]" if target else ""
-        if name.endswith("_midpoint"):
-            held = res["step_time_us"][name.removesuffix("_midpoint")]["median"]
-            tail = f"   {st['median'] / held:.2f}x the held law's [target <= 1.5x]"
+        base, _, how = name.partition("_")
+        if how in SAMPLED_DATA_LAWS:
+            ratio = st["median"] / res["step_time_us"][base]["median"]
+            tail = f"   {ratio:.2f}x the held law's [target <= {TARGETS['sampled_data_step_over_held']:g}x]"
         print(f"  {name:26s} controller step: median {st['median']:.1f} us, p99 {st['p99']:.1f} us{tail}")
     for name, st in res["projection_us"].items():
         print(f"  {name:26s} projection varpi (4): median {st['median_us']:.1f} us, p99 {st['p99_us']:.1f} us per call")

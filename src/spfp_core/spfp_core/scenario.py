@@ -196,6 +196,10 @@ class Uncertainty:
         return self.armature == 0.0 and self.damping == 0.0 and self.mass == 0.0
 
 
+DISCRETIZATIONS = ("hold", "midpoint", "extrapolate")
+DEFAULT_DISCRETIZATION = "extrapolate"  # holds every figure the paper's hold does, at h^2 (docs/sampled-data.md)
+
+
 @dataclass(frozen=True)
 class Scenario:
     """Everything a run needs, validated."""
@@ -220,9 +224,9 @@ class Scenario:
     uncertainty: Uncertainty
     # how the controllers turn the continuous laws into a command held for a period: "hold" evaluates them
     # at the sampled state (the paper's, residuals O(h)), "midpoint" at the state predicted half a period
-    # ahead on the nominal model, "extrapolate" extrapolates the commands of the last two samples half a
-    # period ahead (both: residuals O(h^2); docs/sampled-data.md)
-    discretization: str = "hold"
+    # ahead on the nominal model, "extrapolate" (the default) extrapolates the commands of the last two
+    # samples half a period ahead (both: residuals O(h^2); docs/sampled-data.md)
+    discretization: str = DEFAULT_DISCRETIZATION
     source: str = field(default="", compare=False)
 
     @property
@@ -237,7 +241,6 @@ class Scenario:
         return replace(self, **kw)
 
 
-DISCRETIZATIONS = ("hold", "midpoint", "extrapolate")
 SCENARIOS = Path(__file__).resolve().parent / "scenarios"  # package data: the paper's and the examples
 
 
@@ -306,7 +309,7 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
     rate = f.number("control_rate", 1000.0, positive=True)
     substeps = f.integer("plant_substeps", 2, minimum=2)
     record_rate = f.number("record_rate", rate, positive=True)
-    discretization = f.string("discretization", "hold")
+    discretization = f.string("discretization", DEFAULT_DISCRETIZATION)
     if discretization not in DISCRETIZATIONS:
         raise ConfigError("discretization", f"must be one of {', '.join(DISCRETIZATIONS)}, got {discretization!r}")
     if record_rate > rate:

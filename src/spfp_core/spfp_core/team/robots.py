@@ -65,8 +65,8 @@ class Robot:
 
     def command_extrapolated(self, obs: Any, v_par: float, stamp_ns: int, factor: float) -> Any:
         """The command of `command` plus `factor` times its change since the last call's (0: that command, held;
-        docs/sampled-data.md)."""
-        raise NotImplementedError
+        docs/sampled-data.md). A robot that does not say how its commands extrapolate holds them."""
+        return self.command(obs, v_par, stamp_ns)
 
     def reset(self) -> None:
         raise NotImplementedError

@@ -19,7 +19,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from ..errors import ConfigError, ControlError, SpfpError
-from ..scenario import DISCRETIZATIONS
+from ..scenario import DEFAULT_DISCRETIZATION, DISCRETIZATIONS
 from ..sync_config import SyncConfig, newest, select_active
 from ..sync_control import SyncOutput
 from .law import Law
@@ -67,7 +67,7 @@ class SessionSettings:
     degraded_speed: float
     degraded_gain: float
     follow_peer: bool = False
-    discretization: str = "hold"
+    discretization: str = DEFAULT_DISCRETIZATION
     latency: float = 0.0
     ahead: float = 0.0
 
@@ -102,7 +102,7 @@ def session_settings(
     plant_timeout: float = 0.5,
     degraded_gain: float = 1.0,
     follow_peer: bool = False,
-    discretization: str = "hold",
+    discretization: str = DEFAULT_DISCRETIZATION,
     command_latency: Any = 0.0,
 ) -> SessionSettings:
     """Settings with the defaults of the nodes' parameters (peer_timeout 0: 5 control periods in lockstep,
