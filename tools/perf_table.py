@@ -49,7 +49,7 @@ def render(b: dict) -> str:
         f"median {rt['median']:.1f}x (min {rt['min']:.1f}x, max {rt['max']:.1f}x) | "
         f">= {t['embedded_real_time_factor']:g}x: {_met(rt['median'] >= t['embedded_real_time_factor'])} |",
     ]
-    held = (("unicycle", "unicycle controller, `discretization: hold`"), ("manipulator", "manipulator controller"))
+    held = (("unicycle", "unicycle controller (`hold`)"), ("manipulator", "manipulator controller (`hold`)"))
     for name, label in held:
         s, target = st[name], t[f"{name}_step_median_us"]
         rows.append(
