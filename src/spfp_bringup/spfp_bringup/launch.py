@@ -27,6 +27,9 @@ NODES = {
 }
 
 
+# lockstep: the recorder yields the CPU to the loop (whose speed is the run's; the recorder catches up, the
+# writers keep 1000 messages per topic for it); realtime: it keeps its share, the run's pace is the clock's
+LOCKSTEP_RECORDER_NICE = 10
 RECORDER_NODE = "spfp_launch_recorder"  # not `bag record`'s default name: a user's recorder may run beside
 
 
@@ -37,6 +40,12 @@ def _die_with_parent() -> None:
 
     libc = ctypes.CDLL("libc.so.6", use_errno=True)
     libc.prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+
+
+def _die_with_parent_niced() -> None:
+    """_die_with_parent, and a lower CPU priority (nice LOCKSTEP_RECORDER_NICE)."""
+    _die_with_parent()
+    os.nice(LOCKSTEP_RECORDER_NICE)
 
 
 def executable(pkg: str, exe: str) -> str:
@@ -187,7 +196,10 @@ class Launch:
         there: _params). With --composed, one process holds the three nodes."""
         env = self.env()
         if self.opts.record:
-            self.procs["recorder"] = subprocess.Popen(self.recorder_command(), env=env, preexec_fn=_die_with_parent)
+            niced = self.opts.mode == "lockstep"
+            self.procs["recorder"] = subprocess.Popen(
+                self.recorder_command(), env=env, preexec_fn=_die_with_parent_niced if niced else _die_with_parent
+            )
         if self.opts.view_port is not None:
             cmd = [sys.executable, "-m", "spfp_viz.view", "--port", str(self.opts.view_port)]
             self.procs["view"] = subprocess.Popen(cmd, env=env, preexec_fn=_die_with_parent)
