@@ -70,7 +70,7 @@ def _run(case: tuple[int, tuple[int, int, int] | None, bool]) -> dict:
 
 
 def _mm(windows: dict) -> str:
-    return ", ".join(f"{v * 1e3:.5f}" if v < 1e-3 else f"{v * 1e3:.4f}" for v in windows.values())
+    return ", ".join(f"{v * 1e3:.3g}" for v in windows.values())
 
 
 def render(runs: list[tuple[str, dict]]) -> str:
@@ -89,7 +89,7 @@ def render(runs: list[tuple[str, dict]]) -> str:
         ev = max(m["e_v_max_mps"].values()) * 1e3
         rows.append(
             f"| {label} | {_mm(d['unicycle'])} | {_mm(d['manipulator'])} | {m['g_max']['[15, 25)']:.2e} | "
-            f"{m['g_late_over_r2']:.2e} | {ev:.3f} | {un['x4_min_after_switch_mps']:.3f} .. "
+            f"{m['g_late_over_r2']:.2e} | {ev:.3g} | {un['x4_min_after_switch_mps']:.3f} .. "
             f"{un['x4_max_after_switch_mps']:.3f} | {un['singular_region_steps']} | {pk['u1_mps2']:.3f} / "
             f"{pk['u2_radps']:.2f} / {max(pk['tau_Nm']):.2f} | {'all pass' if m['passed'] else '**some fail**'} |"
         )
@@ -102,10 +102,10 @@ def render(runs: list[tuple[str, dict]]) -> str:
 
 def _obs_cells(m: dict) -> tuple[str, str, str, str]:
     return (
-        f"{max(m['e_v_max_mps'].values()) * 1e3:.4f}",
+        f"{max(m['e_v_max_mps'].values()) * 1e3:.3g}",
         f"{m['g_max']['[15, 25)']:.2e}",
         f"{m['g_late_over_r2']:.2e}",
-        f"{max(m['distance_to_path_max_m']['manipulator'].values()) * 1e3:.4f}",
+        f"{max(m['distance_to_path_max_m']['manipulator'].values()) * 1e3:.3g}",
     )
 
 
@@ -137,8 +137,8 @@ def render_dds(runs: list[tuple[list[str], float, dict]]) -> str:
         verdict = "all pass" if m["passed"] else f"**failed**: {', '.join(failed)}"
         out.append(
             f"| `./spfp demo {' '.join(args)}` | {wall:.0f} s for {m['end_s']:g} s | {verdict} ({m['plant']} plant): "
-            f"arm within {arm:.4f} mm, \\|G2\\| {m['g_max']['[15, 25)']:.2e}, \\|G3\\| {m['g_late_over_r2']:.2e} r^2, "
-            f"\\|e_v\\| {ev:.3f} mm/s |"
+            f"arm within {arm:.3g} mm, \\|G2\\| {m['g_max']['[15, 25)']:.2e}, \\|G3\\| {m['g_late_over_r2']:.2e} r^2, "
+            f"\\|e_v\\| {ev:.3g} mm/s |"
         )
     head = (
         f"Measured on {time.strftime('%Y-%m-%d')} (`tools/results_table.py --dds`), each run once, on a "
