@@ -1,5 +1,5 @@
 """The sampled-data laws (scenario `discretization: midpoint` and `extrapolate`, docs/sampled-data.md) on the
-paper's scenario, nominal plant, embedded: every residual falls with h^2 (500 Hz -> 1 kHz: at most 0.3 of it;
+paper's scenario, nominal plant, embedded: every residual falls with h^2 (500 Hz -> 1 kHz -> 2 kHz: at most 0.3;
 the paper's hold: about 0.5, test_embedded), at 100 Hz they meet the hold law's 1 kHz figures of issue 17, at
 50 Hz the nominal acceptance limits; the prediction covers a command latency; the scenario key is checked."""
 
@@ -46,18 +46,19 @@ def runs(request):
     from conftest import paper_scenario_path
 
     p, how = str(paper_scenario_path()), request.param
-    jobs = [(p, 500.0, how), (p, 1000.0, how), (p, 100.0, how), (p, 50.0, how)]
+    jobs = [(p, 2000.0, how), (p, 500.0, how), (p, 1000.0, how), (p, 100.0, how), (p, 50.0, how)]
     with ProcessPoolExecutor(max_workers=2) as ex:
         res = list(ex.map(_run, jobs))
-    return dict(zip(("500", "1000", "100", "50"), res, strict=True))
+    return dict(zip(("2000", "500", "1000", "100", "50"), res, strict=True))
 
 
-def test_every_residual_falls_with_the_square_of_the_period(runs):
-    coarse, fine = _figures(runs["500"]), _figures(runs["1000"])
+@pytest.mark.parametrize("rates", [("500", "1000"), ("1000", "2000")])
+def test_every_residual_falls_with_the_square_of_the_period(runs, rates):
+    coarse, fine = _figures(runs[rates[0]]), _figures(runs[rates[1]])
     assert len(fine) == 10
     ratios = {name: fine[name] / coarse[name] for name in fine}
     assert all(0.15 < r <= 0.3 for r in ratios.values()), ratios
-    assert runs["1000"]["passed"] is True
+    assert runs[rates[1]]["passed"] is True
 
 
 def test_at_100_hz_it_meets_the_hold_laws_1_khz_figures(runs):
