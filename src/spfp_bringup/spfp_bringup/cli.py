@@ -145,7 +145,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     out = _fresh_dir(Path(args.out) if args.out else Path("runs") / time.strftime("demo-%Y%m%d-%H%M%S"))
     kind = "nominal plant" if sc.uncertainty.nominal else f"uncertain plant, seed {sc.uncertainty.seed}"
     how = "embedded" if args.embedded else f"3 nodes over DDS, {args.mode}"
-    print(f"spfp demo ({how}): {sc.source}, {sc.duration:g} s at {sc.control_rate:g} Hz, {kind}")
+    print(f"spfp demo ({how}): {sc.source}, {sc.duration:g} s at {sc.control_rate:g} Hz ({sc.discretization}), {kind}")
     if args.embedded:
         res = run_embedded(sc, raw, out, figures=not args.no_figures)
     else:
@@ -196,8 +196,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         what = f"seeds {cases[0].seed}..{cases[-1].seed} of the uncertainty draw"
     u = sc.uncertainty
     print(
-        f"spfp sweep: {sc.source}, {sc.duration:g} s at {sc.control_rate:g} Hz, half-widths armature {u.armature:g}, "
-        f"damping {u.damping:g}, mass {u.mass:g}: {what}; {len(cases)} runs, {args.jobs} jobs"
+        f"spfp sweep: {sc.source}, {sc.duration:g} s at {sc.control_rate:g} Hz ({sc.discretization}), half-widths "
+        f"armature {u.armature:g}, damping {u.damping:g}, mass {u.mass:g}: {what}; {len(cases)} runs, {args.jobs} jobs"
     )
     t0 = time.perf_counter()
     results = run_sweep(scenario_text(sc, raw), str(sc.source), cases, args.jobs)
@@ -287,7 +287,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
         if args.record:
             record = _fresh_dir(Path(args.record))
         what = f"replaying {args.replay} into the arm, " if args.replay else ""
-        print(f"spfp launch: {what}{args.mode}, {sc.duration:g} s at {sc.control_rate:g} Hz; Ctrl-C stops")
+        rate = f"{sc.control_rate:g} Hz ({sc.discretization})"
+        print(f"spfp launch: {what}{args.mode}, {sc.duration:g} s at {rate}; Ctrl-C stops")
         opts = _launch_options(args, sc, raw, record)
         opts.replay = Path(args.replay) if args.replay else None
         code = run_launch(opts, sc)
