@@ -8,7 +8,7 @@
 - the disturbance observer: the nominal plant, both worst corners and seed 4 with and without it, the
   other seeds with it;
 - with --dds, Results over DDS: `./spfp demo` itself, three nodes recorded live, lockstep and realtime
-  (each a process; its metrics.json; about 4 minutes).
+  (each a process; its metrics.json; about 6 minutes).
 
 The embedded runs take 2 processes, about a minute on 2 cores.
 """
@@ -51,6 +51,8 @@ DEMOS = [
     ["--nominal"],
     ["--seed", "1", "--mode", "realtime", "--control-rate", "200"],
     ["--nominal", "--mode", "realtime", "--control-rate", "200"],
+    ["--nominal", "--mode", "realtime", "--control-rate", "100"],  # issue 17: e_v <= 0.1 mm/s, within 0.02 mm
+    ["--seed", "1", "--observer", "--mode", "realtime", "--control-rate", "100"],
 ]
 
 
