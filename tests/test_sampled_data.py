@@ -91,6 +91,12 @@ def test_the_scenario_names_a_discretization_it_does_not_know(paper):
     with pytest.raises(ConfigError) as err:
         parse_scenario(data)
     assert err.value.field == "discretization" and "hold, midpoint, extrapolate" in str(err.value)
+    from spfp_bringup.cli import build_parser  # its choices are typed out (the CLI starts without numpy)
+    from spfp_core.scenario import DISCRETIZATIONS
+
+    for command in ("demo", "launch", "sweep"):
+        for how in DISCRETIZATIONS:
+            assert build_parser().parse_args([command, "--discretization", how]).discretization == how
 
 
 def test_realtime_at_100_hz_with_a_late_teammate_keeps_the_embedded_synchronization():

@@ -60,7 +60,7 @@ class LaunchOptions:
     mode: str = "lockstep"
     duration: float | None = None
     control_rate: float | None = None
-    discretization: str | None = None  # hold | midpoint; None: the scenario's
+    discretization: str | None = None  # hold | midpoint | extrapolate; None: the scenario's
     nominal: bool = False
     seed: int | None = None
     observer: float = 0.0  # [rad/s] the arm's disturbance observer (0: off, the paper's controller)

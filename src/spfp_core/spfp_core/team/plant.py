@@ -250,16 +250,15 @@ class PlantSession:
 
     def _advance(self) -> None:
         dt, sub = self.dt, self.substeps
+        stamp = self.k * self.dt_ns
         if self.mode == "realtime":  # a command older than the timeout (simulated time) is not used
-            stamp = self.k * self.dt_ns
             for r, on in enumerate(self.robots):
                 stale = stamp - self.cmd_stamp[r] > self.command_timeout * 1e9
                 if on and stale != self.safe[r]:
                     self._set_safe(r, stale)
-        now_ns = self.k * self.dt_ns
         for r, on in enumerate(self.robots):
             if on and not self.safe[r] and self.cmd_stamp[r] >= 0:
-                age, rec = now_ns - self.cmd_stamp[r], self.command_age[r]
+                age, rec = stamp - self.cmd_stamp[r], self.command_age[r]
                 rec[0], rec[1], rec[2] = rec[0] + age, rec[1] + 1, max(rec[2], age)
         if self.robots[0]:
             u = self.cmd_a
