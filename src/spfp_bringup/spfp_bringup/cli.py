@@ -47,12 +47,15 @@ def _load(args: argparse.Namespace):  # noqa: ANN202
     path = Path(args.scenario) if args.scenario else default_scenario()
     if getattr(args, "mode", None) == "realtime" and getattr(args, "control_rate", None) is None:
         args.control_rate = REALTIME_RATE
+    view = getattr(args, "view", None)
+    if view is not None and not 1 <= view <= 65535:
+        raise UsageError(f"--view must be a port in 1..65535, got {view}")
     sc = load_scenario(path)
     if getattr(args, "nominal", False):
         sc = sc.with_options(uncertainty=Uncertainty())
     elif getattr(args, "seed", None) is not None:
         u = sc.uncertainty
-        sc = sc.with_options(uncertainty=Uncertainty(u.armature, u.damping, u.mass, args.seed))
+        sc = sc.with_options(uncertainty=_option("--seed", Uncertainty, u.armature, u.damping, u.mass, args.seed))
     if getattr(args, "duration", None) is not None:
         if not args.duration > 0:
             raise UsageError(f"--duration must be > 0, got {args.duration}")
@@ -74,7 +77,47 @@ def _load(args: argparse.Namespace):  # noqa: ANN202
             f"the scenario's observer_bandwidth {sc.arm_gains.observer_bandwidth:g} rad/s is above the control "
             f"rate {sc.control_rate:g} Hz"
         )
-    return sc, path.read_text()
+    raw = path.read_text()
+    _check_as_run(sc, raw)
+    return sc, raw
+
+
+# the command-line option behind a scenario field that an override sets
+OPTION_OF_FIELD = {
+    "duration": "--duration",
+    "control_rate": "--control-rate",
+    "record_rate": "--control-rate",
+    "discretization": "--discretization",
+    "uncertainty.seed": "--seed",
+    "manipulator.gains.observer_bandwidth": "--observer",
+}
+
+
+def _option(option: str, build, *values):  # noqa: ANN001, ANN202
+    """`build(*values)`, its ConfigError said as a usage error of `option`."""
+    from spfp_core.errors import ConfigError
+
+    try:
+        return build(*values)
+    except ConfigError as err:
+        raise UsageError(f"{option}: {err.message}") from None
+
+
+def _check_as_run(sc, raw: str) -> None:  # noqa: ANN001
+    """The scenario the run will use (the file with the command line's overrides, as the nodes and the bag get
+    it) passes every check of a scenario file, before anything is created or started."""
+    import yaml
+
+    from spfp_core.errors import ConfigError
+    from spfp_core.scenario import parse_scenario
+
+    from .run_embedded import scenario_text
+
+    try:
+        parse_scenario(yaml.safe_load(scenario_text(sc, raw)), source=str(sc.source))
+    except ConfigError as err:
+        option = OPTION_OF_FIELD.get(err.field)
+        raise UsageError(f"{option}: {err.message}" if option else f"{sc.source}: {err}") from None
 
 
 def _print_checks(metrics: dict) -> None:
@@ -183,6 +226,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise UsageError(f"--seeds must be at least 1, got {args.seeds}")
     if args.jobs < 1:
         raise UsageError(f"--jobs must be at least 1, got {args.jobs}")
+    from spfp_core.scenario import Uncertainty
+
+    _option("--first-seed", lambda seed: Uncertainty(seed=seed), args.first_seed)
     sc, raw = _load(args)
     if sc.uncertainty.nominal:
         raise UsageError(f"{sc.source}: the plant has no uncertainty (uncertainty: all 0), nothing to sweep")

@@ -188,6 +188,12 @@ class Uncertainty:
     corner: tuple[int, int, int] | None = None
 
     def __post_init__(self) -> None:
+        for name in ("armature", "damping", "mass"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value < 0.5:
+                raise ConfigError(f"uncertainty.{name}", f"must be in [0, 0.5), got {value!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError("uncertainty.seed", f"must be an integer >= 0, got {self.seed!r}")
         if self.corner is not None and (len(self.corner) != 3 or any(c not in (-1, 1) for c in self.corner)):
             raise ConfigError("uncertainty.corner", f"must be three signs (+1 or -1), got {self.corner!r}")
 
@@ -318,10 +324,7 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
     unc = f.sub("uncertainty", required=False)
     uncertainty = Uncertainty(
         unc.number("armature", 0.0), unc.number("damping", 0.0), unc.number("mass", 0.0), unc.integer("seed", 0, 0)
-    )
-    for name in ("armature", "damping", "mass"):
-        if not 0.0 <= getattr(uncertainty, name) < 0.5:
-            raise ConfigError(f"uncertainty.{name}", f"must be in [0, 0.5), got {getattr(uncertainty, name)}")
+    )  # (each value checked by Uncertainty itself)
     unc.done()
 
     pf = f.sub("velocity_profile", required=False)
