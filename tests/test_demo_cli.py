@@ -165,7 +165,8 @@ def test_plot_of_a_short_bag_says_which_checks_do_not_apply(demo_out, tmp_path):
     out, res = demo_out  # 3 s: the paper's windows from 15 s on are beyond it
     assert "nan" not in res.stdout
     na = [ln for ln in res.stdout.splitlines() if ln.strip().startswith("n/a")]
-    assert len(na) == 11 and all("outside the run [0, 3] s" in ln or "no switch recorded" in ln for ln in na)
+    assert len(na) == 11
+    assert all("the run ends at 3 s, within the settling time 15 s" in ln or "no switch recorded" in ln for ln in na)
     assert "no acceptance check applies to this run (3 s" in res.stdout
     again = spfp("plot", str(out / "bag"), "--out", str(tmp_path / "figs"))
     assert again.returncode == 0 and "nan" not in again.stdout and "FAIL" not in again.stdout

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import statistics
 import subprocess
 import sys
@@ -31,11 +32,12 @@ def spfp(*args):
 
 @pytest.fixture(scope="module")
 def short(tmp_path_factory) -> Path:
-    """The paper scenario over 8 s, switched to the circle at 4 s."""
+    """The paper scenario over 8 s, switched to the circle at 4 s, its windows from 2 s on."""
     from conftest import paper_scenario_path
 
     data = yaml.safe_load(paper_scenario_path().read_text())
     data["duration"] = 8.0
+    data["settling_time"] = 2.0  # (the paper's 15 s would leave no window in 8 s)
     data["schedule"] = [{"time": 0.0, "constraint": "line"}, {"time": 4.0, "constraint": "circle"}]
     path = tmp_path_factory.mktemp("sweep") / "short.yaml"
     path.write_text(yaml.safe_dump(data, sort_keys=False))
@@ -103,6 +105,12 @@ def test_the_corners_run_without_and_with_the_observer(short, tmp_path):
     assert len(labels) == len(set(labels)) == 16
     assert sum("observer 100 rad/s" in label for label in labels) == 8
     assert {tuple(r["case"]["corner"]) for r in runs} == {(a, d, m) for a in (-1, 1) for d in (-1, 1) for m in (-1, 1)}
+    # 1 s, within the settling time: no figure is made up, every check says why it does not apply
+    assert "nan" not in res.stdout and "FAIL" not in res.stdout
+    assert re.search(
+        r"^\|G\| of line on \[2, 1\) +n/a: the run ends at 1 s, within the settling time 2 s$", res.stdout, re.M
+    )
+    assert res.stdout.rstrip().endswith("no acceptance check applies to these runs (1 s; settling time 2 s)")
 
 
 def test_a_corner_puts_every_joint_at_one_bound_of_its_interval(paper):

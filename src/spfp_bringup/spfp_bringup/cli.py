@@ -138,7 +138,10 @@ def _print_checks(metrics: dict) -> None:
 
 def _verdict_line(metrics: dict) -> str:
     if metrics["passed"] is None:
-        return f"no acceptance check applies to this run ({metrics['end_s']:g} s; the paper's windows need 50 s)"
+        return (
+            f"no acceptance check applies to this run ({metrics['end_s']:g} s; no window starts before the settling "
+            f"time {metrics['settling_time_s']:g} s)"
+        )
     return "all checks passed" if metrics["passed"] else "SOME CHECKS FAILED"
 
 
@@ -268,7 +271,10 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(f"spfp sweep: {len(errors)} of {len(results)} runs failed with an error", file=sys.stderr)
         return 1
     passed = all(r["metrics"]["passed"] is not False for r in results)
-    print("all checks passed in every run" if passed else "SOME CHECKS FAILED")
+    if all(r["metrics"]["passed"] is None for r in results):
+        print(f"no acceptance check applies to these runs ({sc.duration:g} s; settling time {sc.settling_time:g} s)")
+    else:
+        print("all checks passed in every run" if passed else "SOME CHECKS FAILED")
     return 1 if (args.strict and not passed) else 0
 
 

@@ -100,7 +100,9 @@ def summarize(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
             "runs": len(applies),
             "passed": sum(bool(c["pass"]) for c in applies),
         }
-        if "limit" in check:
+        if not applies:  # the runs do not reach its window: no figures
+            row["why"] = next(c.get("why", "") for c, _ in entries)
+        elif "limit" in check:
             vals = [(math.nan if c["value"] is None else float(c["value"]), label) for c, label in entries]
             finite = [v for v, _ in vals if math.isfinite(v)]
             worst = max(((v, label) for v, label in vals if math.isfinite(v)), default=(math.nan, "none"))
@@ -136,8 +138,12 @@ def run_line(r: dict[str, Any]) -> str:
         _finite_max(m["e_v_max_mps"].values()) * 1e3,
     )
     failed = sum(c["pass"] is False for c in m["checks"])
-    verdict = "PASS" if not failed else f"FAIL ({failed} checks)"
-    return "  " + " ".join(f"{v:10.3g}" for v in figs) + f"  {verdict:<16} {r['label']}"
+    verdict = f"FAIL ({failed} checks)" if failed else "PASS" if m["passed"] else "n/a (no check applies)"
+    return (
+        "  "
+        + " ".join(f"{v:10.3g}" if math.isfinite(v) else f"{'n/a':>10}" for v in figs)
+        + f"  {verdict:<16} {r['label']}"
+    )
 
 
 RUN_HEADER = (
@@ -150,7 +156,9 @@ def table(rows: list[dict[str, Any]]) -> str:
     width = max((len(r["name"]) for r in rows), default=10)
     lines = [f"{'check':<{width}}  {'min':>10} {'median':>10} {'max':>10} {'limit':>10}  passed  worst run"]
     for r in rows:
-        if "limit" in r:
+        if "why" in r:
+            lines.append(f"{r['name']:<{width}}  n/a: {r['why']}")
+        elif "limit" in r:
             nums = " ".join(f"{r[k]:10.4g}" for k in ("min", "median", "max", "limit"))
             lines.append(f"{r['name']:<{width}}  {nums}  {r['passed']:>3}/{r['runs']:<3} {r['worst']}")
         else:
@@ -166,7 +174,7 @@ def draw(rows: list[dict[str, Any]], title: str, path: Path) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    checks = [r for r in rows if "limit" in r]
+    checks = [r for r in rows if "values" in r]
     fig, ax = plt.subplots(figsize=(10, 5.5))
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.42, top=0.92)
     rng = np.random.default_rng(0)  # the dots' horizontal jitter only

@@ -2,8 +2,11 @@
 
 Distances to the paths are recomputed from the recorded plant states (odometry, joint positions) through
 the curves and the arm's kinematics, not taken from the controllers' own path states. Windows are placed
-relative to the first constraint switch t_s of the schedule (the paper's: t_s = 25 s, end 50 s):
-before [t_s - 10, t_s), through [t_s, t_s + 5], after [t_s + 10, end], late [end - 10, end].
+relative to the first recorded constraint switch t_s (the paper's: t_s = 25 s, end 50 s): before
+[t_s - 10, t_s), through [t_s, t_s + 5], after [t_s + 10, end]; and to the end: late [end - 10, end] (and
+before, in a run without a switch, [end - 10, end)). No window starts before the scenario's settling time
+(the paper's 15 s of start-up): one placed by the switch that would is n/a, one placed by the end starts at
+the settling time instead; a window past the end is n/a.
 """
 
 from __future__ import annotations
@@ -90,6 +93,17 @@ def _window_max(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bool
     return float(np.max(np.abs(x[m])))
 
 
+def _why_not(lo: float, hi: float, end: float, settle: float) -> str:
+    """Why the window [lo, hi] of a run that ends at `end` has no check ("" if it has one)."""
+    if lo < -1e-9 or hi > end + 1e-9 or not lo < hi:
+        if end <= settle + 1e-9:
+            return f"the run ends at {end:g} s, within the settling time {settle:g} s"
+        return f"outside the run [0, {end:g}] s"
+    if lo < settle - 1e-9:
+        return f"starts before the settling time {settle:g} s (the start-up)"
+    return ""
+
+
 def compute_metrics(
     trace: Trace, sc: Scenario, da: np.ndarray | None = None, db: np.ndarray | None = None
 ) -> dict[str, Any]:
@@ -97,34 +111,44 @@ def compute_metrics(
     if da is None or db is None:
         da, db = distances(trace, sc)
     end = _trace_end(trace)
+    settle = sc.settling_time
     switches = recorded_switches(trace)
     # the windows of Section VII around the first recorded switch; without one, before = a steady stretch
-    ts = switches[0][0] if switches else end - 10.0
+    ts = switches[0][0] if switches else end
+    tail = max(end - 10.0, settle)  # the last 10 s, after the start-up
     windows = {
-        "before": (ts - 10.0, ts, False),
+        "before": (ts - 10.0, ts, False) if switches else (tail, end, False),
         "through": (ts, ts + 5.0, True),
         "after": (ts + 10.0, end, True),
-        "late": (end - 10.0, end, True),
+        "late": (tail, end, True),
     }
-    # a window applies only inside the run: clipped, it would hold the start-up the paper leaves out
-    outside = {key for key, (lo, hi, _) in windows.items() if lo < -1e-9 or hi > end + 1e-9 or not lo < hi}
+    why_not = {key: _why_not(lo, hi, end, settle) for key, (lo, hi, _) in windows.items()}
+    if not switches:
+        why_not.update(through="no switch recorded", after="no switch recorded")
 
     def wname(key: str) -> str:
+        if not switches and key in ("through", "after"):
+            return f"[{key} the switch: none]"
         lo, hi, closed = windows[key]
         return f"[{lo:g}, {hi:g}{']' if closed else ')'}"
 
+    def window_max(t: np.ndarray, x: np.ndarray, key: str) -> float:  # NaN where the window does not apply
+        return math.nan if why_not[key] else _window_max(t, x, *windows[key])
+
     dist = {
-        robot: {wname(k): _window_max(t, d, *windows[k]) for k in ("before", "through", "after")}
+        robot: {wname(k): window_max(t, d, k) for k in ("before", "through", "after")}
         for robot, t, d in (("unicycle", trace.odom_t, da), ("manipulator", trace.joint_t, db))
     }
     late_name = trace.status_constraint[-1] if trace.status_constraint else sc.schedule[-1][1]
+    before_name = switches[0][1] if switches else late_name
     spec_late = sc.constraints[late_name] if late_name in sc.constraints else sc.constraints[sc.schedule[-1][1]]
     r2 = spec_late.params["radius"] ** 2 if spec_late.kind == "circle" else 1.0
-    g_before = _window_max(trace.status_t, trace.status_g, *windows["before"])
-    g_late = _window_max(trace.status_t, trace.status_g, *windows["late"])
-    ev = {wname(k): _window_max(trace.status_t, trace.status_ev, *windows[k]) for k in ("before", "late")}
 
-    after = trace.odom_t >= ts
+    g_before = window_max(trace.status_t, trace.status_g, "before")
+    g_late = window_max(trace.status_t, trace.status_g, "late")
+    ev = {wname(k): window_max(trace.status_t, trace.status_ev, k) for k in ("before", "late")}
+
+    after = trace.odom_t >= ts if switches else np.zeros(len(trace.odom_t), dtype=bool)
     x4 = trace.odom[after, 3]
     singular = trace.mode_a == MODE_SINGULAR
     started = trace.mode_a != MODE_STARTUP
@@ -137,8 +161,8 @@ def compute_metrics(
     checks = []
 
     def check(name: str, value: float, limit: float, window: str) -> None:
-        if window in outside or not math.isfinite(value):  # does not apply: say why, neither pass nor fail
-            why = f"outside the run [0, {end:g}] s" if window in outside else "no sample in the window"
+        why = why_not[window] or ("" if math.isfinite(value) else "no sample in the window")
+        if why:  # does not apply: say why, neither pass nor fail
             checks.append({"name": name, "value": None, "limit": limit, "pass": None, "why": why})
             return
         checks.append({"name": name, "value": value, "limit": limit, "pass": bool(value <= limit)})
@@ -146,8 +170,9 @@ def compute_metrics(
     for robot in ("unicycle", "manipulator"):
         for key in ("before", "through", "after"):
             check(f"{robot} distance to path on {wname(key)} [m]", dist[robot][wname(key)], lim["distance"], key)
-    check(f"|G| on {wname('before')}", g_before, lim["g_before"], "before")
-    check(f"|G| / r^2 on {wname('late')}", g_late / r2, lim["g_late_r2"], "late")
+    check(f"|G| of {before_name} on {wname('before')}", g_before, lim["g_before"], "before")
+    late = f"|G| of {late_name} / r^2" if spec_late.kind == "circle" else f"|G| of {late_name}"
+    check(f"{late} on {wname('late')}", g_late / r2, lim["g_late_r2"], "late")
     for key in ("before", "late"):
         check(f"|e_v| on {wname(key)} [m/s]", ev[wname(key)], lim["e_v"], key)
     name = "unicycle speed x4 changes sign after the switch"
@@ -165,6 +190,7 @@ def compute_metrics(
         "switch_time_s": switches[0][0] if switches else None,
         "switches": [{"time_s": t, "from": a, "to": b} for t, a, b in switches],
         "end_s": end,
+        "settling_time_s": settle,
         "distance_to_path_max_m": dist,
         "g_max": {wname("before"): g_before, wname("late"): g_late},
         "g_late_over_r2": g_late / r2,

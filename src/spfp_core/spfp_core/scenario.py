@@ -203,6 +203,7 @@ class Uncertainty:
 
 
 DISCRETIZATIONS = ("hold", "midpoint", "extrapolate")
+DEFAULT_SETTLING_TIME = 15.0  # [s]
 DEFAULT_DISCRETIZATION = "extrapolate"  # holds every figure the paper's hold does, at h^2 (docs/sampled-data.md)
 
 
@@ -233,6 +234,8 @@ class Scenario:
     # ahead on the nominal model, "extrapolate" (the default) extrapolates the commands of the last two
     # samples half a period ahead (both: residuals O(h^2); docs/sampled-data.md)
     discretization: str = DEFAULT_DISCRETIZATION
+    # [s] the start-up that no acceptance window includes (the paper's figures leave out the first 15 s)
+    settling_time: float = DEFAULT_SETTLING_TIME
     source: str = field(default="", compare=False)
 
     @property
@@ -318,6 +321,9 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
     discretization = f.string("discretization", DEFAULT_DISCRETIZATION)
     if discretization not in DISCRETIZATIONS:
         raise ConfigError("discretization", f"must be one of {', '.join(DISCRETIZATIONS)}, got {discretization!r}")
+    settling_time = f.number("settling_time", DEFAULT_SETTLING_TIME)
+    if not settling_time >= 0.0:
+        raise ConfigError("settling_time", f"must be >= 0 s, got {settling_time}")
     if record_rate > rate:
         raise ConfigError("record_rate", f"must not exceed control_rate ({rate}), got {record_rate}")
 
@@ -408,6 +414,7 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
         tuple(schedule),
         uncertainty,
         discretization,
+        settling_time,
         source,
     )
     validate_geometry(sc)
