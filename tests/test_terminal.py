@@ -63,16 +63,24 @@ def _ctrl_c_in_a_terminal(args: list[str], first_line: str) -> tuple[str, int, l
     ("args", "first_line", "code"),
     [
         (["launch", "--nominal", "--duration", "120"], "Ctrl-C stops", 0),
+        (["launch", "--nominal", "--duration", "120", "--record", "REC"], "Ctrl-C stops", 0),
         (["demo", "--duration", "120", "--no-figures"], "spfp demo (3 nodes", 130),
     ],
+    ids=["launch", "launch-record", "demo"],
 )
 def test_ctrl_c_in_a_terminal_ends_every_process_quietly(args, first_line, code, tmp_path):
     if args[0] == "demo":
         args = [*args, "--out", str(tmp_path / "demo")]
+    args = [str(tmp_path / "rec") if a == "REC" else a for a in args]
     text, exit_code, left = _ctrl_c_in_a_terminal(args, first_line)
     assert "Traceback" not in text and "FATAL" not in text and "ERROR" not in text, text
     assert exit_code == code, text
     assert left == [], f"processes left: {left}"
     lines = [ln for ln in text.replace("\r", "\n").splitlines() if ln.strip() and ln.strip() != "^C"]
-    assert any("interrupted" in ln for ln in lines) and any("exit codes:" in ln for ln in lines), text
-    assert all(ln.startswith(("spfp ", "simulate ", "^Cspfp ")) for ln in lines), text  # nothing else
+    assert any("interrupted" in ln for ln in lines), text
+    # every process ends by its own exit(0) on the terminal's SIGINT, whatever the launcher sends after it
+    (codes,) = [ln.split("exit codes: ", 1)[1] for ln in lines if "exit codes: " in ln]
+    exits = dict(item.rsplit(" ", 1) for item in codes.split(", "))
+    assert {"unicycle_controller", "manipulator_controller", "plant_sim"} <= set(exits), codes
+    assert all(c == "0" for c in exits.values()), codes
+    assert all(ln.startswith(("spfp ", "simulate ", "^Cspfp ", "recorded ")) for ln in lines), text  # nothing else

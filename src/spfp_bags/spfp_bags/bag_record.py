@@ -38,7 +38,7 @@ from rclpy.qos import HistoryPolicy, QoSProfile
 from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rosbags.rosbag2 import StoragePlugin, Writer
-from spfp_ros.stop_signals import stop_requests
+from spfp_ros.stop_signals import ignore_stop_signals, stop_requests
 from spfp_ros.topics import LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, TYPES
 
 from . import bag_qos
@@ -252,7 +252,9 @@ def record(
     # included, only asks for the stop.
     with stop_requests() as stop:
         args = (out, topics, storage, use_sim_time, custom_data, summary, exclude, quiet, node_name)
-        return _record(*args, ready_when_matched, stop)
+        code = _record(*args, ready_when_matched, stop)
+    ignore_stop_signals()  # the bag is closed: a late signal (the launcher's after the terminal's) changes nothing
+    return code
 
 
 def _record(  # noqa: PLR0913

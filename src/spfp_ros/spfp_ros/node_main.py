@@ -101,13 +101,16 @@ def run_nodes(factories: list, spin, name: str | None = None, args: list[str] | 
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    from .stop_signals import stop_requests
+    from .stop_signals import ignore_stop_signals, stop_requests
 
     # Ctrl-C (in a terminal it reaches every process of the group at once) and SIGTERM are a request that
     # the loops see: rclpy's own handler would shut the context down under a running callback
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     with stop_requests(_STOP):
         _run(factories, spin, name)
+    # the nodes are gone and the process only exits from here: a stop signal that comes now (the
+    # launcher's SIGTERM after the terminal's SIGINT) must not turn the exit code 0 into -15
+    ignore_stop_signals()
 
 
 def _run(factories: list, spin, name: str | None) -> None:  # noqa: ANN001

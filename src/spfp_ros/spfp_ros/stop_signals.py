@@ -31,3 +31,11 @@ def stop_requests(into: list[int] | None = None) -> Iterator[list[int]]:
     finally:
         for sig, handler in old.items():
             signal.signal(sig, handler)
+
+
+def ignore_stop_signals() -> None:
+    """SIGINT and SIGTERM ignored from now on (a process whose stop is done and that only exits): a late
+    signal no longer ends it by the signal (exit code -2 / -15) instead of its own exit code."""
+    if threading.current_thread() is threading.main_thread():
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
