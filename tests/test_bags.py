@@ -125,6 +125,18 @@ def test_a_live_10s_lockstep_recording_holds_every_message(live):
         assert qos.reliability.name == "RELIABLE" and qos.depth == 1000
 
 
+def test_plot_reads_the_scenario_a_users_recorder_took_from_the_controllers_topic(wall, tmp_path):
+    # `bag record` writes no custom_data: the scenario comes from the latched /spfp/scenario, as run
+    info = yaml.safe_load((wall / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert "spfp.scenario" not in (info.get("custom_data") or {})
+    res = spfp("plot", str(wall), "--out", str(tmp_path / "figs"))
+    assert res.returncode == 0, res.stderr
+    m = json.loads((tmp_path / "figs" / "metrics.json").read_text())
+    assert m["plant"] == "nominal"  # the launch's --nominal, not the file's uncertainty
+    assert [(s["time_s"], s["to"]) for s in m["switches"]] == [(7.0, "circle")]
+    assert len(list((tmp_path / "figs" / "figures").glob("*.png"))) == 5
+
+
 def test_the_live_lockstep_run_of_three_processes_equals_the_embedded_run(live):
     # the switch to the circle at 7 s takes effect at step 7000 on both sides (test_distributed.py: composed)
     assert_lockstep_equals_embedded(live, live.parent / "scenario.yaml", (7000, "circle"))

@@ -188,7 +188,8 @@ def test_plot_of_a_bag_without_a_scenario_is_exit_2_with_one_line(demo_out, tmp_
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert (
         res.stderr.strip()
-        == f"spfp plot: error: {bare}: the bag holds no scenario (custom_data); pass one with --scenario"
+        == f"spfp plot: error: {bare}: the bag holds no scenario (custom_data or /spfp/scenario); pass one with "
+        "--scenario"
     )
 
 

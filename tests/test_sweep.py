@@ -127,7 +127,7 @@ def test_a_corner_puts_every_joint_at_one_bound_of_its_interval(paper):
 
 
 def test_a_run_that_fails_is_reported_with_its_error_and_the_others_go_on(short):
-    from spfp_bringup.run_embedded import scenario_text
+    from spfp_core.scenario import scenario_text
 
     sc = load_scenario(short).with_options(duration=0.5)
     text = scenario_text(sc, short.read_text())

@@ -19,6 +19,8 @@ from .cdr_columns import ColumnError, ColumnReader
 from .mcap_scan import McapScanError, scan
 from .topics import quaternion_yaw
 
+SCENARIO_TOPIC = "/spfp/scenario"  # spfp_ros.topics.SCENARIO (this module imports no rclpy)
+
 WANT = (
     "/unicycle/odom",
     "/manipulator/joint_states",
@@ -62,8 +64,17 @@ def _metadata(bag: Path) -> dict:
 
 
 def bag_scenario_text(bag: Path) -> str | None:
-    """The scenario YAML stored in the bag's metadata (custom_data), if any."""
-    return (_metadata(bag).get("custom_data") or {}).get(SCENARIO_KEY)
+    """The scenario YAML of the run: the bag's metadata (custom_data, what our recorders write) or else the
+    first message of the controllers' latched /spfp/scenario topic (what any recorder stores); None if
+    the bag holds neither."""
+    text = (_metadata(bag).get("custom_data") or {}).get(SCENARIO_KEY)
+    if text is not None:
+        return text
+    with AnyReader([bag]) as reader:
+        conns = [c for c in reader.connections if c.topic == SCENARIO_TOPIC and c.msgtype == "std_msgs/msg/String"]
+        for conn, _, raw in reader.messages(connections=conns):
+            return reader.deserialize(raw, conn.msgtype).data
+    return None
 
 
 def read_trace(bag: Path, columns: bool = True) -> Trace:

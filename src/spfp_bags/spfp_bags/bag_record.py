@@ -39,7 +39,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rosbags.rosbag2 import StoragePlugin, Writer
 from spfp_ros.stop_signals import ignore_stop_signals, stop_requests
-from spfp_ros.topics import LATCHED_QOS, ROBOT_DESCRIPTION, STREAM_QOS, TYPES
+from spfp_ros.topics import LATCHED_QOS, ROBOT_DESCRIPTION, SCENARIO, STREAM_QOS, TYPES
 
 from . import bag_qos
 from .bag_writer import JazzyWriter
@@ -47,8 +47,10 @@ from .msgdefs import typestore
 from .topics import type_name
 
 CONTRACT = {topic: type_name(cls) for topic, cls in TYPES.items()}
-CONTRACT[ROBOT_DESCRIPTION] = "std_msgs/msg/String"
-DEFAULT_TOPICS = sorted(TYPES)  # what is recorded when no topic is named: the control loop's streams
+CONTRACT[ROBOT_DESCRIPTION] = CONTRACT[SCENARIO] = "std_msgs/msg/String"
+# what is recorded when no topic is named: the control loop's streams and the scenario they run
+DEFAULT_TOPICS = sorted([*TYPES, SCENARIO])
+LATCHED_TOPICS = (ROBOT_DESCRIPTION, SCENARIO)
 
 
 def message_class(msgtype: str) -> type:
@@ -58,7 +60,7 @@ def message_class(msgtype: str) -> type:
 
 
 def contract_qos(topic: str) -> QoSProfile:
-    q = LATCHED_QOS if topic == ROBOT_DESCRIPTION else STREAM_QOS
+    q = LATCHED_QOS if topic in LATCHED_TOPICS else STREAM_QOS
     return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=q.depth, reliability=q.reliability, durability=q.durability)
 
 

@@ -109,9 +109,7 @@ def _check_as_run(sc, raw: str) -> None:  # noqa: ANN001
     import yaml
 
     from spfp_core.errors import ConfigError
-    from spfp_core.scenario import parse_scenario
-
-    from .run_embedded import scenario_text
+    from spfp_core.scenario import parse_scenario, scenario_text
 
     try:
         parse_scenario(yaml.safe_load(scenario_text(sc, raw)), source=str(sc.source))
@@ -146,8 +144,9 @@ def _verdict_line(metrics: dict) -> str:
 
 
 def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None):  # noqa: ANN001, ANN202
+    from spfp_core.scenario import scenario_text
+
     from .launch import LaunchOptions
-    from .run_embedded import scenario_text
 
     return LaunchOptions(
         scenario_path=Path(args.scenario) if args.scenario else default_scenario(),
@@ -221,8 +220,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     import json
 
     from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
+    from spfp_core.scenario import scenario_text
 
-    from .run_embedded import scenario_text
     from .sweep import RUN_HEADER, corner_cases, draw, run_line, run_sweep, seed_cases, summarize, table
 
     if args.seeds is not None and args.seeds < 1:

@@ -292,6 +292,10 @@ def run_launch(
     with tempfile.TemporaryDirectory() as tmp, stop_requests(stopped) as stop:
         if opts.summary_file is None:  # the plant's figures for the closing line
             opts = replace(opts, summary_file=Path(tmp) / "plant.json")
+        if opts.scenario_text is not None:  # every node runs the scenario as run, overrides included
+            as_run = Path(tmp) / "scenario.yaml"
+            as_run.write_text(opts.scenario_text)
+            opts = replace(opts, scenario_path=as_run)
         return _supervise(Launch(opts, sc), schedule, stop, timeout)
 
 

@@ -15,7 +15,7 @@ from spfp_bags.bag_write import write_bag
 
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.metrics import compute_metrics, distances
-from spfp_core.scenario import Scenario, parse_scenario
+from spfp_core.scenario import Scenario, parse_scenario, scenario_text
 
 from .progress import Progress
 
@@ -25,19 +25,6 @@ class RunResult:
     out: Path
     metrics: dict[str, Any]
     sim_seconds: float
-
-
-def scenario_text(sc: Scenario, raw: str) -> str:
-    """The scenario as run (the file's text with the command line's overrides applied), for the bag."""
-    data = yaml.safe_load(raw)
-    u = sc.uncertainty
-    data["uncertainty"] = {"armature": u.armature, "damping": u.damping, "mass": u.mass, "seed": u.seed}
-    data["control_rate"] = sc.control_rate
-    data["record_rate"] = sc.record_rate
-    data["duration"] = sc.duration
-    data["discretization"] = sc.discretization
-    data.setdefault("manipulator", {}).setdefault("gains", {})["observer_bandwidth"] = sc.arm_gains.observer_bandwidth
-    return yaml.safe_dump(data, sort_keys=False)
 
 
 def run_embedded(sc: Scenario, raw_text: str, out: Path, figures: bool = True) -> RunResult:
@@ -66,7 +53,9 @@ def analyse(
     if scenario is None:
         text = bag_scenario_text(bag)
         if text is None:
-            raise BagError(f"{bag}: the bag holds no scenario (custom_data); pass one with --scenario")
+            raise BagError(
+                f"{bag}: the bag holds no scenario (custom_data or /spfp/scenario); pass one with --scenario"
+            )
         scenario = parse_scenario(yaml.safe_load(text), source=f"{bag} (the scenario stored in the bag)")
     bar = Progress("analyse bag")
     bar(0.0)

@@ -263,6 +263,20 @@ def default_urdf() -> Path:
     return SCENARIOS / "spfp_arm.urdf"
 
 
+def scenario_text(sc: Scenario, raw: str) -> str:
+    """The scenario as run: the file's text `raw` with the values `sc` overrides (plant uncertainty, rates,
+    duration, discretization, the observer's bandwidth) put in; what the bag stores and the nodes publish."""
+    data = yaml.safe_load(raw)
+    u = sc.uncertainty
+    data["uncertainty"] = {"armature": u.armature, "damping": u.damping, "mass": u.mass, "seed": u.seed}
+    data["control_rate"] = sc.control_rate
+    data["record_rate"] = sc.record_rate
+    data["duration"] = sc.duration
+    data["discretization"] = sc.discretization
+    data.setdefault("manipulator", {}).setdefault("gains", {})["observer_bandwidth"] = sc.arm_gains.observer_bandwidth
+    return yaml.safe_dump(data, sort_keys=False)
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     path = Path(path)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from abc import abstractmethod
+from pathlib import Path
 from typing import Any
 
 from rcl_interfaces.msg import SetParametersResult
@@ -17,7 +18,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.qos import QoSProfile
 
 from spfp_core.errors import SpfpError
-from spfp_core.scenario import Scenario, load_scenario
+from spfp_core.scenario import Scenario, load_scenario, scenario_text
 from spfp_core.team.messages import Outbox
 from spfp_core.team.session import MemberSession, check_latency, session_settings
 from spfp_msgs.msg import PathState, SyncStatus
@@ -28,7 +29,7 @@ from .diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
 from .member_params import declare_marker_rate, declare_member_parameters
 from .rviz import RvizPublisher
 from .stoppable_node import StoppableNode, log_line
-from .topics import STREAM_QOS, SYNC_STATUS, path_qos
+from .topics import LATCHED_QOS, SCENARIO, STREAM_QOS, SYNC_STATUS, String, path_qos
 
 LEVELS = {0: OK, 1: WARN, 2: ERROR}
 
@@ -45,13 +46,17 @@ class SyncedControllerNode(StoppableNode):
         param_service.start(self)  # the standard services, answering malformed requests with a reason
         settings_names = declare_member_parameters(self, self.PUBLISH_STATUS, self.degraded_speed())
         g = self.get_parameter
-        self.sc: Scenario = load_scenario(g("scenario").value)
+        scenario_file = Path(g("scenario").value)
+        self.sc: Scenario = load_scenario(scenario_file)
         self.declare_robot_parameters()
         if g("control_rate").value > 0:
             self.sc = self.sc.with_options(control_rate=g("control_rate").value)
         if g("discretization").value:
             self.sc = self.sc.with_options(discretization=g("discretization").value)
         self.mode = g("mode").value
+        # the scenario as this controller runs it, for any recorder (plot reads it from a bag without metadata)
+        self.scenario_pub = self.create_publisher(String, SCENARIO, LATCHED_QOS)
+        self.scenario_pub.publish(String(data=scenario_text(self.sc, scenario_file.read_text())))
         settings = session_settings(
             self.sc.control_rate,
             self.mode,

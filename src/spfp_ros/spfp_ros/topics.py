@@ -11,7 +11,8 @@ QoS choices:
   best effort, keep last 10: a late sample is worth less than the next one, and a reliable reader would
   hold every later sample back until a lost one is repaired (on a lossy network, for up to the writers'
   heartbeat period). The writers stay reliable, so a recorder still gets every message.
-- /manipulator/robot_description: reliable, transient local, depth 1 (a late RViz still gets the URDF).
+- /manipulator/robot_description and /spfp/scenario: reliable, transient local, depth 1 (a late RViz
+  still gets the URDF, a late recorder the scenario).
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ ARM_CMD = "/manipulator/cmd"
 ARM_PATH = "/manipulator/path_state"
 SYNC_STATUS = "/sync/status"
 ROBOT_DESCRIPTION = "/manipulator/robot_description"
+# the scenario each controller runs (std_msgs/String, its YAML as run), latched: any recorder stores it
+SCENARIO = "/spfp/scenario"
 
 TYPES = {
     CLOCK: Clock,
