@@ -1,7 +1,8 @@
 """`./spfp param get|list|dump|set`, `topic list|echo|hz`, `node list` against a running launch (the three
 nodes composed in one process, realtime at 200 Hz): ros2cli's output formats, exit 2 with one line on an
 unknown node, an unset parameter, an unknown field or topic, and a dump that is a valid parameters file
-holding what `param get` reads."""
+holding what `param get` reads; a running node found on every look-up, an unknown one refused within the
+bound."""
 
 from __future__ import annotations
 
@@ -15,6 +16,8 @@ import pytest
 import yaml
 from conftest import paper_scenario_path
 
+from spfp_bringup.param_tool import get_parameter
+from spfp_bringup.ros_graph import FIND_TIMEOUT, NOT_FOUND_AFTER
 from spfp_core.scenario import load_scenario
 
 LAUNCH = ["launch", "--composed", "--mode", "realtime", "--nominal", "--duration", "300"]
@@ -130,6 +133,17 @@ def test_a_set_through_param_set_is_read_back_and_bad_requests_exit_2_with_one_l
         assert len(res.stdout.strip().splitlines()) == 1, res.stdout
     kept = spfp("param", "get", "/manipulator_controller", "command_latency")
     assert kept.stdout.strip() == "Double value is: 0.002", kept.stdout
+
+
+def test_a_running_node_is_found_on_every_look_up_and_an_unknown_one_refused_within_the_bound(team):
+    # each call is a command's look-up from scratch: a node of its own, in a context of its own
+    for _ in range(20):
+        assert get_parameter("/manipulator_controller", "discretization") == (0, "String value is: midpoint")
+    t0 = time.monotonic()
+    assert get_parameter("/no_such_node", "constraint") == (2, "Node not found")
+    took = time.monotonic() - t0
+    # at least as long as ros2cli's own look-up, at most --timeout (a margin for this host's stalls)
+    assert NOT_FOUND_AFTER <= took < FIND_TIMEOUT + 0.5, took
 
 
 def test_topic_echo_once_prints_one_message_as_yaml(team):

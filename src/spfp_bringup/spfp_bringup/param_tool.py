@@ -4,10 +4,13 @@ an unknown node or an unset parameter. Each returns (exit code, the text to prin
 
 from __future__ import annotations
 
+import time
+
 import yaml
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
+from rclpy.client import Client
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -73,32 +76,51 @@ def python_value(pv: ParameterValue):  # noqa: ANN201
     return value if isinstance(value, bool | int | float | str) else list(value)
 
 
+def _ready(client: Client, timeout: float) -> bool:
+    """Whether the client's service is ready within `timeout` (polled every 10 ms; rclpy's wait_for_service
+    sleeps 0.25 s at a time)."""
+    end = time.monotonic() + timeout
+    while not client.service_is_ready():
+        if time.monotonic() >= end:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def _ask(node: Node, client: Client, request, timeout: float):  # noqa: ANN001, ANN202
+    """The response of the client's service, or None when it is not ready or does not answer within
+    `timeout`."""
+    if not _ready(client, timeout):
+        return None
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        fut = client.call_async(request)
+        executor.spin_until_future_complete(fut, timeout_sec=timeout)
+    finally:
+        executor.shutdown(timeout_sec=0)
+    return fut.result() if fut.done() else None
+
+
 def _call(node: Node, srv, service: str, request, timeout: float):  # noqa: ANN001, ANN202
     """The response of `service`, or None when it does not answer within `timeout`."""
-    client = node.create_client(srv, service)
-    try:
-        if not client.wait_for_service(timeout_sec=timeout):
-            return None
-        executor = SingleThreadedExecutor(context=node.context)
-        executor.add_node(node)
-        try:
-            fut = client.call_async(request)
-            executor.spin_until_future_complete(fut, timeout_sec=timeout)
-        finally:
-            executor.shutdown(timeout_sec=0)
-        return fut.result() if fut.done() else None
-    finally:
-        node.destroy_client(client)
+    return _ask(node, node.create_client(srv, service), request, timeout)
 
 
-def _names(node: Node, target: str, timeout: float, prefixes: list[str] = ()) -> list[str] | None:  # noqa: B006
-    req = ListParameters.Request(prefixes=list(prefixes))
-    res = _call(node, ListParameters, f"{target}/list_parameters", req, timeout)
+def _reach(node: Node, target: str, srv, suffix: str, timeout: float) -> Client | None:  # noqa: ANN001
+    """A client of the node's service `<target>/<suffix>` once the node is found (its name seen, or that
+    service ready: find_node), or None: the node is not there."""
+    client = node.create_client(srv, f"{target}/{suffix}")
+    return client if find_node(node, target, timeout, client.service_is_ready) else None
+
+
+def _names(node: Node, client: Client, timeout: float, prefixes: list[str] = ()) -> list[str] | None:  # noqa: B006
+    res = _ask(node, client, ListParameters.Request(prefixes=list(prefixes)), timeout)
     return None if res is None else sorted(res.result.names)
 
 
-def _values(node: Node, target: str, names: list[str], timeout: float) -> list[ParameterValue] | None:
-    res = _call(node, GetParameters, f"{target}/get_parameters", GetParameters.Request(names=names), timeout)
+def _values(node: Node, client: Client, names: list[str], timeout: float) -> list[ParameterValue] | None:
+    res = _ask(node, client, GetParameters.Request(names=names), timeout)
     return None if res is None else list(res.values)
 
 
@@ -109,9 +131,9 @@ def _no_answer(target: str) -> tuple[int, str]:
 def get_parameter(node_name: str, name: str, hide_type: bool = False, timeout: float = FIND_TIMEOUT) -> tuple[int, str]:
     target = absolute_name(node_name)
     with cli_node() as node:
-        if not find_node(node, target, timeout):
+        if (client := _reach(node, target, GetParameters, "get_parameters", timeout)) is None:
             return 2, NOT_FOUND
-        values = _values(node, target, [name], timeout)
+        values = _values(node, client, [name], timeout)
     if values is None:
         return _no_answer(target)
     if not values or values[0].type not in _LABELS:
@@ -132,12 +154,14 @@ def list_parameters(
     with cli_node() as node:
         if node_name is not None:
             targets = [absolute_name(node_name)]
-            if not find_node(node, targets[0], timeout):
+            if (client := _reach(node, targets[0], ListParameters, "list_parameters", timeout)) is None:
                 return 2, NOT_FOUND
+            clients = {targets[0]: client}
         else:
             targets = nodes_with_service(node, settled_node_names(node), "list_parameters")  # as ros2cli
+            clients = {t: node.create_client(ListParameters, f"{t}/list_parameters") for t in targets}
         for target in targets:
-            names = _names(node, target, timeout if node_name else 1.0, prefixes)
+            names = _names(node, clients[target], timeout if node_name else 1.0, prefixes)
             if names is None:
                 if node_name is not None:
                     return _no_answer(target)
@@ -166,10 +190,11 @@ def dump_parameters(node_name: str, timeout: float = FIND_TIMEOUT) -> tuple[int,
     nested."""
     target = absolute_name(node_name)
     with cli_node() as node:
-        if not find_node(node, target, timeout):
+        if (client := _reach(node, target, ListParameters, "list_parameters", timeout)) is None:
             return 2, NOT_FOUND
-        names = _names(node, target, timeout)
-        values = None if names is None else _values(node, target, names, timeout)
+        names = _names(node, client, timeout)
+        getter = node.create_client(GetParameters, f"{target}/get_parameters")
+        values = None if names is None else _values(node, getter, names, timeout)
     if values is None:
         return _no_answer(target)
     params: dict = {}
@@ -183,10 +208,10 @@ def set_parameter(node_name: str, name: str, text: str, timeout: float = FIND_TI
     "Node not found"."""
     target = absolute_name(node_name)
     with cli_node() as node:
-        if not find_node(node, target, timeout):
+        if (client := _reach(node, target, SetParameters, "set_parameters", timeout)) is None:
             return 2, NOT_FOUND
         req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=parameter_value(text))])
-        res = _call(node, SetParameters, f"{target}/set_parameters", req, timeout)
+        res = _ask(node, client, req, timeout)
     if res is None:
         return 2, "Setting parameter failed: no answer from the node"
     result = res.results[0]

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
 import rclpy
@@ -17,8 +17,10 @@ from rclpy.signals import SignalHandlerOptions
 # the processes of `./spfp launch` (config/fastdds_localhost_udp.xml), every 3 s for Fast DDS's default
 SPIN_TIME = 0.6  # [s] ros2cli's --spin-time: the least time given to discovery before a list is printed
 SETTLE = 0.3  # [s] and the graph unchanged for this long
-FIND_TIMEOUT = 3.5  # [s] the most a command waits for a node it was named, while no node at all is seen
-NOT_FOUND_AFTER = 0.75  # [s] a named node not seen by then, with others seen, is not there (3 announcements)
+FIND_TIMEOUT = 3.5  # [s] the most a command waits for a node it was named, while the graph is empty or changing
+# [s] a named node not seen by then, with the graph unchanged for SETTLE, is not there: as long as ros2cli's
+# look-up without its daemon waits (`ros2 param get`: its DirectNode spins 0.5 s, then wait_for_node polls 1 s)
+NOT_FOUND_AFTER = 1.5
 
 
 @contextmanager
@@ -81,16 +83,17 @@ def settled_topics(node: Node, spin_time: float = SPIN_TIME) -> list[tuple[str, 
     return _settled(lambda: sorted((n, sorted(t)) for n, t in node.get_topic_names_and_types()), 0.0, SETTLE)
 
 
-def find_node(node: Node, name: str, timeout: float = FIND_TIMEOUT) -> bool:
-    """Whether the node `name` is on the graph: True as soon as it is seen; False once NOT_FOUND_AFTER has
-    passed, other nodes have been seen and the graph has been unchanged for SETTLE without it, or after
-    `timeout` with no node at all."""
+def find_node(node: Node, name: str, timeout: float = FIND_TIMEOUT, ready: Callable[[], bool] | None = None) -> bool:
+    """Whether the node `name` is on the graph: True as soon as its name is seen or `ready()` (a client of
+    the service the command calls is ready: a node's name and its endpoints are discovered separately, either
+    first); False once NOT_FOUND_AFTER has passed with nodes seen and the graph unchanged for SETTLE without
+    it, or after `timeout`."""
     target = absolute_name(name)
     t0 = time.monotonic()
     last, changed = None, t0
     while True:
         names = node_names(node, include_hidden=True)
-        if target in names:
+        if target in names or (ready is not None and ready()):
             return True
         now = time.monotonic()
         if names != last:
@@ -99,7 +102,7 @@ def find_node(node: Node, name: str, timeout: float = FIND_TIMEOUT) -> bool:
             return False
         if now - t0 >= timeout:
             return False
-        time.sleep(0.02)
+        time.sleep(0.01)
 
 
 def _split(full_name: str) -> tuple[str, str]:
