@@ -2,7 +2,7 @@
 nodes composed in one process, realtime at 200 Hz): ros2cli's output formats, exit 2 with one line on an
 unknown node, an unset parameter, an unknown field or topic, and a dump that is a valid parameters file
 holding what `param get` reads; a running node found on every look-up, an unknown one refused within the
-bound."""
+bound, an integer for a double parameter sent as a double."""
 
 from __future__ import annotations
 
@@ -15,8 +15,9 @@ import time
 import pytest
 import yaml
 from conftest import paper_scenario_path
+from rcl_interfaces.msg import ParameterType
 
-from spfp_bringup.param_tool import get_parameter
+from spfp_bringup.param_tool import get_parameter, parameter_value, set_parameter, value_for
 from spfp_bringup.ros_graph import FIND_TIMEOUT, NOT_FOUND_AFTER
 from spfp_core.scenario import load_scenario
 
@@ -144,6 +145,45 @@ def test_a_running_node_is_found_on_every_look_up_and_an_unknown_one_refused_wit
     took = time.monotonic() - t0
     # at least as long as ros2cli's own look-up, at most --timeout (a margin for this host's stalls)
     assert NOT_FOUND_AFTER <= took < FIND_TIMEOUT + 0.5, took
+
+
+def test_only_numbers_are_converted_and_only_for_a_declared_double():
+    t = ParameterType
+    assert value_for("-1", t.PARAMETER_DOUBLE) == parameter_value("-1.0")
+    assert value_for("[1, 0.5]", t.PARAMETER_DOUBLE_ARRAY) == parameter_value("[1.0, 0.5]")
+    assert value_for("[1, 2]", t.PARAMETER_DOUBLE_ARRAY).double_array_value.tolist() == [1.0, 2.0]
+    for text, declared in [
+        ("-1", t.PARAMETER_INTEGER),
+        ("[1, 2]", t.PARAMETER_INTEGER_ARRAY),
+        ("[1, 2]", t.PARAMETER_DOUBLE),
+        ("true", t.PARAMETER_DOUBLE),
+        ("[true, false]", t.PARAMETER_DOUBLE_ARRAY),
+        ("'3'", t.PARAMETER_DOUBLE),
+        ("line", t.PARAMETER_DOUBLE),
+        ("1" + "0" * 400, t.PARAMETER_DOUBLE),  # beyond any double: as typed
+    ]:
+        assert value_for(text, declared) == parameter_value(text), (text, declared)
+    assert parameter_value("-1").type == t.PARAMETER_INTEGER  # ros2cli's parse, unchanged
+
+
+def test_an_integer_for_a_double_parameter_is_sent_as_a_double(team):
+    # the node's own reason, not a type error for the way the number was written; nothing changes
+    assert set_parameter("/unicycle_controller", "constraints.circle.radius", "-1") == (
+        2, "Setting parameter failed: constraints.circle.radius: must be > 0, got -1.0",
+    )  # fmt: skip
+    assert get_parameter("/unicycle_controller", "constraints.circle.radius") == (0, "Double value is: 0.1")
+    res = spfp("param", "set", "/unicycle_controller", "velocity_profile.period", "12")
+    assert res.returncode == 0 and res.stdout.strip() == "Set parameter successful", res.stdout
+    assert get_parameter("/unicycle_controller", "velocity_profile.period") == (0, "Double value is: 12.0")
+    # a list of integers and doubles for a double array; still the node's check that answers
+    assert set_parameter("/unicycle_controller", "constraints.circle.center", "[1, 0.4]")[1].startswith(
+        "Setting parameter failed: constraints.circle.center: circle eta1_a"
+    )
+    # booleans and strings are sent as typed
+    assert set_parameter("/unicycle_controller", "velocity_profile.period", "true") == (
+        2, "Setting parameter failed: Wrong parameter type, expected 'Type.DOUBLE' got 'Type.BOOL'",
+    )  # fmt: skip
+    assert set_parameter("/unicycle_controller", "velocity_profile.period", "10") == (0, "Set parameter successful")
 
 
 def test_topic_echo_once_prints_one_message_as_yaml(team):

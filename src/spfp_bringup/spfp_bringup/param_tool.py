@@ -1,6 +1,7 @@
 """`./spfp param get|list|dump|set` and `./spfp constraint set`: the nodes' parameter services, with
 `ros2 param`'s arguments and output (values parsed with yaml.safe_load), but exit code 2 on a rejection,
-an unknown node or an unset parameter. Each returns (exit code, the text to print)."""
+an unknown node or an unset parameter, and an integer set to a double parameter sent as a double. Each
+returns (exit code, the text to print)."""
 
 from __future__ import annotations
 
@@ -42,12 +43,16 @@ _LABELS = {  # `ros2 param get`'s label and the field of each type
 }
 
 
+def _parsed(text: str):  # noqa: ANN202
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
 def parameter_value(text: str) -> ParameterValue:
     """ros2cli's conversion of a command-line string to a ParameterValue."""
-    try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError:
-        value = text
+    value = _parsed(text)
     pv = ParameterValue()
     if isinstance(value, bool):
         pv.type, pv.bool_value = ParameterType.PARAMETER_BOOL, value
@@ -66,6 +71,39 @@ def parameter_value(text: str) -> ParameterValue:
     else:
         pv.type, pv.string_value = ParameterType.PARAMETER_STRING, text if value is None else str(value)
     return pv
+
+
+def _number(v) -> bool:  # noqa: ANN001
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _numbers(value) -> bool:  # noqa: ANN001
+    return isinstance(value, list) and bool(value) and all(_number(v) for v in value)
+
+
+def may_be_double(text: str) -> bool:
+    """Whether `text` is an integer, or a list of numbers not all doubles: what value_for may convert."""
+    value = _parsed(text)
+    if isinstance(value, list):
+        return _numbers(value) and not all(isinstance(v, float) for v in value)
+    return _number(value) and not isinstance(value, float)
+
+
+def value_for(text: str, declared: int) -> ParameterValue:
+    """parameter_value(text), except that for a parameter declared DOUBLE an integer is sent as a double,
+    and for one declared DOUBLE_ARRAY a list of integers and doubles as a double array: the value the user
+    meant, so that the node's own check answers. Booleans and strings are never converted."""
+    value = _parsed(text)
+    try:
+        if declared == ParameterType.PARAMETER_DOUBLE and _number(value):
+            return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
+        if declared == ParameterType.PARAMETER_DOUBLE_ARRAY and _numbers(value):
+            return ParameterValue(
+                type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[float(v) for v in value]
+            )
+    except OverflowError:  # an integer beyond any double: sent as typed, for the node to refuse
+        pass
+    return parameter_value(text)
 
 
 def python_value(pv: ParameterValue):  # noqa: ANN201
@@ -205,12 +243,19 @@ def dump_parameters(node_name: str, timeout: float = FIND_TIMEOUT) -> tuple[int,
 
 def set_parameter(node_name: str, name: str, text: str, timeout: float = FIND_TIMEOUT) -> tuple[int, str]:
     """(exit code, message): 0 "Set parameter successful", 2 "Setting parameter failed: ..." or
-    "Node not found"."""
+    "Node not found". An integer (a list of numbers) for a parameter the node declares a double (a double
+    array) is sent as one (value_for): the node's type is asked first, only for such a value."""
     target = absolute_name(node_name)
     with cli_node() as node:
         if (client := _reach(node, target, SetParameters, "set_parameters", timeout)) is None:
             return 2, NOT_FOUND
-        req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=parameter_value(text))])
+        value = parameter_value(text)
+        if may_be_double(text):
+            req = DescribeParameters.Request(names=[name])
+            described = _call(node, DescribeParameters, f"{target}/describe_parameters", req, timeout)
+            if described is not None and len(described.descriptors) == 1:
+                value = value_for(text, described.descriptors[0].type)
+        req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=value)])
         res = _ask(node, client, req, timeout)
     if res is None:
         return 2, "Setting parameter failed: no answer from the node"
