@@ -1,13 +1,17 @@
 """`./spfp param get|list|dump|set` and `./spfp constraint set`: the nodes' parameter services, with
 `ros2 param`'s arguments and output (values parsed with yaml.safe_load), but exit code 2 on a rejection,
-an unknown node or an unset parameter. Each returns (exit code, the text to print)."""
+an unknown node or an unset parameter, and an integer set to a double parameter sent as a double. Each
+returns (exit code, the text to print)."""
 
 from __future__ import annotations
+
+import time
 
 import yaml
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameters, ListParameters, SetParameters
+from rclpy.client import Client
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -39,12 +43,16 @@ _LABELS = {  # `ros2 param get`'s label and the field of each type
 }
 
 
+def _parsed(text: str):  # noqa: ANN202
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
 def parameter_value(text: str) -> ParameterValue:
     """ros2cli's conversion of a command-line string to a ParameterValue."""
-    try:
-        value = yaml.safe_load(text)
-    except yaml.YAMLError:
-        value = text
+    value = _parsed(text)
     pv = ParameterValue()
     if isinstance(value, bool):
         pv.type, pv.bool_value = ParameterType.PARAMETER_BOOL, value
@@ -65,6 +73,39 @@ def parameter_value(text: str) -> ParameterValue:
     return pv
 
 
+def _number(v) -> bool:  # noqa: ANN001
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def _numbers(value) -> bool:  # noqa: ANN001
+    return isinstance(value, list) and bool(value) and all(_number(v) for v in value)
+
+
+def may_be_double(text: str) -> bool:
+    """Whether `text` is an integer, or a list of numbers not all doubles: what value_for may convert."""
+    value = _parsed(text)
+    if isinstance(value, list):
+        return _numbers(value) and not all(isinstance(v, float) for v in value)
+    return _number(value) and not isinstance(value, float)
+
+
+def value_for(text: str, declared: int) -> ParameterValue:
+    """parameter_value(text), except that for a parameter declared DOUBLE an integer is sent as a double,
+    and for one declared DOUBLE_ARRAY a list of integers and doubles as a double array: the value the user
+    meant, so that the node's own check answers. Booleans and strings are never converted."""
+    value = _parsed(text)
+    try:
+        if declared == ParameterType.PARAMETER_DOUBLE and _number(value):
+            return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=float(value))
+        if declared == ParameterType.PARAMETER_DOUBLE_ARRAY and _numbers(value):
+            return ParameterValue(
+                type=ParameterType.PARAMETER_DOUBLE_ARRAY, double_array_value=[float(v) for v in value]
+            )
+    except OverflowError:  # an integer beyond any double: sent as typed, for the node to refuse
+        pass
+    return parameter_value(text)
+
+
 def python_value(pv: ParameterValue):  # noqa: ANN201
     """The value as `ros2 param dump` writes it (arrays as lists); None when not set."""
     if pv.type not in _LABELS:
@@ -73,32 +114,51 @@ def python_value(pv: ParameterValue):  # noqa: ANN201
     return value if isinstance(value, bool | int | float | str) else list(value)
 
 
+def _ready(client: Client, timeout: float) -> bool:
+    """Whether the client's service is ready within `timeout` (polled every 10 ms; rclpy's wait_for_service
+    sleeps 0.25 s at a time)."""
+    end = time.monotonic() + timeout
+    while not client.service_is_ready():
+        if time.monotonic() >= end:
+            return False
+        time.sleep(0.01)
+    return True
+
+
+def _ask(node: Node, client: Client, request, timeout: float):  # noqa: ANN001, ANN202
+    """The response of the client's service, or None when it is not ready or does not answer within
+    `timeout`."""
+    if not _ready(client, timeout):
+        return None
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        fut = client.call_async(request)
+        executor.spin_until_future_complete(fut, timeout_sec=timeout)
+    finally:
+        executor.shutdown(timeout_sec=0)
+    return fut.result() if fut.done() else None
+
+
 def _call(node: Node, srv, service: str, request, timeout: float):  # noqa: ANN001, ANN202
     """The response of `service`, or None when it does not answer within `timeout`."""
-    client = node.create_client(srv, service)
-    try:
-        if not client.wait_for_service(timeout_sec=timeout):
-            return None
-        executor = SingleThreadedExecutor(context=node.context)
-        executor.add_node(node)
-        try:
-            fut = client.call_async(request)
-            executor.spin_until_future_complete(fut, timeout_sec=timeout)
-        finally:
-            executor.shutdown(timeout_sec=0)
-        return fut.result() if fut.done() else None
-    finally:
-        node.destroy_client(client)
+    return _ask(node, node.create_client(srv, service), request, timeout)
 
 
-def _names(node: Node, target: str, timeout: float, prefixes: list[str] = ()) -> list[str] | None:  # noqa: B006
-    req = ListParameters.Request(prefixes=list(prefixes))
-    res = _call(node, ListParameters, f"{target}/list_parameters", req, timeout)
+def _reach(node: Node, target: str, srv, suffix: str, timeout: float) -> Client | None:  # noqa: ANN001
+    """A client of the node's service `<target>/<suffix>` once the node is found (its name seen, or that
+    service ready: find_node), or None: the node is not there."""
+    client = node.create_client(srv, f"{target}/{suffix}")
+    return client if find_node(node, target, timeout, client.service_is_ready) else None
+
+
+def _names(node: Node, client: Client, timeout: float, prefixes: list[str] = ()) -> list[str] | None:  # noqa: B006
+    res = _ask(node, client, ListParameters.Request(prefixes=list(prefixes)), timeout)
     return None if res is None else sorted(res.result.names)
 
 
-def _values(node: Node, target: str, names: list[str], timeout: float) -> list[ParameterValue] | None:
-    res = _call(node, GetParameters, f"{target}/get_parameters", GetParameters.Request(names=names), timeout)
+def _values(node: Node, client: Client, names: list[str], timeout: float) -> list[ParameterValue] | None:
+    res = _ask(node, client, GetParameters.Request(names=names), timeout)
     return None if res is None else list(res.values)
 
 
@@ -109,9 +169,9 @@ def _no_answer(target: str) -> tuple[int, str]:
 def get_parameter(node_name: str, name: str, hide_type: bool = False, timeout: float = FIND_TIMEOUT) -> tuple[int, str]:
     target = absolute_name(node_name)
     with cli_node() as node:
-        if not find_node(node, target, timeout):
+        if (client := _reach(node, target, GetParameters, "get_parameters", timeout)) is None:
             return 2, NOT_FOUND
-        values = _values(node, target, [name], timeout)
+        values = _values(node, client, [name], timeout)
     if values is None:
         return _no_answer(target)
     if not values or values[0].type not in _LABELS:
@@ -132,12 +192,14 @@ def list_parameters(
     with cli_node() as node:
         if node_name is not None:
             targets = [absolute_name(node_name)]
-            if not find_node(node, targets[0], timeout):
+            if (client := _reach(node, targets[0], ListParameters, "list_parameters", timeout)) is None:
                 return 2, NOT_FOUND
+            clients = {targets[0]: client}
         else:
             targets = nodes_with_service(node, settled_node_names(node), "list_parameters")  # as ros2cli
+            clients = {t: node.create_client(ListParameters, f"{t}/list_parameters") for t in targets}
         for target in targets:
-            names = _names(node, target, timeout if node_name else 1.0, prefixes)
+            names = _names(node, clients[target], timeout if node_name else 1.0, prefixes)
             if names is None:
                 if node_name is not None:
                     return _no_answer(target)
@@ -166,10 +228,11 @@ def dump_parameters(node_name: str, timeout: float = FIND_TIMEOUT) -> tuple[int,
     nested."""
     target = absolute_name(node_name)
     with cli_node() as node:
-        if not find_node(node, target, timeout):
+        if (client := _reach(node, target, ListParameters, "list_parameters", timeout)) is None:
             return 2, NOT_FOUND
-        names = _names(node, target, timeout)
-        values = None if names is None else _values(node, target, names, timeout)
+        names = _names(node, client, timeout)
+        getter = node.create_client(GetParameters, f"{target}/get_parameters")
+        values = None if names is None else _values(node, getter, names, timeout)
     if values is None:
         return _no_answer(target)
     params: dict = {}
@@ -180,13 +243,20 @@ def dump_parameters(node_name: str, timeout: float = FIND_TIMEOUT) -> tuple[int,
 
 def set_parameter(node_name: str, name: str, text: str, timeout: float = FIND_TIMEOUT) -> tuple[int, str]:
     """(exit code, message): 0 "Set parameter successful", 2 "Setting parameter failed: ..." or
-    "Node not found"."""
+    "Node not found". An integer (a list of numbers) for a parameter the node declares a double (a double
+    array) is sent as one (value_for): the node's type is asked first, only for such a value."""
     target = absolute_name(node_name)
     with cli_node() as node:
-        if not find_node(node, target, timeout):
+        if (client := _reach(node, target, SetParameters, "set_parameters", timeout)) is None:
             return 2, NOT_FOUND
-        req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=parameter_value(text))])
-        res = _call(node, SetParameters, f"{target}/set_parameters", req, timeout)
+        value = parameter_value(text)
+        if may_be_double(text):
+            req = DescribeParameters.Request(names=[name])
+            described = _call(node, DescribeParameters, f"{target}/describe_parameters", req, timeout)
+            if described is not None and len(described.descriptors) == 1:
+                value = value_for(text, described.descriptors[0].type)
+        req = SetParameters.Request(parameters=[ParameterMsg(name=name, value=value)])
+        res = _ask(node, client, req, timeout)
     if res is None:
         return 2, "Setting parameter failed: no answer from the node"
     result = res.results[0]
