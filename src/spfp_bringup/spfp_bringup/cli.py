@@ -208,7 +208,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     rows = summarize(results)
     print(table(rows))
     out.mkdir(parents=True)
-    summary = [{k: v for k, v in r.items() if k not in ("values", "labels")} for r in rows]
+    summary = [{k: v for k, v in r.items() if k not in ("values", "labels", "observers")} for r in rows]
     doc = {"scenario": str(sc.source), "duration_s": sc.duration, "control_rate_hz": sc.control_rate,
            "jobs": args.jobs, "wall_s": wall, "runs": results, "summary": summary}  # fmt: skip
     (out / "sweep.json").write_text(json.dumps(doc, indent=2) + "\n")

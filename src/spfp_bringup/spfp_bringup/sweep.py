@@ -112,6 +112,7 @@ def summarize(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 worst=worst[1],
                 values=[v for v, _ in vals],
                 labels=[label for _, label in vals],
+                observers=[float(r["case"]["observer"]) for r in ok],
             )
         rows.append(row)
     return rows
@@ -158,30 +159,67 @@ def table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def draw(rows: list[dict[str, Any]], title: str, path: Path) -> None:
-    """Each check's values over the runs divided by its limit (log scale), against the limit at 1."""
+FLOOR = 1e-12  # sweep.png's lowest value / limit; 0 and smaller values are drawn at the axis' floor
+
+
+def sweep_figure(rows: list[dict[str, Any]], title: str) -> Any:
+    """Each check's values over the runs divided by its limit (log scale), against the limit at 1; the runs
+    without and with the observer side by side in their own marker and colour, each group's median a bar.
+    The axis reaches down to the decade of the smallest positive value (not below FLOOR); a value under
+    it (0 above all) is a black triangle on the floor, named in the legend."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
+    from spfp_viz.figures import DPI, keep_inside, legend_once
 
     checks = [r for r in rows if "limit" in r]
-    fig, ax = plt.subplots(figsize=(10, 5.5))
+    ratios = [np.array(r["values"], dtype=float) / r["limit"] for r in checks]
+    positive = np.concatenate([v[np.isfinite(v) & (v > 0)] for v in ratios] or [np.zeros(0)])
+    floor = max(FLOOR, 10.0 ** math.floor(math.log10(positive.min()))) if len(positive) else 1e-6
+    groups = sorted({float(b) for r in checks for b in r.get("observers", [0.0] * len(r["values"]))})
+    fig, ax = plt.subplots(figsize=(10, 5.5), dpi=DPI)
     fig.subplots_adjust(left=0.08, right=0.98, bottom=0.42, top=0.92)
     rng = np.random.default_rng(0)  # the dots' horizontal jitter only
-    for i, r in enumerate(checks):
-        v = np.array(r["values"], dtype=float) / r["limit"]
-        v = v[np.isfinite(v)]  # a window the run does not reach has no value
-        ax.plot(i + rng.uniform(-0.15, 0.15, len(v)), np.maximum(v, 1e-6), ".", color="tab:blue", ms=4)
-        if len(v):
-            ax.plot([i - 0.3, i + 0.3], [max(float(np.median(v)), 1e-6)] * 2, color="k", lw=1)
+    half = 0.3 / len(groups) if groups else 0.3  # each group's share of a check's column, either side
+    below_any = False
+    for i, (r, v) in enumerate(zip(checks, ratios, strict=True)):
+        obs = np.array(r.get("observers", [0.0] * len(v)), dtype=float)
+        if not np.isfinite(v).any():  # a window no run reaches has no value
+            ax.text(i, floor, "n/a", ha="center", va="bottom", fontsize=7, color="0.4")
+        for k, b in enumerate(groups):
+            x0 = i + (2 * k + 1 - len(groups)) * half
+            g = v[(obs == b) & np.isfinite(v)]
+            marker, color = ("o", "tab:blue") if b == 0 else ("s", "tab:orange")
+            label = "without the observer" if b == 0 else f"with the observer ({b:g} rad/s)"
+            on = g >= floor
+            ax.plot(x0 + rng.uniform(-0.6, 0.6, on.sum()) * half, g[on], marker, color=color, ms=4, ls="none",
+                    label=label)  # fmt: skip
+            if (~on).any():
+                below_any = True
+                ax.plot(x0 + rng.uniform(-0.6, 0.6, (~on).sum()) * half, np.full((~on).sum(), floor), "v",
+                        color="k", ms=5, ls="none")  # fmt: skip
+            if len(g):
+                ax.plot([x0 - 0.8 * half, x0 + 0.8 * half], [max(float(np.median(g)), floor)] * 2, color="k", lw=1)
     ax.axhline(1.0, color="tab:red", lw=1, label="limit")
+    if below_any:
+        ax.plot([], [], "v", color="k", ms=5, ls="none", label=f"0 or below {floor:.0e}: drawn at {floor:.0e}")
     ax.set_yscale("log")
+    ax.set_ylim(bottom=floor / 3)
     ax.set_xticks(range(len(checks)), [r["name"] for r in checks], rotation=40, ha="right", fontsize=8)
     ax.set_ylabel("value / limit")
     ax.grid(True, which="both", axis="y", alpha=0.3)
-    ax.legend(fontsize=8)
+    legend_once(ax, fontsize=8)  # one entry per group
     ax.set_title(title)
-    fig.savefig(path, dpi=110, pil_kwargs={"compress_level": 1})
+    keep_inside(fig, ax)
+    return fig
+
+
+def draw(rows: list[dict[str, Any]], title: str, path: Path) -> None:
+    """sweep_figure written as a PNG."""
+    import matplotlib.pyplot as plt
+
+    fig = sweep_figure(rows, title)
+    fig.savefig(path, dpi=fig.dpi, pil_kwargs={"compress_level": 1})
     plt.close(fig)
