@@ -38,3 +38,10 @@ def test_the_project_venv_is_fixed():
     venv = Path(sys.prefix)
     offenders = [p for p in (venv / "share").glob("*/cmake/*.cmake") if fx.BUILD_PYTHON_INCLUDE in p.read_text()]
     assert offenders == []
+
+
+def test_its_report_is_a_set_up_line_on_stderr_never_on_stdout(tmp_path, capsys):
+    fx = _load()
+    assert fx.main(["fixup_wheels.py", str(tmp_path)]) == 0
+    out, err = capsys.readouterr()
+    assert out == "" and err == "[spfp] fixup_wheels: rewrote include paths in 0 CMake file(s)\n"

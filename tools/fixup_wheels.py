@@ -46,7 +46,8 @@ def main(argv: list[str]) -> int:
         print("usage: fixup_wheels.py VENV", file=sys.stderr)
         return 2
     venv = Path(argv[1]).resolve()
-    print(f"fixup_wheels: rewrote include paths in {fix_exported_targets(venv)} CMake file(s)")
+    # a line of the set-up's log (stderr, as ./spfp's own), never among a command's results on stdout
+    print(f"[spfp] fixup_wheels: rewrote include paths in {fix_exported_targets(venv)} CMake file(s)", file=sys.stderr)
     return 0
 
 
