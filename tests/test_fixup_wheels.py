@@ -40,8 +40,9 @@ def test_the_project_venv_is_fixed():
     assert offenders == []
 
 
-def test_its_report_is_a_set_up_line_on_stderr_never_on_stdout(tmp_path, capsys):
+def test_its_report_is_a_set_up_line_on_stderr_never_on_stdout(tmp_path, capsys, monkeypatch):
     fx = _load()
+    monkeypatch.setattr(fx, "venv_include_dirs", lambda v: (str(tmp_path), str(tmp_path)))
     assert fx.main(["fixup_wheels.py", str(tmp_path)]) == 0
     out, err = capsys.readouterr()
     assert out == "" and err == "[spfp] fixup_wheels: rewrote include paths in 0 CMake file(s)\n"
