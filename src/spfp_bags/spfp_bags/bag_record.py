@@ -27,11 +27,14 @@ import importlib
 import json
 import re
 import resource
+import struct
 import sys
 import time
 from pathlib import Path
 
 import rclpy
+import yaml
+from builtin_interfaces.msg import Time
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import HistoryPolicy, QoSProfile
@@ -39,11 +42,12 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.subscription import Subscription
 from rosbags.rosbag2 import StoragePlugin, Writer
 from spfp_ros.stop_signals import ignore_stop_signals, stop_requests
-from spfp_ros.topics import LATCHED_QOS, ROBOT_DESCRIPTION, SCENARIO, STREAM_QOS, TYPES
+from spfp_ros.topics import CLOCK, LATCHED_QOS, PROGRESS_QOS, ROBOT_DESCRIPTION, SCENARIO, STREAM_QOS, TYPES
 
 from . import bag_qos
 from .bag_writer import JazzyWriter
 from .msgdefs import typestore
+from .step_gaps import StepGaps
 from .topics import type_name
 
 CONTRACT = {topic: type_name(cls) for topic, cls in TYPES.items()}
@@ -76,8 +80,17 @@ class BagRecorder(Node):
         exclude: str | None = None,
         node_name: str = "spfp_recorder",
         ready_when_matched: tuple[str, ...] = (),
+        period_ns: int | None = None,
+        progress_topics: tuple[str, ...] = (),
+        end_ns: int | None = None,
     ) -> None:
         super().__init__(node_name, parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
+        # the steps each stream misses (its period from `period_ns` or else the scenario recorded), and the
+        # progress over `progress_topics` on ~/progress, the credit a lockstep plant waits for
+        self.gaps = StepGaps(period_ns, (0, end_ns) if end_ns is not None else None)
+        self.progress_topics = progress_topics
+        self._progress_pub = self.create_publisher(Time, "~/progress", PROGRESS_QOS) if progress_topics else None
+        self._progress_sent, self._progress_at = -1, 0.0
         self.use_sim_time = use_sim_time
         self.all = topics is None
         self.wanted = set(topics or ())
@@ -132,11 +145,15 @@ class BagRecorder(Node):
             return
         self.counts[topic] = 0
         write, counts, clock = self.writer.write, self.counts, self.get_clock()
+        seen = self.gaps.tracker(topic) if topic in STEP_STREAMS else self._scenario_seen if topic == SCENARIO else None
+        if seen is None:
+            seen = _nothing
         if self.use_sim_time:
 
             def on_message(raw: bytes) -> None:
                 write(conn, clock.now().nanoseconds, raw)
                 counts[topic] += 1
+                seen(raw)
 
         else:
             # the middleware's reception time, so that a moment spent writing (a sqlite3 commit) does not
@@ -145,6 +162,7 @@ class BagRecorder(Node):
             def on_message(raw: bytes, info: dict) -> None:
                 write(conn, info["received_timestamp"] or time.time_ns(), raw)
                 counts[topic] += 1
+                seen(raw)
 
         self.subs[topic] = self.create_subscription(cls, topic, on_message, qos, raw=True)
 
@@ -166,6 +184,47 @@ class BagRecorder(Node):
 
         self.create_service(Trigger, "~/ready", answer)
         self._ready_topics = ()
+
+    def _scenario_seen(self, raw: bytes) -> None:
+        """The scenario the controllers run gives the streams' period, unless it was given."""
+        if self.gaps.period_ns:
+            return
+        try:
+            (n,) = struct.unpack_from("<I" if raw[1] & 1 else ">I", raw, 4)
+            rate = float((yaml.safe_load(raw[8 : 8 + n - 1].decode()) or {}).get("control_rate", 1000.0))
+        except (struct.error, ValueError, TypeError, AttributeError, yaml.YAMLError):
+            return
+        if rate > 0:
+            self.gaps.period_ns = int(round(1e9 / rate))
+
+    def completeness(self) -> dict:
+        """{"complete": True / False / None (no period known), "missing_steps": {topic: n}, "period_s"}: the
+        steps missing between the first and the last message of each stream recorded."""
+        period = self.gaps.period_ns
+        losses = self.gaps.losses()
+        complete = None if not period else not losses
+        return {"complete": complete, "missing_steps": losses, "period_s": period * 1e-9 if period else None}
+
+    def spin_timeout(self) -> float:
+        """How long the loop may wait for a message: briefly while a progress is still to be sent."""
+        if self._progress_pub is not None and self.gaps.progress_ns(self.progress_topics) > self._progress_sent:
+            return PROGRESS_QUIET_S
+        return 0.05
+
+    def maybe_send_progress(self) -> None:
+        """~/progress: the stamp through which every progress topic is in the bag, when it has moved on (at
+        once by PROGRESS_STEPS steps, else after PROGRESS_QUIET_S), so a plant waiting for it goes on."""
+        if self._progress_pub is None:
+            return
+        ns = self.gaps.progress_ns(self.progress_topics)
+        if ns <= self._progress_sent:
+            return
+        now = time.monotonic()
+        period = self.gaps.period_ns or 1_000_000
+        if ns - self._progress_sent < PROGRESS_STEPS * period and now - self._progress_at < PROGRESS_QUIET_S:
+            return
+        self._progress_sent, self._progress_at = ns, now
+        self._progress_pub.publish(Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000))
 
     # --- the disk ---------------------------------------------------------------------------------------
     def maybe_flush(self) -> None:
@@ -202,6 +261,17 @@ def _definitions(msgtype: str) -> dict:
 
 def default_output() -> Path:
     return Path(time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
+
+
+RECORDING_KEY = "spfp.recording"  # custom_data: the recorder's completeness (JSON)
+PROGRESS_STEPS = 20  # ~/progress at once when it moved on by this many steps ...
+PROGRESS_QUIET_S = 0.005  # ... or by less, this long after the last
+# the streams of one message a control step whose missing steps a recorder counts (/clock: every few)
+STEP_STREAMS = frozenset(TYPES) - {CLOCK}
+
+
+def _nothing(_raw: bytes) -> None:
+    """What a recorder does with a message of a topic it counts nothing of."""
 
 
 READY_MAX_S = 30.0  # [s] at most, from the start, before ~/ready is served whatever has matched
@@ -246,15 +316,19 @@ def record(
     quiet: bool = False,
     node_name: str = "spfp_recorder",
     ready_when_matched: tuple[str, ...] = (),
+    period_ns: int | None = None,
+    progress_topics: tuple[str, ...] = (),
+    end_ns: int | None = None,
 ) -> int:
-    """Record until Ctrl-C or SIGTERM; print (and write to `summary` as JSON) the counts and CPU used."""
+    """Record until Ctrl-C or SIGTERM; print (and write to `summary` as JSON) the counts, the steps each
+    stream misses (also in the bag's custom_data) and the CPU used."""
     # SIGINT/SIGTERM end the recording, but only after what is already in flight has been taken (rclpy's
     # own handlers would shut the context down at once and lose the messages still queued for us). Ours are
     # in place from before the bag is opened until the summary is out: a signal at any moment, a second one
     # included, only asks for the stop.
     with stop_requests() as stop:
         args = (out, topics, storage, use_sim_time, custom_data, summary, exclude, quiet, node_name)
-        code = _record(*args, ready_when_matched, stop)
+        code = _record(*args, ready_when_matched, (period_ns, progress_topics, end_ns), stop)
     ignore_stop_signals()  # the bag is closed: a late signal (the launcher's after the terminal's) changes nothing
     return code
 
@@ -270,6 +344,7 @@ def _record(  # noqa: PLR0913
     quiet: bool,
     node_name: str,
     ready_when_matched: tuple[str, ...],
+    steps: tuple[int | None, tuple[str, ...], int | None],
     stop: list[int],
 ) -> int:
     from rclpy.executors import ExternalShutdownException
@@ -280,7 +355,7 @@ def _record(  # noqa: PLR0913
     try:
         node = BagRecorder(
             out, topics, storage, use_sim_time, custom_data, exclude=exclude, node_name=node_name,
-            ready_when_matched=ready_when_matched,
+            ready_when_matched=ready_when_matched, period_ns=steps[0], progress_topics=steps[1], end_ns=steps[2],
         )  # fmt: skip
         ex = _executor(node)
         ex.add_node(node)
@@ -289,7 +364,8 @@ def _record(  # noqa: PLR0913
         if not quiet:
             print(f"spfp bag record: recording to {out} ({storage}); Ctrl-C stops", file=sys.stderr)
         while rclpy.ok() and not stop:
-            ex.spin_once(timeout_sec=0.05)
+            ex.spin_once(timeout_sec=node.spin_timeout())
+            node.maybe_send_progress()
             node.maybe_flush()
             node.maybe_announce_ready()
             now = time.monotonic()
@@ -303,11 +379,14 @@ def _record(  # noqa: PLR0913
         gc.enable()
         res = None
         if node is not None:
+            completeness = node.completeness()
+            node.writer.set_custom_data(RECORDING_KEY, json.dumps(completeness))
             node.close()
             ru = resource.getrusage(resource.RUSAGE_SELF)
             res = {
                 "bag": str(out),
                 "messages": dict(node.counts),
+                **completeness,
                 "not_recorded": dict(node.skipped),
                 "wall_s": time.monotonic() - t0,
                 "cpu_s": ru.ru_utime + ru.ru_stime,
@@ -326,7 +405,19 @@ def _record(  # noqa: PLR0913
             f"CPU {res['cpu_s']:.1f} s over {wall:.1f} s ({100 * res['cpu_s'] / max(wall, 1e-9):.0f} %)",
             file=sys.stderr,
         )
+        print(f"spfp bag record: {completeness_line(res)}", file=sys.stderr)
     return 0
+
+
+def completeness_line(rec: dict) -> str:
+    """What a recording's completeness (BagRecorder.completeness) says, in a line."""
+    if rec.get("complete") is None:
+        return "missing steps not counted (no control period known: no /spfp/scenario recorded)"
+    if rec["complete"]:
+        return "every step of every stream recorded (no gap)"
+    missing = rec["missing_steps"]
+    each = ", ".join(f"{topic} {n}" for topic, n in missing.items())
+    return f"LOST {sum(missing.values())} messages (steps missing per topic: {each})"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -343,6 +434,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--summary")
     p.add_argument("--node-name", default="spfp_recorder")
     p.add_argument("--ready-when-matched", default="", help="comma-separated topics: serve ~/ready once matched")
+    p.add_argument("--period", type=float, help="[s] the streams' control period (default: the scenario's)")
+    p.add_argument("--progress", default="", help="comma-separated topics: publish ~/progress over them")
+    p.add_argument("--end", type=float, help="[s] every stream carries the steps from 0 to this stamp (lockstep)")
     a = p.parse_args(argv)
     custom = None
     if a.scenario:
@@ -359,6 +453,9 @@ def main(argv: list[str] | None = None) -> int:
         quiet=True,
         node_name=a.node_name,
         ready_when_matched=tuple(t for t in a.ready_when_matched.split(",") if t),
+        period_ns=int(round(a.period * 1e9)) if a.period else None,
+        progress_topics=tuple(t for t in a.progress.split(",") if t),
+        end_ns=int(round(a.end * 1e9)) if a.end is not None else None,
     )
 
 

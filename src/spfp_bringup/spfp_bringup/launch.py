@@ -119,6 +119,8 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
         if opts.record:  # the run starts once the launch's own recorder has matched every stream's publisher
             p["wait_for_node"] = RECORDER_NODE
             p["wait_for_service"] = f"/{RECORDER_NODE}/ready"
+            if opts.mode == "lockstep":  # and no step begins while the recorder lags too far behind
+                p["recorder_progress"] = f"/{RECORDER_NODE}/progress"
         if opts.summary_file:
             p["summary_file"] = str(opts.summary_file)
     p.update(opts.node_params.get(node, {}))
@@ -183,6 +185,12 @@ class Launch:
         if not self.opts.record_wall_clock:
             cmd.append("--sim-time")
         cmd += ["--node-name", RECORDER_NODE, "--ready-when-matched", ",".join(self.streams())]
+        cmd += ["--period", repr(1.0 / (self.opts.control_rate or self.sc.control_rate))]
+        if self.opts.mode == "lockstep":  # its progress holds the plant: a lockstep bag misses no message
+            from spfp_ros.topics import CLOCK
+
+            cmd += ["--progress", ",".join(t for t in self.streams() if t != CLOCK)]
+            cmd += ["--end", repr(float(self.opts.duration or self.sc.duration))]
         if self.opts.scenario_text is not None:
             tmp = self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml"
             tmp.write_text(self.opts.scenario_text)
@@ -269,6 +277,13 @@ def _print_summary(launch: Launch, codes: dict[str, int | None]) -> None:
         f"{safe[-1]}) in {s['wall_s']:.1f} s ({rtf:.2f}x real time){bag}",
         file=sys.stderr,
     )
+    rec = launch.opts.record_summary
+    if launch.opts.record and rec is not None and rec.is_file():
+        from spfp_bags.bag_record import completeness_line
+
+        waits = s.get("recorder_waits", 0)
+        held = f"; the plant waited for it before {waits} steps" if waits else ""
+        print(f"spfp launch: recorder: {completeness_line(json.loads(rec.read_text()))}{held}", file=sys.stderr)
 
 
 def run_launch(
@@ -292,6 +307,8 @@ def run_launch(
     with tempfile.TemporaryDirectory() as tmp, stop_requests(stopped) as stop:
         if opts.summary_file is None:  # the plant's figures for the closing line
             opts = replace(opts, summary_file=Path(tmp) / "plant.json")
+        if opts.record and opts.record_summary is None:  # the recorder's: what it missed, if anything
+            opts = replace(opts, record_summary=Path(tmp) / "recorder.json")
         if opts.scenario_text is not None:  # every node runs the scenario as run, overrides included
             as_run = Path(tmp) / "scenario.yaml"
             as_run.write_text(opts.scenario_text)

@@ -90,4 +90,11 @@ LATCHED_QOS = QoSProfile(
     durability=DurabilityPolicy.TRANSIENT_LOCAL,
 )  # fmt: skip
 
-__all__ = ["LATCHED_QOS", "LOCKSTEP_WAIT", "STREAM_QOS", "TYPES", "String"]
+# a recorder's progress (builtin_interfaces/Time: every stream's messages up to this stamp are in the bag),
+# the credit a lockstep plant waits for: only the newest matters
+PROGRESS_QOS = QoSProfile(
+    reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST, depth=1,
+    durability=DurabilityPolicy.VOLATILE,
+)  # fmt: skip
+
+__all__ = ["LATCHED_QOS", "PROGRESS_QOS", "LOCKSTEP_WAIT", "STREAM_QOS", "TYPES", "String"]

@@ -17,6 +17,7 @@ import time
 from typing import Any
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rosgraph_msgs.msg import Clock
@@ -30,6 +31,7 @@ from spfp_ros.topics import (
     ARM_JOINTS,
     ARM_PATH,
     CLOCK,
+    PROGRESS_QOS,
     STREAM_QOS,
     TYPES,
     UNICYCLE_CMD,
@@ -66,6 +68,8 @@ PARAMETERS: dict[str, tuple[Any, str]] = {
     "wait_for_clock_subscriber": ("", "also wait until this node subscribes to /clock (a launcher timing a schedule)"),
     "summary_file": ("", "write {steps, wall_s, sim_s, ...} as JSON here at the end"),
     "clock_every": (10, "publish /clock every N steps (10: 100 Hz at 1 kHz)"),
+    "recorder_progress": ("", "lockstep: a recorder's progress topic (builtin_interfaces/Time): wait for it"),
+    "recorder_window": (200, "lockstep: steps the recorder of recorder_progress may lag behind (< the QoS depth)"),
 }  # fmt: skip
 
 
@@ -90,9 +94,13 @@ class PlantSimNode(StoppableNode):
         elif g("seed").value >= 0:
             sc = sc.with_options(uncertainty=Uncertainty(u.armature, u.damping, u.mass, g("seed").value))
         self.sc, self.mode = sc, g("mode").value
+        progress = g("recorder_progress").value
+        window = g("recorder_window").value if progress else 0
+        if progress and not 0 < window < STREAM_QOS.depth:
+            raise ConfigError("recorder_window", f"must be in 1..{STREAM_QOS.depth - 1} steps, got {window}")
         self.plant = PlantSession(
             sc, self.mode, ("unicycle" in robots, "manipulator" in robots), g("command_timeout").value,
-            g("republish_period").value, bool(g("follow_clock").value),
+            g("republish_period").value, bool(g("follow_clock").value), recorder_window=window,
         )  # fmt: skip
         self.names = self.plant.names
         self.clock_every = max(1, g("clock_every").value)
@@ -104,6 +112,8 @@ class PlantSimNode(StoppableNode):
         # raw: decoded by spfp_ros.cdr, which checks every field (and is much faster than rclpy's objects)
         self.create_subscription(UnicycleCommand, UNICYCLE_CMD, self.on_unicycle_command, loop_qos(self.mode), raw=True)
         self.create_subscription(JointState, ARM_CMD, self.on_arm_command, loop_qos(self.mode), raw=True)
+        if progress:  # the recorder's credit: a step begins only within the window of what it holds
+            self.create_subscription(Time, progress, self.on_recorder_progress, PROGRESS_QOS)
         if self.plant.follow_clock:
             self.create_subscription(Clock, CLOCK, lambda m: self.plant.on_clock(stamp_ns(m.clock)), STREAM_QOS)
         self.diag = DiagnosticsPublisher(self)
@@ -167,6 +177,7 @@ class PlantSimNode(StoppableNode):
                     "steps": steps, "wall_s": wall, "sim_s": sim, "mode": self.mode, "republished": plant.republished,
                     "safe_steps": plant.safe_steps, "state_to_command_latency": latency,
                     "command_age_s": {n: plant.command_age_values(r) for r, n in enumerate(ROBOT_NAMES)},
+                    "recorder_waits": plant.recorder_waits,
                 }, f)  # fmt: skip
 
     def _ready(self) -> bool:
@@ -216,6 +227,9 @@ class PlantSimNode(StoppableNode):
             self.plant.dropped += 1
             return
         self.publish_states(self.plant.on_arm_command(ns, tau, time.monotonic()))
+
+    def on_recorder_progress(self, msg: Time) -> None:
+        self.publish_states(self.plant.on_recorder_progress(stamp_ns(msg), time.monotonic()))
 
     def _report(self) -> list[tuple[str, int, str, dict]]:
         return [(name, LEVELS[level], msg, values) for name, level, msg, values in self.plant.report()]

@@ -8,6 +8,10 @@
 - realtime: `tick` advances the plants with the latest commands, every control period of the caller's clock;
   a command older than `command_timeout` [s, simulated] is replaced by the safe input.
 - follow_clock (realtime): the steps are taken as an external clock (a bag player's) reaches them.
+- a recorder waited for (lockstep, `recorder_window` > 0): a step is not begun while the recorder's
+  progress (the stamp through which it holds every stream's messages, `on_recorder_progress`) is more than
+  `recorder_window` steps behind it, so the publishers never hold more unrecorded messages than that and
+  lose none; a recorder silent for `command_timeout` [s of `now`] while waited for is waited for no more.
 Commands are saturated to the robots' limits (safety.py). Times `now` are passed in, never read.
 """
 
@@ -74,8 +78,10 @@ class PlantSession:
         republish_period: float = 0.2,
         follow_clock: bool = False,
         plants: tuple[UnicycleState, ArmPlant, ArmModel] | None = None,
+        recorder_window: int = 0,
     ) -> None:
-        """plants: (unicycle state, arm plant, nominal arm model) to start from (None: the scenario's)."""
+        """plants: (unicycle state, arm plant, nominal arm model) to start from (None: the scenario's);
+        recorder_window: lockstep, the steps a recorder may lag behind (0: no recorder waited for)."""
         if mode not in ("lockstep", "realtime"):
             raise ConfigError("mode", f"must be lockstep or realtime, got {mode!r}")
         if not any(robots):
@@ -84,6 +90,8 @@ class PlantSession:
             raise ConfigError("follow_clock", "needs mode realtime (in lockstep the plant owns the clock)")
         if not command_timeout >= 0:
             raise ConfigError("command_timeout", f"must be >= 0 s, got {command_timeout}")
+        if recorder_window < 0 or (recorder_window and mode != "lockstep"):
+            raise ConfigError("recorder_window", f"must be 0, or > 0 steps in lockstep; got {recorder_window}")
         self.sc, self.mode, self.robots, self.follow_clock = sc, mode, robots, follow_clock
         self.x, self.arm, nominal = plants if plants is not None else build_plants(sc)
         self.names = nominal.joint_names
@@ -116,6 +124,11 @@ class PlantSession:
         # latency d a controller's command_latency covers (0 in lockstep); its sum, count and largest
         self.command_age = [[0, 0, 0], [0, 0, 0]]
         self.logs: list[tuple[int, str]] = []  # (level 0 info / 1 warning / 2 error, text), drained by the adapter
+        self.recorder_window = recorder_window
+        self.recorded_ns = -1  # the recorder's progress: every stream's messages up to this stamp are in
+        self._recorder_heard = 0.0  # `now` of its last progress (or of the wait's start)
+        self.recorder_held = False  # a step waits for the recorder
+        self.recorder_waits = 0  # steps that waited for it
 
     # --- inputs -------------------------------------------------------------------------------------
     def start(self, now: float) -> PlantStates | None:
@@ -143,6 +156,32 @@ class PlantSession:
             self.clipped += 1
         return self._commanded(1, ns, now)
 
+    def on_recorder_progress(self, ns: int, now: float) -> PlantStates | None:
+        """The recorder holds every stream's messages up to stamp `ns`; a step held for it may begin."""
+        if ns > self.recorded_ns:
+            self.recorded_ns = ns
+        self._recorder_heard = now
+        return self._maybe_step(now) if self.recorder_held else None
+
+    def _recorder_behind(self, need_ns: int, now: float) -> bool:
+        """Lockstep with a recorder waited for: it does not yet hold every stream up to stamp `need_ns` (to
+        begin step k + 1, step k + 1 - window; to end, the last step)."""
+        if not self.recorder_window:
+            return False
+        if need_ns <= self.recorded_ns:
+            self.recorder_held = False
+            return False
+        if not self.recorder_held:
+            self.recorder_held, self._recorder_heard = True, max(self._recorder_heard, now)
+            self.recorder_waits += 1
+        elif now - self._recorder_heard > self.command_timeout:
+            t = self.k * self.dt_ns * 1e-9
+            self.logs.append((1, f"no progress from the recorder for {self.command_timeout:g} s at t = {t:.3f} s: "
+                                 "not waited for any more (the bag will miss messages)"))  # fmt: skip
+            self.recorder_window, self.recorder_held = 0, False
+            return False
+        return True
+
     def on_clock(self, ns: int) -> None:
         if self.clock_ns is not None and ns < self.clock_ns:
             self.logs.append((1, "/clock went backwards (a bag played again?): ignored"))
@@ -153,6 +192,8 @@ class PlantSession:
         """Lockstep: the command timeout, else the republishing of the awaited step's states."""
         if not self.started or self.finished or self.mode != "lockstep":
             return None
+        if self.recorder_held:  # every command is in: only the recorder is waited for (or given up on)
+            return self._maybe_step(now)
         if now - self._waiting_since > self.command_timeout:
             return self._command_timed_out(now)
         if now - self._last_publish > self.republish_period:
@@ -194,6 +235,8 @@ class PlantSession:
     def next_wake(self) -> float | None:
         if not self.started or self.finished or self.mode != "lockstep":
             return None
+        if self.recorder_held:
+            return self._recorder_heard + self.command_timeout
         return min(self._waiting_since + self.command_timeout, self._last_publish + self.republish_period)
 
     # --- stepping -----------------------------------------------------------------------------------
@@ -217,7 +260,10 @@ class PlantSession:
         if any(on and self.cmd_stamp[r] != stamp and not self.safe[r] for r, on in enumerate(self.robots)):
             return None
         if self.k >= self.k_end:  # the last step answered: its path states and statuses are out, the run ends
-            self.finished = True
+            if not self._recorder_behind(self.k * self.dt_ns, now):  # once the recorder holds them too
+                self.finished = True
+            return None
+        if self._recorder_behind((self.k + 1 - self.recorder_window) * self.dt_ns, now):
             return None
         self._advance()
         return self._states(now)
