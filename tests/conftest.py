@@ -42,7 +42,8 @@ def check_normal_frame(curve: ClosedCurve, points: int, atol1: float, second: bo
 ROS_TIER = {
     "test_bags", "test_cdr", "test_cdr_write", "test_demo_cli", "test_distributed", "test_distributed_acceptance",
     "test_faults", "test_fuzz", "test_lossy_network",
-    "test_graph_cli", "test_observer", "test_rviz", "test_schedule", "test_terminal", "test_transport", "test_view",
+    "test_graph_cli", "test_observer", "test_recording_under_load", "test_rviz", "test_schedule", "test_terminal",
+    "test_transport", "test_view",
 }  # fmt: skip
 
 

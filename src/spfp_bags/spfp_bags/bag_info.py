@@ -7,7 +7,7 @@ from pathlib import Path
 
 import yaml
 
-from .bag_read import BagError
+from .bag_read import BagError, bag_recording, completeness_line
 
 
 def _size(n: float) -> str:
@@ -57,5 +57,8 @@ def bag_info(bag: Path) -> str:
             f"{head}Topic: {meta_t['name']} | Type: {meta_t['type']} | Count: {t['message_count']} | "
             f"Serialization Format: {meta_t.get('serialization_format', 'cdr')}"
         )
+    rec = bag_recording(bag)
+    if rec is not None:  # what our recorder counted (not in ros2 bag info's report)
+        lines.append(f"Recording:         {completeness_line(rec)}")
     lines += ["Service:           0", "Service information: "]
     return "\n".join(lines)

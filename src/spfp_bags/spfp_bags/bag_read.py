@@ -5,6 +5,7 @@ give the same Trace (tests/test_bag_read.py)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +20,7 @@ from .cdr_columns import ColumnError, ColumnReader
 from .mcap_scan import McapScanError, scan
 from .topics import quaternion_yaw
 
+RECORDING_KEY = "spfp.recording"  # custom_data: the recorder's completeness (JSON)
 SCENARIO_TOPIC = "/spfp/scenario"  # spfp_ros.topics.SCENARIO (this module imports no rclpy)
 
 WANT = (
@@ -75,6 +77,30 @@ def bag_scenario_text(bag: Path) -> str | None:
         for conn, _, raw in reader.messages(connections=conns):
             return reader.deserialize(raw, conn.msgtype).data
     return None
+
+
+def bag_recording(bag: Path) -> dict | None:
+    """What the bag's recorder said of it (custom_data spfp.recording, bag_record's completeness): None
+    for a bag of another recorder (or of an embedded run, complete by construction)."""
+    text = (_metadata(bag).get("custom_data") or {}).get(RECORDING_KEY)
+    if text is None:
+        return None
+    try:
+        rec = json.loads(text)
+    except ValueError:
+        return None
+    return rec if isinstance(rec, dict) else None
+
+
+def completeness_line(rec: dict) -> str:
+    """What a recording's completeness (BagRecorder.completeness) says, in a line."""
+    if rec.get("complete") is None:
+        return "missing steps not counted (no control period known: no /spfp/scenario recorded)"
+    if rec["complete"]:
+        return "every step of every stream recorded (no gap)"
+    missing = rec["missing_steps"]
+    each = ", ".join(f"{topic} {n}" for topic, n in missing.items())
+    return f"LOST {sum(missing.values())} messages (steps missing per topic: {each})"
 
 
 def read_trace(bag: Path, columns: bool = True) -> Trace:

@@ -45,6 +45,7 @@ from spfp_ros.stop_signals import ignore_stop_signals, stop_requests
 from spfp_ros.topics import CLOCK, LATCHED_QOS, PROGRESS_QOS, ROBOT_DESCRIPTION, SCENARIO, STREAM_QOS, TYPES
 
 from . import bag_qos
+from .bag_read import RECORDING_KEY, completeness_line
 from .bag_writer import JazzyWriter
 from .msgdefs import typestore
 from .step_gaps import StepGaps
@@ -263,7 +264,6 @@ def default_output() -> Path:
     return Path(time.strftime("rosbag2_%Y_%m_%d-%H_%M_%S"))
 
 
-RECORDING_KEY = "spfp.recording"  # custom_data: the recorder's completeness (JSON)
 PROGRESS_STEPS = 20  # ~/progress at once when it moved on by this many steps ...
 PROGRESS_QUIET_S = 0.005  # ... or by less, this long after the last
 # the streams of one message a control step whose missing steps a recorder counts (/clock: every few)
@@ -407,17 +407,6 @@ def _record(  # noqa: PLR0913
         )
         print(f"spfp bag record: {completeness_line(res)}", file=sys.stderr)
     return 0
-
-
-def completeness_line(rec: dict) -> str:
-    """What a recording's completeness (BagRecorder.completeness) says, in a line."""
-    if rec.get("complete") is None:
-        return "missing steps not counted (no control period known: no /spfp/scenario recorded)"
-    if rec["complete"]:
-        return "every step of every stream recorded (no gap)"
-    missing = rec["missing_steps"]
-    each = ", ".join(f"{topic} {n}" for topic, n in missing.items())
-    return f"LOST {sum(missing.values())} messages (steps missing per topic: {each})"
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -119,6 +119,12 @@ def _check_as_run(sc, raw: str) -> None:  # noqa: ANN001
 
 
 def _print_checks(metrics: dict) -> None:
+    rec = metrics.get("recording")
+    if rec is not None:  # what the live recorder got; an incomplete bag is drawn from what is there
+        from spfp_bags.bag_read import completeness_line
+
+        warn = "WARNING the bag is incomplete: " if rec.get("complete") is False else ""
+        print(f"  bag: {warn}{completeness_line(rec)}")
     for c in metrics["checks"]:
         mark = "PASS" if c["pass"] else "FAIL"
         if c["pass"] is None:  # the run does not reach the check's window

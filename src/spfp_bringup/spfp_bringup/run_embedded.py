@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from spfp_bags.bag_read import BagError, bag_scenario_text, read_trace
+from spfp_bags.bag_read import BagError, bag_recording, bag_scenario_text, read_trace
 from spfp_bags.bag_write import write_bag
 
 from spfp_core.embedded import EmbeddedRun
@@ -65,6 +65,7 @@ def analyse(
     bar(0.7)
     metrics = compute_metrics(trace, scenario, da, db)
     metrics["bag"] = str(bag)
+    metrics["recording"] = bag_recording(bag)  # its recorder's count of missing steps, if it made one
     metrics["sim_wall_time_s"] = sim_seconds
     metrics["sim_real_time_factor"] = scenario.duration / sim_seconds if sim_seconds == sim_seconds else None
     out.mkdir(parents=True, exist_ok=True)
