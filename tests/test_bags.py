@@ -25,8 +25,8 @@ from clockwatch import ClockWatch
 from conftest import paper_scenario_path
 from lockstep_check import assert_lockstep_equals_embedded
 from rosbags.highlevel import AnyReader
-from spfp_bags.bag_compare import compare, header_stamps, messages, missing_steps
-from spfp_bags.bag_read import read_trace
+from spfp_bags.bag_compare import compare, header_stamps, messages, missing_steps, stamp_gaps
+from spfp_bags.bag_read import bag_recording, read_trace
 from spfp_bags.msgdefs import typestore
 
 STEPS = 10_000  # 10 s at 1 kHz
@@ -135,6 +135,15 @@ def test_plot_reads_the_scenario_a_users_recorder_took_from_the_controllers_topi
     assert m["plant"] == "nominal"  # the launch's --nominal, not the file's uncertainty
     assert [(s["time_s"], s["to"]) for s in m["switches"]] == [(7.0, "circle")]
     assert len(list((tmp_path / "figs" / "figures").glob("*.png"))) == 5
+
+
+def test_a_users_recorder_beside_a_lockstep_launch_reports_the_steps_it_missed(wall):
+    # it cannot hold the loop; the period comes from the recorded /spfp/scenario
+    rec = bag_recording(wall)
+    assert rec is not None and rec["period_s"] == pytest.approx(1e-3)
+    found = {t: stamp_gaps(wall, t, 1_000_000) for t in STREAMS if t != "/clock"}
+    assert rec["missing_steps"] == {t: n for t, n in sorted(found.items()) if n}
+    assert rec["complete"] is (not any(found.values()))
 
 
 def test_the_live_lockstep_run_of_three_processes_equals_the_embedded_run(live):

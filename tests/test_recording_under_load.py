@@ -10,10 +10,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
-from spfp_bags.bag_compare import ANSWER_TOPICS, STATE_TOPICS, header_stamps, missing_steps
+from spfp_bags.bag_compare import ANSWER_TOPICS, STATE_TOPICS, missing_steps, stamp_gaps
 from spfp_bags.bag_read import bag_recording
 
 DURATION = 5.0  # [s] 5000 steps at 1 kHz (without the wait for the recorder, such a run lost about 12 %)
@@ -52,21 +51,12 @@ def test_a_lockstep_recording_on_a_loaded_host_holds_every_message_of_every_step
     assert "spfp launch: recorder: every step of every stream recorded (no gap)" in res.stderr
 
 
-def _gaps(bag: Path, topic: str) -> int:
-    """Steps missing between a topic's first and last stamp in the bag."""
-    stamps = np.unique(header_stamps(bag, topic))
-    if len(stamps) < 2:
-        return 0
-    steps = np.rint(np.diff(stamps) / DT_NS).astype(np.int64)
-    return int(np.sum(steps[steps > 1] - 1))
-
-
 def test_a_realtime_recording_on_a_loaded_host_reports_the_gaps_the_bag_has(busy_core, tmp_path):
     res = _launch(tmp_path / "bag", "--mode", "realtime", "--control-rate", "1000")
     assert res.returncode == 0, res.stderr
     rec = bag_recording(tmp_path / "bag")
     assert rec is not None and rec["period_s"] == pytest.approx(1e-3)
-    found = {t: _gaps(tmp_path / "bag", t) for t in STATE_TOPICS + ANSWER_TOPICS}
+    found = {t: stamp_gaps(tmp_path / "bag", t, DT_NS) for t in STATE_TOPICS + ANSWER_TOPICS}
     assert rec["missing_steps"] == {t: n for t, n in sorted(found.items()) if n}
     assert rec["complete"] is (not any(found.values()))
     line = next(ln for ln in res.stderr.splitlines() if ln.startswith("spfp launch: recorder: "))

@@ -48,6 +48,16 @@ def missing_steps(bag: Path, steps: int, dt_ns: int, last_answered: bool = False
     return out
 
 
+def stamp_gaps(bag: Path, topic: str, dt_ns: int) -> int:
+    """Steps missing between a topic's first and last header stamp in the bag (what a recorder's StepGaps
+    counts as it receives them)."""
+    stamps = np.unique(header_stamps(bag, topic))
+    if len(stamps) < 2:
+        return 0
+    steps = np.rint(np.diff(stamps) / dt_ns).astype(np.int64)
+    return int(np.sum(steps[steps > 1] - 1))
+
+
 def compare(original: dict, replayed: dict) -> tuple[list[str], np.ndarray]:
     """(topics whose count or payloads differ, timing differences [s] of every message: its time in the
     replayed bag minus its time in the original, both from their bag's first message)."""
