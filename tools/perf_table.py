@@ -116,7 +116,7 @@ def render(b: dict) -> str:
             f"{_met(cm['plot_over_simulation'] <= ct['plot_over_simulation'])} |"
         )
     for name, times in (b.get("params") or {}).get("times_s", {}).items():
-        target = b["params"]["target_s"]
+        target = b["params"].get("targets_s", {}).get(name, b["params"]["target_s"])
         rows.append(
             f"| {name}: the whole command on a running launch ({len(times)} runs) | median "
             f"{statistics.median(times):.2f} s, max {max(times):.2f} s | <= {target:g} s: "
