@@ -55,20 +55,22 @@ def run_b(paper):  # noqa: ANN001, ANN201
     return _run(paper, SCHEDULE_B)
 
 
-@pytest.fixture(scope="module")
-def figs_a(run_a):  # noqa: ANN001, ANN201
-    figs = dict(figures(*run_a))
+def _drawn(run):  # noqa: ANN001, ANN202
+    """The run's figures, closed once the module is done with them."""
+    figs = dict(figures(*run))
     yield figs
     for fig in figs.values():
         plt.close(fig)
+
+
+@pytest.fixture(scope="module")
+def figs_a(run_a):  # noqa: ANN001, ANN201
+    yield from _drawn(run_a)
 
 
 @pytest.fixture(scope="module")
 def figs_b(run_b):  # noqa: ANN001, ANN201
-    figs = dict(figures(*run_b))
-    yield figs
-    for fig in figs.values():
-        plt.close(fig)
+    yield from _drawn(run_b)
 
 
 def _drawn_texts(fig) -> list:  # noqa: ANN001
