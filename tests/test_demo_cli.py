@@ -179,10 +179,9 @@ def test_plot_of_a_bag_without_a_scenario_is_exit_2_with_one_line(demo_out, tmp_
     out, _ = demo_out
     bare = tmp_path / "bare"
     with AnyReader([out / "bag"]) as r, Writer(bare, version=9, storage_plugin=StoragePlugin.MCAP) as w:
-        conns = {
-            c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest) for c in r.connections
-        }
-        for conn, t, raw in r.messages():
+        kept = [c for c in r.connections if c.topic != "/spfp/scenario"]  # neither custom_data nor the topic
+        conns = {c.id: w.add_connection(c.topic, c.msgtype, msgdef=c.msgdef.data, rihs01=c.digest) for c in kept}
+        for conn, t, raw in r.messages(connections=kept):
             w.write(conns[conn.id], t, raw)
     res = spfp("plot", str(bare), "--out", str(tmp_path / "figs"))
     assert res.returncode == 2 and "Traceback" not in res.stderr

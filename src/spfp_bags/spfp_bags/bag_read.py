@@ -74,7 +74,7 @@ def bag_scenario_text(bag: Path) -> str | None:
         return text
     with AnyReader([bag]) as reader:
         conns = [c for c in reader.connections if c.topic == SCENARIO_TOPIC and c.msgtype == "std_msgs/msg/String"]
-        for conn, _, raw in reader.messages(connections=conns):
+        for conn, _, raw in reader.messages(connections=conns) if conns else ():  # (none given: rosbags reads all)
             return reader.deserialize(raw, conn.msgtype).data
     return None
 
