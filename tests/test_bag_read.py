@@ -1,5 +1,6 @@
 """Bags read a column at a time (mcap_scan + cdr_columns) give the same Trace as read message by message
-with rosbags; bags the columns cannot read (compressed, SQLite) are read message by message."""
+with rosbags, their MCAP chunks compressed (zstd, lz4) or not; bags the columns cannot read (SQLite, an
+unknown chunk compression) are read message by message or refused by the scan."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
-from spfp_bags.bag_read import read_trace
+from spfp_bags.bag_read import read_trace, single_mcap_file
 from spfp_bags.bag_write import write_bag
 from spfp_bags.cdr_columns import ColumnError, ColumnReader
 from spfp_bags.mcap_scan import McapScanError, scan
@@ -30,6 +31,8 @@ def bag(tmp_path_factory) -> Path:
 
 
 def _copy(src: Path, out: Path, storage: StoragePlugin, compressed: bool) -> Path:
+    """`src` copied message by message by rosbags' own Writer; `compressed`: its MCAP chunk compression
+    (zstd at rosbags' level)."""
     w = Writer(out, version=9, storage_plugin=storage)
     if compressed:
         w.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
@@ -42,20 +45,57 @@ def _copy(src: Path, out: Path, storage: StoragePlugin, compressed: bool) -> Pat
     return out
 
 
+def _chunk_compressions(mcap: Path) -> set[str]:
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    with mcap.open("rb") as f:
+        return {r.compression for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)}
+
+
 def test_columns_and_messages_give_the_same_trace(bag):
+    assert _chunk_compressions(bag / "bag.mcap") == {"zstd"}  # write_bag's
     fast, slow = read_trace(bag), read_trace(bag, columns=False)
     assert_traces_equal(fast, slow)
     assert set(fast.status_constraint) == {"line", "circle"}
     assert len(fast.odom_t) == 1001
 
 
-@pytest.mark.parametrize(("storage", "compressed"), [(StoragePlugin.MCAP, True), (StoragePlugin.SQLITE3, False)])
-def test_a_bag_the_columns_cannot_read_is_read_message_by_message(bag, tmp_path, storage, compressed):
-    other = _copy(bag, tmp_path / "bag", storage, compressed)
-    if storage == StoragePlugin.MCAP:
-        with pytest.raises(McapScanError, match="compressed"):
-            scan(next(other.glob("*.mcap")), {"/clock"})
+@pytest.mark.parametrize("how", ["rosbags-none", "rosbags-zstd", "ours-lz4", "ours-none"])
+def test_columns_read_chunks_compressed_or_not(bag, tmp_path, how):
+    writer, compression = how.split("-")
+    out = tmp_path / "bag"
+    if writer == "rosbags":
+        _copy(bag, out, StoragePlugin.MCAP, compression == "zstd")
+    else:
+        sc = load_scenario(default_scenario_path()).with_options(
+            duration=1.0, schedule=((0.0, "line"), (0.5, "circle"))
+        )
+        write_bag(EmbeddedRun(sc).run(), out, default_scenario_path().read_text(), compression=compression)
+    mcap = next(out.glob("*.mcap"))
+    assert _chunk_compressions(mcap) == {"" if compression == "none" else compression}
+    _, located = scan(mcap, {"/clock", "/sync/status"})
+    assert sorted(located) == ["/clock", "/sync/status"] and len(located["/clock"].start) == 1001
+    fast = read_trace(out)
+    assert_traces_equal(fast, read_trace(out, columns=False))
+    assert_traces_equal(fast, read_trace(bag))
+
+
+def test_a_sqlite_bag_is_read_message_by_message(bag, tmp_path):
+    other = _copy(bag, tmp_path / "bag", StoragePlugin.SQLITE3, False)
+    with pytest.raises(McapScanError, match="not a single MCAP file"):
+        single_mcap_file(other)
     assert_traces_equal(read_trace(other), read_trace(bag))
+
+
+def test_a_chunk_compression_the_scan_does_not_know_is_refused(bag, tmp_path):
+    data = (bag / "bag.mcap").read_bytes()
+    field = (4).to_bytes(4, "little") + b"zstd"  # the chunk records' (and chunk indexes') compression field
+    assert data.count(field) >= 2
+    odd = tmp_path / "odd.mcap"
+    odd.write_bytes(data.replace(field, (4).to_bytes(4, "little") + b"brot"))
+    with pytest.raises(McapScanError, match="compressed with 'brot'"):
+        scan(odd, {"/clock"})
 
 
 def test_a_cut_file_is_refused_by_the_scan(bag, tmp_path):

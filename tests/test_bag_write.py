@@ -1,6 +1,7 @@
 """The embedded run's bag writer (columns of CDR laid out as MCAP with numpy) gives the same bag as
 rosbags' writer message by message (tests/reference_bag_write.py): payloads, timestamps, metadata and
-the stored scenario."""
+the stored scenario; its chunks compressed (zstd by default, lz4 or none on request), read back the same
+by rosbags and by the mcap library."""
 
 from __future__ import annotations
 
@@ -30,6 +31,22 @@ def log():
 def _messages(bag: Path) -> list[tuple[str, int, bytes]]:
     with AnyReader([bag]) as reader:
         return [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
+
+
+def _mcap_messages(bag: Path) -> list[tuple[str, int, bytes]]:
+    from mcap.reader import make_reader
+
+    with next(bag.glob("*.mcap")).open("rb") as f:
+        return [(ch.topic, m.log_time, bytes(m.data)) for _, ch, m in make_reader(f).iter_messages()]
+
+
+def _chunk_compressions(bag: Path) -> list[str]:
+    """The compression field of each chunk record of the bag's MCAP file, as the mcap library reads it."""
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    with next(bag.glob("*.mcap")).open("rb") as f:
+        return [r.compression for r in StreamReader(f, emit_chunks=True).records if isinstance(r, Chunk)]
 
 
 def _metadata(bag: Path) -> dict:
@@ -79,3 +96,35 @@ def test_columns_match_rosbags_serializer_for_values_of_every_sign_and_size():
             e_v=values[k, 3], v_ref=values[k, 4], grad_norm=values[k, 5], team=2, peer_age=0.25,
         )  # fmt: skip
         assert rows[k].tobytes() == bytes(ts.serialize_cdr(msg, "spfp_msgs/msg/SyncStatus"))
+
+
+@pytest.mark.parametrize("compression", [None, "zstd", "lz4"])
+def test_the_bags_chunks_are_compressed_and_read_back_the_same_by_rosbags_and_the_mcap_library(
+    log, tmp_path, compression
+):
+    text = default_scenario_path().read_text()
+    packed, plain = tmp_path / "packed" / "bag", tmp_path / "plain" / "bag"  # one name: the metadata names the file
+    packed.parent.mkdir()
+    plain.parent.mkdir()
+    write_bag(log, packed, text, **({} if compression is None else {"compression": compression}))
+    write_bag(log, plain, text, compression="none")
+    chunks = _chunk_compressions(packed)
+    assert len(chunks) >= 2 and set(chunks) == {compression or "zstd"}  # zstd unless asked otherwise
+    assert set(_chunk_compressions(plain)) == {""}
+    size = {b: next(b.glob("*.mcap")).stat().st_size for b in (packed, plain)}
+    assert size[packed] < 0.5 * size[plain]
+    # chunk compression is the storage's own: metadata.yaml is that of the uncompressed bag (no file or
+    # message compression named in it)
+    assert _metadata(packed) == _metadata(plain)
+    assert _metadata(packed)["compression_mode"] == _metadata(packed)["compression_format"] == ""
+    mine = _messages(packed)
+    assert len(mine) == 8 * len(log.t)
+    assert mine == _messages(plain)
+    assert _mcap_messages(packed) == _mcap_messages(plain)
+    assert sorted(_mcap_messages(packed)) == sorted(mine)
+
+
+def test_an_unknown_chunk_compression_is_refused_before_the_bag_folder_is_made(log, tmp_path):
+    with pytest.raises(ValueError, match="'gzip': expected one of zstd, lz4, none"):
+        write_bag(log, tmp_path / "bag", "", compression="gzip")
+    assert not (tmp_path / "bag").exists()

@@ -1,12 +1,14 @@
 """Issue 4: record, replay and repair rosbags with real processes over DDS on this machine.
 
 One 10 s lockstep run at 1 kHz, recorded live (module fixture), serves the acceptance checks: no loss,
-readable by rosbags and by the mcap library; equal to the embedded run to 1e-9; replayed into a live arm
-with no unicycle. Bags written by the embedded run are played while recorded again (MCAP) and into a
-recorder killed with SIGKILL (MCAP and sqlite3), then repaired by `bag reindex`."""
+its chunks zstd-compressed and readable by rosbags and by the mcap library; equal to the embedded run to
+1e-9; replayed into a live arm with no unicycle. Bags written by the embedded run are played while
+recorded again (MCAP) and into a recorder killed with SIGKILL (MCAP and sqlite3), then repaired by `bag
+reindex`."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import select
 import signal
@@ -56,6 +58,21 @@ def start(*args) -> subprocess.Popen:
     return subprocess.Popen(
         [sys.executable, "-m", "spfp_bringup.cli", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
+
+
+def _chunk_compressions(data_file: Path) -> set[str]:
+    """The compression field of an MCAP file's chunk records, as the mcap library reads them (up to the
+    cut of a killed recorder's file)."""
+    from mcap.exceptions import McapError
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    seen = set()
+    with data_file.open("rb") as f, contextlib.suppress(McapError):
+        for r in StreamReader(f, emit_chunks=True).records:
+            if isinstance(r, Chunk):
+                seen.add(r.compression)
+    return seen
 
 
 def _wait_for_line(proc: subprocess.Popen, text: str, timeout: float) -> None:
@@ -142,6 +159,7 @@ def test_the_mcap_library_decodes_the_live_bag(live):
 
     info = yaml.safe_load((live / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     expected = {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
+    assert _chunk_compressions(live / info["relative_file_paths"][0]) == {"zstd"}  # the recorder's chunks
     seen: dict[str, int] = defaultdict(int)
     etas = []
     with open(live / info["relative_file_paths"][0], "rb") as f:
@@ -202,10 +220,14 @@ def test_a_recorder_killed_with_sigkill_leaves_a_bag_that_reindex_repairs(medium
     rec.send_signal(signal.SIGKILL)  # still recording: the bag is never closed
     rec.wait(timeout=10)
     assert not (killed / "metadata.yaml").exists()
+    if storage == "mcap":  # a bag of compressed chunks, repaired into one
+        assert _chunk_compressions(killed / "killed.mcap") == {"zstd"}
     assert spfp("bag", "info", str(killed)).returncode == 2  # unreadable until repaired
     res = spfp("bag", "reindex", str(killed))
     assert res.returncode == 0, res.stderr
     assert "recovered" in res.stdout
+    if storage == "mcap":
+        assert _chunk_compressions(killed / "killed.mcap") == {"zstd"}
     src, got = messages(medium), messages(killed)
     end = max(m[-1][0] for m in src.values())
     for topic, msgs in src.items():

@@ -13,11 +13,12 @@ rate) and their recorded QoS, as `ros2 bag play` does.
 - --by-stamp: message i goes out at its header stamp, not its log time (a bag recorded in simulated time
   logs each message at the recorder's latest /clock: 10 ms steps, and behind or ahead of the stamps by
   as much as the recorder lagged; a CI run saw 0.5 s). Every played topic needs a std_msgs/Header first;
-  messages go out in stamp order (over the whole bag for an MCAP bag with indexed, uncompressed chunks;
-  within REORDER_NS for any other), from the earliest stamp among the first 1000 on.
-- An MCAP bag with indexed, uncompressed chunks (what rosbags and rosbag2 write by default) is played
-  from its message indexes with the file mapped: no chunk is parsed on the timeline (parsing a 1 MiB
-  chunk held the timeline up to 15 ms); any other bag through rosbags' reader.
+  messages go out in stamp order (over the whole bag for an MCAP bag with indexed chunks; within
+  REORDER_NS for any other), from the earliest stamp among the first 1000 on.
+- An MCAP bag with indexed chunks (what spfp, rosbags and rosbag2 write) is played from its message
+  indexes, with the file mapped (uncompressed chunks) or the played topics' chunks decompressed before
+  the first message (zstd, lz4): no chunk is parsed on the timeline (parsing a 1 MiB chunk held the
+  timeline up to 15 ms); any other bag through rosbags' reader.
 - --start-paused: waits for `/spfp_player/resume` (std_srvs/srv/Trigger); `/spfp_player/pause` and
   `/spfp_player/toggle_paused` too. A pause stops the timeline.
 - --remap FROM:=TO publishes FROM's messages on TO.
@@ -214,7 +215,7 @@ class Plan:
 
 
 def _indexed_timeline(bag: Path, topics: list[str]):  # noqa: ANN202
-    """The Timeline of a bag of one uncompressed, indexed MCAP file; None for any other bag."""
+    """The Timeline of a bag of one MCAP file with indexed chunks; None for any other bag."""
     from .bag_read import single_mcap_file
     from .mcap_scan import McapScanError, timeline
 

@@ -1,7 +1,7 @@
-"""Read a rosbag2 folder with our contract topics into a spfp_core.metrics.Trace. MCAP bags as rosbags'
-and rosbag2's writers leave them (uncompressed, indexed chunks) are read a column at a time (mcap_scan,
-cdr_columns); any other bag (SQLite, compressed, cut) message by message with rosbags' AnyReader. Both
-give the same Trace (tests/test_bag_read.py)."""
+"""Read a rosbag2 folder with our contract topics into a spfp_core.metrics.Trace. MCAP bags as spfp's,
+rosbags' and rosbag2's writers leave them (indexed chunks, uncompressed or compressed with zstd or lz4) are
+read a column at a time (mcap_scan, cdr_columns); any other bag (SQLite, file or message compression, cut)
+message by message with rosbags' AnyReader. Both give the same Trace (tests/test_bag_read.py)."""
 
 from __future__ import annotations
 
@@ -82,7 +82,7 @@ def single_mcap_file(bag: Path) -> Path:
     info = _metadata(bag)
     files = info.get("relative_file_paths") or []
     if info.get("storage_identifier") != "mcap" or info.get("compression_mode") or len(files) != 1:
-        raise McapScanError(f"{bag}: not a single uncompressed MCAP file")
+        raise McapScanError(f"{bag}: not a single MCAP file without file or message compression")
     return bag / files[0]
 
 

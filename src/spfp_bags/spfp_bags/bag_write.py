@@ -1,7 +1,7 @@
 """Write a run (spfp_core.embedded.RunLog) as a rosbag2 folder (MCAP, metadata version 9): all contract
 topics, stamped in simulated time, no DDS involved. The messages are encoded a column at a time
 (cdr_columns) and laid out a block of steps at a time (mcap_bulk): the same bytes as rosbags' serializer
-gives message by message, at numpy's speed."""
+gives message by message, at numpy's speed; the chunks compressed (bag_writer: zstd by default)."""
 
 from __future__ import annotations
 
@@ -14,6 +14,7 @@ import numpy as np
 from spfp_core.embedded import RunLog
 
 from . import cdr_columns as cols
+from .bag_writer import DEFAULT_COMPRESSION
 from .mcap_bulk import BulkWriter
 from .msgdefs import typestore
 from .topics import ARM_BASE_FRAME, ODOM_FRAME, TOPICS, UNICYCLE_FRAME, stamp_ns
@@ -68,14 +69,20 @@ def _payloads(log: RunLog, rows: np.ndarray, ci: int) -> tuple[list[np.ndarray],
 
 
 def write_bag(
-    log: RunLog, out: Path, scenario_text: str, every: int = 1, progress: Callable[[float], None] | None = None
+    log: RunLog,
+    out: Path,
+    scenario_text: str,
+    every: int = 1,
+    progress: Callable[[float], None] | None = None,
+    compression: str = DEFAULT_COMPRESSION,
 ) -> int:
-    """Write every `every`-th step of `log` to the new bag folder `out`; returns the message count."""
+    """Write every `every`-th step of `log` to the new bag folder `out` (MCAP chunks compressed with
+    `compression`, bag_writer.CHUNK_COMPRESSIONS); returns the message count."""
     ts = typestore()
     picked = np.arange(0, len(log.t), every)
     constraint = log.constraint[picked]
     count = 0
-    with BulkWriter(out) as w:
+    with BulkWriter(out, compression) as w:
         w.set_custom_data(SCENARIO_KEY, scenario_text)
         conns = [w.add_connection(topic, typ, typestore=ts) for topic, typ in TOPICS.items()]
         for a, b in _segments(constraint):

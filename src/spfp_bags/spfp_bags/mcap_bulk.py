@@ -1,7 +1,8 @@
 """A rosbags MCAP bag Writer that also takes many messages at once: `write_steps` lays out a block of
 steps (one message per topic per step, all of a topic's messages of one length) as MCAP message records
 with numpy, a chunk at a time. Everything else (schemas, channels, the summary, metadata.yaml) is rosbags'
-own Writer, so a bag written this way has the same metadata as one written message by message."""
+own Writer, so a bag written this way has the same metadata as one written message by message, and its
+chunks are compressed as JazzyWriter's (zstd by default)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ from rosbags.interfaces import Connection
 from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.storage_mcap import McapWriter, write_record, write_string, write_uint32, write_uint64
 
-from .bag_writer import JazzyWriter
+from .bag_writer import DEFAULT_COMPRESSION, JazzyWriter
 
 CHUNK_BYTES = 1 << 20  # uncompressed chunk size, as rosbags' writer closes its chunks
 _MESSAGE = 0x05
@@ -115,8 +116,8 @@ class BulkWriter(JazzyWriter):
 
     STORAGE_PLUGINS = {**Writer.STORAGE_PLUGINS, StoragePlugin.MCAP: _BulkMcap}
 
-    def __init__(self, path: Path) -> None:
-        super().__init__(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    def __init__(self, path: Path, compression: str = DEFAULT_COMPRESSION) -> None:
+        super().__init__(path, version=9, storage_plugin=StoragePlugin.MCAP, compression=compression)
 
     def write_steps(self, conns: Sequence[Connection], times: np.ndarray, payloads: Sequence[np.ndarray]) -> None:
         """Step k writes payloads[i][k] on conns[i], in that order, all stamped times[k] [ns]; each

@@ -1,6 +1,8 @@
 """Where the messages of chosen topics lie in an MCAP file: payload offsets, lengths and log times,
 found through its chunks' message index records, for reading them as columns (cdr_columns.ColumnReader).
-Uncompressed, indexed chunks only (what rosbags' and rosbag2's MCAP writers give by default); anything
+Indexed chunks only (what rosbags', rosbag2's and our writers give), uncompressed or compressed with zstd
+or lz4: the payloads are found in the file's own bytes if every chunk holding a chosen topic is
+uncompressed, else in one buffer of those chunks' records, decompressed before anything is read. Anything
 else raises McapScanError, and the caller reads the bag message by message instead."""
 
 from __future__ import annotations
@@ -16,17 +18,29 @@ _MESSAGE_PREFIX = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, lo
 
 
 class McapScanError(ValueError):
-    """The file is not an MCAP file this scanner reads (compressed or unindexed chunks, a cut file)."""
+    """The file is not an MCAP file this scanner reads (unindexed chunks, an unknown compression, a cut
+    file)."""
 
 
 @dataclass(frozen=True)
 class Located:
     """A topic's messages in log-time order (ties in file order): payload start and length in the
-    file's bytes, log time [ns]."""
+    bytes scan() returns, log time [ns]."""
 
     start: np.ndarray
     length: np.ndarray
     log_time: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Chunk:
+    """A chunk record: its records are file[start : start + size], compressed with `compression` ("" for
+    none) from `records` bytes."""
+
+    compression: str
+    start: int
+    size: int
+    records: int
 
 
 def _u(data: memoryview, at: int, size: int) -> int:
@@ -47,18 +61,46 @@ def _holds_a_message(data: memoryview, start: int, end: int) -> bool:
     return False
 
 
+def _decompress(data: memoryview, chunk: _Chunk, path: Path) -> bytes:
+    """The records of a compressed chunk."""
+    if chunk.compression not in ("zstd", "lz4"):
+        raise McapScanError(f"{path}: chunks compressed with {chunk.compression!r}, which this scanner cannot read")
+    raw = data[chunk.start : chunk.start + chunk.size]
+    try:
+        if chunk.compression == "zstd":
+            import zstandard
+
+            out = zstandard.ZstdDecompressor().decompress(raw, max_output_size=chunk.records)
+        else:
+            import lz4.frame
+
+            out = lz4.frame.decompress(raw)
+    except (ValueError, RuntimeError) as err:  # zstandard.ZstdError is a ValueError, lz4's a RuntimeError
+        raise McapScanError(f"{path}: a {chunk.compression} chunk that does not decompress ({err})") from None
+    if len(out) != chunk.records:
+        raise McapScanError(f"{path}: a {chunk.compression} chunk of {len(out)} bytes, its record says {chunk.records}")
+    return out
+
+
+def _unindexed_holds_a_message(data: memoryview, chunk: _Chunk, path: Path) -> bool:
+    if not chunk.compression:
+        return _holds_a_message(data, chunk.start, chunk.start + chunk.size)
+    records = _decompress(data, chunk, path)
+    return _holds_a_message(memoryview(records), 0, len(records))
+
+
 def scan(path: Path, topics: set[str], mapped: bool = False) -> tuple[np.ndarray, dict[str, Located]]:
-    """The file's bytes (read, or with `mapped` mapped from the file) and, for each of `topics` the file
-    has, where its messages are."""
+    """The bytes the payloads lie in (the file's, read or with `mapped` mapped from it; or the chosen
+    topics' chunks decompressed) and, for each of `topics` the file has, where its messages are."""
     buf = np.memmap(path, dtype=np.uint8, mode="r") if mapped else np.fromfile(path, dtype=np.uint8)
     data = memoryview(buf)
     size = len(buf)
     if bytes(data[:8]) != MAGIC:
         raise McapScanError(f"{path}: not an MCAP file")
     channels: dict[int, str] = {}
-    found: dict[int, list[tuple[np.ndarray, np.ndarray, int]]] = {}
-    chunk: tuple[int, int] | None = None  # the latest chunk's records [start, end) in the file
-    indexed = True
+    found: dict[int, list[tuple[np.ndarray, np.ndarray, int]]] = {}  # per channel: times, offsets, chunk
+    chunks: list[_Chunk] = []
+    indexed = True  # the latest chunk has a message index
     o, ended = 8, False
     while o + 9 <= size:
         op, n = data[o], _u(data, o + 1, 8)
@@ -68,34 +110,58 @@ def scan(path: Path, topics: set[str], mapped: bool = False) -> tuple[np.ndarray
         if op == _CHANNEL:
             channels[_u(data, body, 2)] = _string(data, body + 4)[0]
         elif op == _CHUNK:
-            if chunk is not None and not indexed and _holds_a_message(data, *chunk):
+            if chunks and not indexed and _unindexed_holds_a_message(data, chunks[-1], path):
                 raise McapScanError(f"{path}: a chunk without message index")
             compression, at = _string(data, body + 28)
-            if compression:
-                raise McapScanError(f"{path}: compressed chunks ({compression})")
-            chunk, indexed = (at + 8, at + 8 + _u(data, at, 8)), False
+            chunks.append(_Chunk(compression, at + 8, _u(data, at, 8), _u(data, body + 16, 8)))
+            if at + 8 + chunks[-1].size > o:
+                raise McapScanError(f"{path}: a chunk's records run past its record")
+            indexed = False
         elif op == _MESSAGE_INDEX:
-            if chunk is None:
+            if not chunks:
                 raise McapScanError(f"{path}: a message index before any chunk")
             cid, count = _u(data, body, 2), _u(data, body + 2, 4) // 16
             pairs = np.frombuffer(buf, dtype="<u8", count=2 * count, offset=body + 6).reshape(count, 2)
-            found.setdefault(cid, []).append((pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64), chunk))
+            found.setdefault(cid, []).append(
+                (pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64), len(chunks) - 1)
+            )
             indexed = True
         elif op == _FOOTER:
             ended = True
             break
     if not ended:
         raise McapScanError(f"{path}: no footer (a cut file: reindex it)")
-    if chunk is not None and not indexed and _holds_a_message(data, *chunk):
+    if chunks and not indexed and _unindexed_holds_a_message(data, chunks[-1], path):
         raise McapScanError(f"{path}: a chunk without message index")
     unknown = set(found) - set(channels)
     if unknown:
         raise McapScanError(f"{path}: messages on undeclared channels {sorted(unknown)}")
+    wanted = [cid for cid in found if channels[cid] in topics]
+    used = sorted({k for cid in wanted for _, _, k in found[cid]})
+    if any(chunks[k].compression for k in used):
+        buf, ranges = _records_of(data, chunks, used, path)
+    else:
+        ranges = {k: (chunks[k].start, chunks[k].start + chunks[k].size) for k in used}
     out = {}
-    for cid, parts in found.items():
-        if channels[cid] in topics:
-            out[channels[cid]] = _locate(buf, parts, path)
+    for cid in wanted:
+        parts = [(t, off, ranges[k]) for t, off, k in found[cid]]
+        out[channels[cid]] = _locate(buf, parts, path)
     return buf, out
+
+
+def _records_of(
+    data: memoryview, chunks: list[_Chunk], used: list[int], path: Path
+) -> tuple[np.ndarray, dict[int, tuple[int, int]]]:
+    """One buffer of the records of chunks[used] (decompressed), and where each chunk's records lie in it."""
+    out = np.empty(sum(chunks[k].records if chunks[k].compression else chunks[k].size for k in used), np.uint8)
+    ranges, at = {}, 0
+    for k in used:
+        c = chunks[k]
+        raw = _decompress(data, c, path) if c.compression else data[c.start : c.start + c.size]
+        out[at : at + len(raw)] = np.frombuffer(raw, dtype=np.uint8)
+        ranges[k] = (at, at + len(raw))
+        at += len(raw)
+    return out, ranges
 
 
 def _locate(buf: np.ndarray, parts: list[tuple[np.ndarray, np.ndarray, tuple[int, int]]], path: Path) -> Located:
@@ -138,7 +204,8 @@ class Timeline:
 
 
 def timeline(path: Path, topics: list[str]) -> Timeline:
-    """The messages of `topics` in one MCAP file, the file mapped (nothing read before it is needed)."""
+    """The messages of `topics` in one MCAP file, the file mapped (nothing read before it is needed) or,
+    where their chunks are compressed, those chunks decompressed at once."""
     buf, located = scan(path, set(topics), mapped=True)
     names = [t for t in topics if t in located]
     if not names:
