@@ -44,7 +44,8 @@ def test_no_step_begins_more_than_the_window_ahead_of_the_recorder(plant):
     assert not plant.answer()  # step 5 would put the recorder (at nothing) 5 steps behind
     assert plant.s.recorder_held and plant.s.k == WINDOW - 1
     plant.now += 1.0
-    assert plant.s.poll(plant.now) is None  # no republishing while only the recorder is waited for
+    again = plant.s.poll(plant.now)  # the states again meanwhile (the controllers' watchdogs), no step
+    assert again is not None and again.republished and again.stamp_ns == (WINDOW - 1) * plant.s.dt_ns
     plant.recorded(0)  # the recorder holds step 0 of every stream: step 5 may begin
     assert plant.s.k == WINDOW and not plant.s.recorder_held
     assert plant.s.recorder_waits == 1
@@ -111,8 +112,8 @@ def test_gaps_count_the_missing_steps_not_repeats_or_older_stamps():
     assert gaps.progress_ns(("/a", "/never")) == -1
 
 
-def test_with_a_span_the_steps_before_the_first_and_after_the_newest_are_missing_too():
-    gaps = StepGaps(period_ns=1_000_000, span_ns=(0, 9_000_000))  # steps 0..9
+def test_in_lockstep_the_steps_before_the_first_and_after_the_newest_are_missing_too():
+    gaps = StepGaps(period_ns=1_000_000, lockstep=True)  # every stream from step 0 to the newest (9) but one
     seen = gaps.tracker("/a")
     for k in (2, 3, 5, 7):
         seen(_stamped(k * 1_000_000))
@@ -120,7 +121,17 @@ def test_with_a_span_the_steps_before_the_first_and_after_the_newest_are_missing
     full = gaps.tracker("/full")
     for k in range(10):
         full(_stamped(k * 1_000_000))
-    assert gaps.losses() == {"/a": 2 + 1 + 1 + 2, "/none": 10}
+    assert gaps.losses() == {"/a": 2 + 2 + 1, "/none": 9}  # 0, 1; 4, 6; 8 (9: the last state's answer)
+
+
+def test_a_stopped_lockstep_run_that_lacks_the_answers_to_its_last_state_misses_nothing():
+    gaps = StepGaps(period_ns=1_000_000, lockstep=True)
+    state, answer = gaps.tracker("/state"), gaps.tracker("/answer")
+    for k in range(6):
+        state(_stamped(k * 1_000_000))
+        if k < 5:
+            answer(_stamped(k * 1_000_000))
+    assert gaps.losses() == {}
 
 
 def test_without_a_period_no_gap_is_counted_until_one_is_known():

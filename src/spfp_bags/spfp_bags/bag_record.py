@@ -83,12 +83,12 @@ class BagRecorder(Node):
         ready_when_matched: tuple[str, ...] = (),
         period_ns: int | None = None,
         progress_topics: tuple[str, ...] = (),
-        end_ns: int | None = None,
+        lockstep: bool = False,
     ) -> None:
         super().__init__(node_name, parameter_overrides=[Parameter("use_sim_time", value=use_sim_time)])
         # the steps each stream misses (its period from `period_ns` or else the scenario recorded), and the
         # progress over `progress_topics` on ~/progress, the credit a lockstep plant waits for
-        self.gaps = StepGaps(period_ns, (0, end_ns) if end_ns is not None else None)
+        self.gaps = StepGaps(period_ns, lockstep)
         self.progress_topics = progress_topics
         self._progress_pub = self.create_publisher(Time, "~/progress", PROGRESS_QOS) if progress_topics else None
         self._progress_sent, self._progress_at = -1, 0.0
@@ -318,7 +318,7 @@ def record(
     ready_when_matched: tuple[str, ...] = (),
     period_ns: int | None = None,
     progress_topics: tuple[str, ...] = (),
-    end_ns: int | None = None,
+    lockstep: bool = False,
 ) -> int:
     """Record until Ctrl-C or SIGTERM; print (and write to `summary` as JSON) the counts, the steps each
     stream misses (also in the bag's custom_data) and the CPU used."""
@@ -328,7 +328,7 @@ def record(
     # included, only asks for the stop.
     with stop_requests() as stop:
         args = (out, topics, storage, use_sim_time, custom_data, summary, exclude, quiet, node_name)
-        code = _record(*args, ready_when_matched, (period_ns, progress_topics, end_ns), stop)
+        code = _record(*args, ready_when_matched, (period_ns, progress_topics, lockstep), stop)
     ignore_stop_signals()  # the bag is closed: a late signal (the launcher's after the terminal's) changes nothing
     return code
 
@@ -344,7 +344,7 @@ def _record(  # noqa: PLR0913
     quiet: bool,
     node_name: str,
     ready_when_matched: tuple[str, ...],
-    steps: tuple[int | None, tuple[str, ...], int | None],
+    steps: tuple[int | None, tuple[str, ...], bool],
     stop: list[int],
 ) -> int:
     from rclpy.executors import ExternalShutdownException
@@ -355,7 +355,7 @@ def _record(  # noqa: PLR0913
     try:
         node = BagRecorder(
             out, topics, storage, use_sim_time, custom_data, exclude=exclude, node_name=node_name,
-            ready_when_matched=ready_when_matched, period_ns=steps[0], progress_topics=steps[1], end_ns=steps[2],
+            ready_when_matched=ready_when_matched, period_ns=steps[0], progress_topics=steps[1], lockstep=steps[2],
         )  # fmt: skip
         ex = _executor(node)
         ex.add_node(node)
@@ -425,7 +425,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--ready-when-matched", default="", help="comma-separated topics: serve ~/ready once matched")
     p.add_argument("--period", type=float, help="[s] the streams' control period (default: the scenario's)")
     p.add_argument("--progress", default="", help="comma-separated topics: publish ~/progress over them")
-    p.add_argument("--end", type=float, help="[s] every stream carries the steps from 0 to this stamp (lockstep)")
+    p.add_argument("--lockstep", action="store_true", help="every stream carries every step from stamp 0 on")
     a = p.parse_args(argv)
     custom = None
     if a.scenario:
@@ -444,7 +444,7 @@ def main(argv: list[str] | None = None) -> int:
         ready_when_matched=tuple(t for t in a.ready_when_matched.split(",") if t),
         period_ns=int(round(a.period * 1e9)) if a.period else None,
         progress_topics=tuple(t for t in a.progress.split(",") if t),
-        end_ns=int(round(a.end * 1e9)) if a.end is not None else None,
+        lockstep=a.lockstep,
     )
 
 

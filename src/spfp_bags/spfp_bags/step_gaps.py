@@ -23,10 +23,11 @@ class StepGaps:
     received in order; an older or repeated stamp, a republished step, is no gap). `period_ns` may be set
     later (from the scenario); gaps before it is known are not counted."""
 
-    def __init__(self, period_ns: int | None = None, span_ns: tuple[int, int] | None = None) -> None:
-        """span_ns: (first, last) stamp every stream carries (a lockstep run's steps 0..N): the steps missing
-        before a topic's first message and after its newest count too."""
-        self.period_ns, self.span_ns = period_ns, span_ns
+    def __init__(self, period_ns: int | None = None, lockstep: bool = False) -> None:
+        """lockstep: every stream carries every step from stamp 0 to the newest any stream has (a stopped
+        run may lack the answers to its last state): the steps missing before a topic's first message, and
+        those more than one step before that newest stamp after its own newest, count too."""
+        self.period_ns, self.lockstep = period_ns, lockstep
         self.first: dict[str, int] = {}
         self.newest: dict[str, int] = {}
         self.missing: dict[str, int] = {}
@@ -61,18 +62,16 @@ class StepGaps:
         return min((self.newest.get(t, -1) for t in topics), default=-1)
 
     def losses(self) -> dict[str, int]:
-        """The topics with missing steps and how many (with a span: also those before the first message and
-        after the newest, a topic without any message missing the whole span)."""
+        """The topics with missing steps and how many (lockstep: also those before the first message and
+        after the newest, a topic without any message missing them all)."""
         out = dict(self.missing)
         period = self.period_ns
-        if self.span_ns is not None and period:
-            lo, hi = self.span_ns
-            whole = (hi - lo + period // 2) // period + 1
+        end = max(self.newest.values(), default=-1) - (period or 0)  # the last step every stream must have
+        if self.lockstep and period and end >= 0:
             for t in out:
                 if self.newest[t] < 0:
-                    out[t] = whole
+                    out[t] = (end + period // 2) // period + 1
                 else:
-                    out[t] += (self.first[t] - lo + period // 2) // period + (
-                        hi - self.newest[t] + period // 2
-                    ) // period
+                    before = (self.first[t] + period // 2) // period
+                    out[t] += before + max(0, (end - self.newest[t] + period // 2) // period)
         return {t: n for t, n in sorted(out.items()) if n > 0}

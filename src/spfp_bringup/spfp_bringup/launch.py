@@ -190,7 +190,7 @@ class Launch:
             from spfp_ros.topics import CLOCK
 
             cmd += ["--progress", ",".join(t for t in self.streams() if t != CLOCK)]
-            cmd += ["--end", repr(float(self.opts.duration or self.sc.duration))]
+            cmd.append("--lockstep")
         if self.opts.scenario_text is not None:
             tmp = self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml"
             tmp.write_text(self.opts.scenario_text)

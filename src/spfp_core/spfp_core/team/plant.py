@@ -11,7 +11,8 @@
 - a recorder waited for (lockstep, `recorder_window` > 0): a step is not begun while the recorder's
   progress (the stamp through which it holds every stream's messages, `on_recorder_progress`) is more than
   `recorder_window` steps behind it, so the publishers never hold more unrecorded messages than that and
-  lose none; a recorder silent for `command_timeout` [s of `now`] while waited for is waited for no more.
+  lose none (the states are sent again every `republish_period` meanwhile); a recorder silent for
+  `command_timeout` [s of `now`] while waited for is waited for no more.
 Commands are saturated to the robots' limits (safety.py). Times `now` are passed in, never read.
 """
 
@@ -192,8 +193,11 @@ class PlantSession:
         """Lockstep: the command timeout, else the republishing of the awaited step's states."""
         if not self.started or self.finished or self.mode != "lockstep":
             return None
-        if self.recorder_held:  # every command is in: only the recorder is waited for (or given up on)
-            return self._maybe_step(now)
+        if self.recorder_held:  # every command is in: only the recorder is waited for (or given up on) ...
+            out = self._maybe_step(now)
+            if out is None and self.recorder_held and now - self._last_publish > self.republish_period:
+                return self._states(now)  # ... and the controllers' watchdogs hear the plant meanwhile
+            return out
         if now - self._waiting_since > self.command_timeout:
             return self._command_timed_out(now)
         if now - self._last_publish > self.republish_period:
