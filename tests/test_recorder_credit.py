@@ -7,6 +7,7 @@ import struct
 
 import numpy as np
 import pytest
+from spfp_bags.bag_read import completeness_line
 from spfp_bags.step_gaps import StepGaps, header_stamp_ns
 
 from spfp_core.errors import ConfigError
@@ -110,6 +111,18 @@ def test_gaps_count_the_missing_steps_not_repeats_or_older_stamps():
     assert gaps.losses() == {"/a": 5}
     assert gaps.progress_ns(("/a", "/b")) == 0 and gaps.progress_ns(("/a",)) == 10_000_000
     assert gaps.progress_ns(("/a", "/never")) == -1
+
+
+def test_the_line_calls_lost_what_was_sent_and_says_when_a_step_may_never_have_been_sent():
+    missing = {"/manipulator/cmd": 3, "/unicycle/odom": 2}
+    realtime = completeness_line({"complete": False, "missing_steps": missing, "period_s": 1e-3, "lockstep": False})
+    assert realtime.startswith("LOST 2 messages (steps missing per topic: /unicycle/odom 2); ")
+    assert "controllers' streams: /manipulator/cmd 3 (lost, or never sent" in realtime
+    lockstep = completeness_line({"complete": False, "missing_steps": missing, "period_s": 1e-3, "lockstep": True})
+    assert lockstep == "LOST 5 messages (steps missing per topic: /manipulator/cmd 3, /unicycle/odom 2)"
+    answers_only = completeness_line({"complete": False, "missing_steps": {"/sync/status": 1}, "period_s": 1e-3})
+    assert "LOST" not in answers_only and answers_only.startswith("steps missing from the controllers' streams")
+    assert completeness_line({"complete": True, "missing_steps": {}, "period_s": 1e-3}).startswith("every step")
 
 
 def test_in_lockstep_the_steps_before_the_first_and_after_the_newest_are_missing_too():

@@ -92,15 +92,35 @@ def bag_recording(bag: Path) -> dict | None:
     return rec if isinstance(rec, dict) else None
 
 
+PLANT_STATE_SUFFIXES = ("/odom", "/joint_states")  # the streams the plant sends at every step, whatever the mode
+
+
 def completeness_line(rec: dict) -> str:
-    """What a recording's completeness (BagRecorder.completeness) says, in a line."""
+    """What a recording's completeness (BagRecorder.completeness) says, in a line. A step missing from a
+    plant's state stream was lost, and so was one missing from any stream of a lockstep run (every step is
+    answered); in realtime a controller answers only the states it receives in time, so the steps missing
+    from the controllers' streams were lost or never sent."""
     if rec.get("complete") is None:
         return "missing steps not counted (no control period known: no /spfp/scenario recorded)"
     if rec["complete"]:
         return "every step of every stream recorded (no gap)"
     missing = rec["missing_steps"]
-    each = ", ".join(f"{topic} {n}" for topic, n in missing.items())
-    return f"LOST {sum(missing.values())} messages (steps missing per topic: {each})"
+    if rec.get("lockstep"):
+        lost, unsure = missing, {}
+    else:
+        lost = {t: n for t, n in missing.items() if t.endswith(PLANT_STATE_SUFFIXES)}
+        unsure = {t: n for t, n in missing.items() if t not in lost}
+    parts = []
+    if lost:
+        each = ", ".join(f"{topic} {n}" for topic, n in lost.items())
+        parts.append(f"LOST {sum(lost.values())} messages (steps missing per topic: {each})")
+    if unsure:
+        each = ", ".join(f"{topic} {n}" for topic, n in unsure.items())
+        parts.append(
+            f"steps missing from the controllers' streams: {each} (lost, or never sent: "
+            "a realtime controller does not answer a state it receives too late)"
+        )
+    return "; ".join(parts)
 
 
 def read_trace(bag: Path, columns: bool = True) -> Trace:

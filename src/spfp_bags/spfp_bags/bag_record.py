@@ -199,12 +199,16 @@ class BagRecorder(Node):
             self.gaps.period_ns = int(round(1e9 / rate))
 
     def completeness(self) -> dict:
-        """{"complete": True / False / None (no period known), "missing_steps": {topic: n}, "period_s"}: the
-        steps missing between the first and the last message of each stream recorded."""
+        """{"complete": True / False / None (no period known), "missing_steps": {topic: n}, "period_s",
+        "lockstep"}: the steps missing between the first and the last message of each stream recorded (lockstep:
+        from step 0, every stream carrying every step)."""
         period = self.gaps.period_ns
         losses = self.gaps.losses()
         complete = None if not period else not losses
-        return {"complete": complete, "missing_steps": losses, "period_s": period * 1e-9 if period else None}
+        return {
+            "complete": complete, "missing_steps": losses, "period_s": period * 1e-9 if period else None,
+            "lockstep": self.gaps.lockstep,
+        }  # fmt: skip
 
     def spin_timeout(self) -> float:
         """How long the loop may wait for a message: briefly while a progress is still to be sent."""
