@@ -47,8 +47,11 @@ def test_a_lockstep_recording_on_a_loaded_host_holds_every_message_of_every_step
         STATE_TOPICS + ANSWER_TOPICS, 0
     )
     rec = bag_recording(tmp_path / "bag")
-    assert rec == {"complete": True, "missing_steps": {}, "period_s": pytest.approx(1e-3)}
+    assert rec == {"complete": True, "missing_steps": {}, "period_s": pytest.approx(1e-3), "lockstep": True}
     assert "spfp launch: recorder: every step of every stream recorded (no gap)" in res.stderr
+    # the plant ends once the recorder holds the last step; the controllers are stopped then, not left to
+    # report the plant lost
+    assert "no plant state" not in res.stderr, res.stderr
 
 
 def test_a_realtime_recording_on_a_loaded_host_reports_the_gaps_the_bag_has(busy_core, tmp_path):
@@ -60,7 +63,10 @@ def test_a_realtime_recording_on_a_loaded_host_reports_the_gaps_the_bag_has(busy
     assert rec["missing_steps"] == {t: n for t, n in sorted(found.items()) if n}
     assert rec["complete"] is (not any(found.values()))
     line = next(ln for ln in res.stderr.splitlines() if ln.startswith("spfp launch: recorder: "))
-    assert ("LOST" in line) is (not rec["complete"])
+    # a plant state missing is a loss; a controller's answer missing may also never have been sent
+    assert ("LOST" in line) is any(found[t] for t in STATE_TOPICS)
+    assert ("steps missing from the controllers' streams" in line) is any(found[t] for t in ANSWER_TOPICS)
+    assert ("every step of every stream recorded" in line) is rec["complete"]
     info = subprocess.run([sys.executable, "-m", "spfp_bringup.cli", "bag", "info", str(tmp_path / "bag")],
                           capture_output=True, text=True, timeout=60)  # fmt: skip
     assert info.returncode == 0 and f"Recording:         {line.split('recorder: ', 1)[1]}" in info.stdout

@@ -203,6 +203,8 @@ class Launch:
         """Every process of the run at once (the plant starts step 0 only once everything it waits for is
         there: _params). With --composed, one process holds the three nodes."""
         env = self.env()
+        if self.opts.summary_file is not None:  # its appearance is the end of this run (plant_done)
+            self.opts.summary_file.unlink(missing_ok=True)
         if self.opts.record:
             niced = self.opts.mode == "lockstep"
             self.procs["recorder"] = subprocess.Popen(
@@ -249,6 +251,12 @@ class Launch:
         if self.opts.record and self.opts.scenario_text is not None:
             (self.opts.record.parent / f".{self.opts.record.name}.scenario.yaml").unlink(missing_ok=True)
         return {k: p.returncode for k, p in self.procs.items()}
+
+    def plant_done(self) -> bool:
+        """The plant has written its summary: its run is over (it only exits from now on), and the
+        controllers, which no longer hear it, are stopped at once rather than report the plant lost."""
+        summary = self.opts.summary_file
+        return summary is not None and summary.exists()
 
     def failed(self) -> str | None:
         for name, p in self.procs.items():
@@ -323,7 +331,7 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
 
     from .schedule import ScheduleApplier
 
-    code, shut_down, applier, bar = 0, False, None, None
+    code, shut_down, applier, bar, ended = 0, False, None, None, False
     end = launch.opts.duration or launch.sc.duration
     try:
         launch.start()
@@ -345,10 +353,8 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
                 speed = f", {rate:.2f}x real time, about {(end - now) / rate:.0f} s left" if rate > 0 else ""
                 bar(now / end, f"t = {now:.1f} of {end:g} s{speed}")
             plant = launch.procs["plant_sim"]
-            if plant.poll() is not None:
-                if plant.returncode != 0:
-                    print(f"spfp launch: plant_sim exited with code {plant.returncode}", file=sys.stderr)
-                    code = 1
+            if plant.poll() is not None or launch.plant_done():
+                ended = True
                 break
             player = launch.procs.get("player")
             if player is not None and player.poll() == 0:
@@ -373,6 +379,9 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
         if applier is not None:
             applier.close()
         codes = launch.stop()
+    if ended and codes.get("plant_sim") != 0:
+        print(f"spfp launch: plant_sim exited with code {codes.get('plant_sim')}", file=sys.stderr)
+        code = 1
     if applier is None:
         return code
     _print_summary(launch, codes)
