@@ -81,7 +81,7 @@ setup(
     cmdclass={"build_ext": ParallelBuildExt},
     name=package_name,
     version="0.1.0",
-    packages=[package_name, f"{package_name}.team"],
+    packages=[package_name, f"{package_name}.team", f"{package_name}.sync"],
     # the scenarios and the paper's arm are package data (the core finds them beside its modules, without
     # ament), and also installed in share/ for whoever looks for them there
     package_data={package_name: ["py.typed", "scenarios/*.yaml", "scenarios/*.urdf"]},

@@ -1,0 +1,200 @@
+"""The tangential law of a team of N members on a constraint graph (docs/team-law.md): (19) with dG's
+pseudo-inverse, the velocity-profile loop (23)-(26) along the unit vector n of ker dG, and (27) summed over
+the edges for velocity constraints. For N = 2 it is the paper's (19)/(26) and (27) (sync_control).
+
+Every member evaluates the same law on the same (eta1, eta2) of all members and applies its own component.
+The law keeps no state: the caller passes the previous step's n (`n_ref`), along which the new n is
+oriented, and keeps the n of the output for the next step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..constraints import Jet2
+from ..errors import ConfigError, ControlError
+from ..records import record_repr
+from ..sync_control import SyncGains, VelocityProfile
+from .graph import TeamGraph
+
+TEAMOUTPUT_FIELDS = ("commands", "g", "e2", "e_v", "v_ref", "sigma_min", "scale", "n")
+
+
+class TeamOutput:
+    """The law's output: each member's tangential command [m/s^2] (`commands`, member order), each edge's
+    G and dG/dt (`g`, `e2`, edge order; e = (G, dG/dt) of (20)), the speed error e_v [m/s] (24) along n,
+    v(t) [m/s], the smallest singular value of dG in the speed metric (the pair's |dG|), the factor the
+    bound scaled the commands by (1: not bounded), and n (unit in the metric; zeros for velocity edges)."""
+
+    __slots__ = TEAMOUTPUT_FIELDS
+
+    def __init__(
+        self,
+        commands: tuple[float, ...],
+        g: tuple[float, ...],
+        e2: tuple[float, ...],
+        e_v: float,
+        v_ref: float,
+        sigma_min: float,
+        scale: float,
+        n: tuple[float, ...],
+    ) -> None:
+        self.commands, self.g, self.e2 = commands, g, e2
+        self.e_v, self.v_ref, self.sigma_min, self.scale, self.n = e_v, v_ref, sigma_min, scale, n
+
+    def __repr__(self) -> str:
+        return record_repr(self, TEAMOUTPUT_FIELDS)
+
+
+@dataclass(frozen=True)
+class TeamGains:
+    """K_e = (k_e1 [1/s^2], k_e2 [1/s]) of (19) for every edge, K_v [1/s] of (26), each member's K^v [1/s]
+    of (27), and the bound on the tangential commands [m/s^2] (sync_control.bound_commands)."""
+
+    ke: tuple[float, float]
+    kv: float
+    kvel: tuple[float, ...]
+    max_accel: float
+
+    @staticmethod
+    def of_pair(g: SyncGains) -> TeamGains:
+        """The pair's gains: (K_a^v, K_b^v) for members 0 and 1."""
+        return TeamGains(g.ke, g.kv, g.kvel, g.max_accel)
+
+
+def _metric(weights: tuple[float, ...] | None, n: int) -> np.ndarray:
+    """The diagonal W of the speed metric <x, y>_W = sum_i w_i x_i y_i (None: the identity, the paper's)."""
+    if weights is None:
+        return np.ones(n)
+    if len(weights) != n:
+        raise ConfigError("speed_metric", f"needs one weight per member ({n}), got {len(weights)}")
+    for w in weights:
+        if isinstance(w, bool) or not isinstance(w, float | int) or not math.isfinite(w) or not w > 0.0:
+            raise ConfigError("speed_metric", f"weights must be finite numbers > 0, got {w!r}")
+    return np.array(weights, dtype=float)
+
+
+ORIENTATIONS = ("continuous", "rotation")
+
+
+class GraphLaw:
+    """The law on `graph` with `gains` and the speed metric of `weights` (one per member, > 0; None: the
+    identity). v(t) is the team's speed in that metric along its zero set: with the identity, the length of
+    (eta2_1, ..., eta2_N), each member moving at about v / sqrt(N) (the pair's meaning); with weights 1 / N,
+    the members' root-mean-square speed.
+
+    `orientation` says which of the two unit vectors of ker dG is n. "continuous": forward at first (its
+    components' sum > 0), then the one closest to the previous step's (`n_ref`), across switches too.
+    "rotation": the paper's N / |dG| = R_{pi/2} grad G / |dG| and, for N members, its generalization (the
+    cofactors of dG: det [dG; n^T] > 0), a function of the state alone, which runs a pair backwards on the
+    odd zeros of (16) and (17). At the paper's switch to the circle the pair moves across the circle, n of
+    either sign nearly perpendicular to the previous one: the two rules go round it in opposite directions
+    (docs/team-law.md)."""
+
+    def __init__(
+        self, graph: TeamGraph, gains: TeamGains, weights: tuple[float, ...] | None = None,
+        orientation: str = "continuous",
+    ) -> None:  # fmt: skip
+        n = len(graph.members)
+        if graph.domain == "velocity" and len(gains.kvel) != n:
+            raise ConfigError("sync_gains.kvel", f"needs one gain per member ({n}), got {len(gains.kvel)}")
+        if orientation not in ORIENTATIONS:
+            raise ConfigError("orientation", f"must be one of {', '.join(ORIENTATIONS)}, got {orientation!r}")
+        self.graph, self.gains, self.size, self.orientation = graph, gains, n, orientation
+        self.w = _metric(weights, n)
+        self.w_inv = 1.0 / self.w
+        self.w_inv_sqrt = np.sqrt(self.w_inv)
+        self.ends = graph.ends()
+        self.constraints = [e.constraint for e in graph.edges]
+
+    def jets(self, eta: tuple[float, ...] | np.ndarray) -> list[Jet2]:
+        """Each edge's G and its derivatives at the members' eta (eta1 for position edges, eta2 for velocity)."""
+        return [c.evaluate(float(eta[a]), float(eta[b])) for c, (a, b) in zip(self.constraints, self.ends)]
+
+    def jacobian(self, jets: list[Jet2]) -> np.ndarray:
+        """dG: one row per edge, one column per member."""
+        jac = np.zeros((len(jets), self.size))
+        for row, (j, (a, b)) in enumerate(zip(jets, self.ends)):
+            jac[row, a], jac[row, b] = j.ga, j.gb
+        return jac
+
+    def kernel(self, jac: np.ndarray, n_ref: tuple[float, ...] | np.ndarray | None) -> tuple[np.ndarray, float]:
+        """(n, sigma_min): the unit vector of ker dG in the metric, oriented as `orientation` says (continuous:
+        along `n_ref`, <n, n_ref>_W > 0, or without one forward), and dG's smallest singular value in the
+        metric."""
+        scaled = jac * self.w_inv_sqrt
+        _, sv, vt = np.linalg.svd(scaled, full_matrices=True)
+        n = vt[-1] * self.w_inv_sqrt
+        if self.orientation == "rotation":
+            flip = float(np.linalg.det(np.vstack([jac, n]))) < 0.0
+        elif n_ref is not None:
+            flip = float(np.dot(n * self.w, n_ref)) < 0.0
+        else:
+            total = float(n.sum())
+            flip = total < 0.0 if abs(total) > 1e-12 else float(n[np.flatnonzero(np.abs(n) > 1e-12)[0]]) < 0.0
+        return (-n if flip else n), float(sv[-1]) if len(sv) else 0.0
+
+    def evaluate(
+        self,
+        eta1: tuple[float, ...] | np.ndarray,
+        eta2: tuple[float, ...] | np.ndarray,
+        t: float,
+        profile: VelocityProfile,
+        n_ref: tuple[float, ...] | np.ndarray | None = None,
+    ) -> TeamOutput:
+        """The law at time t [s] from every member's (eta1 [m], eta2 [m/s])."""
+        if self.graph.domain == "velocity":
+            return self._velocity(eta2)
+        x2 = np.asarray(eta2, dtype=float)
+        jets = self.jets(eta1)
+        jac = self.jacobian(jets)
+        n, sigma = self.kernel(jac, n_ref)
+        if not sigma > 1e-12 or not math.isfinite(sigma):
+            raise ControlError(f"(19) undefined: dG of rank < {self.size - 1} at eta1 = {tuple(np.round(eta1, 6))}")
+        g = np.array([j.g for j in jets])
+        e2 = jac @ x2
+        quad = np.empty(len(jets))
+        jdot_n = np.empty(len(jets))
+        for row, (j, (a, b)) in enumerate(zip(jets, self.ends)):
+            ha = j.gaa * x2[a] + j.gab * x2[b]  # (Hess G_e eta2)_a, _b
+            hb = j.gab * x2[a] + j.gbb * x2[b]
+            quad[row] = x2[a] * ha + x2[b] * hb  # eta2^T Hess G_e eta2
+            jdot_n[row] = n[a] * ha + n[b] * hb  # (d/dt dG) n
+        k1, k2 = self.gains.ke
+        w = -quad + k1 * g + k2 * e2  # (20): d2G/dt2 = K_e1 G + K_e2 dG/dt
+        m = (jac * self.w_inv) @ jac.T  # dG W^-1 dG^T
+        y, z = np.linalg.solve(m, np.stack([w, e2], axis=1)).T
+        v, vdot = profile.value(t)
+        e_v = float(np.dot(n * self.w, x2)) - v  # (24) in the metric
+        q = -float(np.dot(jdot_n, z))  # <n', eta2>_W, n' = -dG^+ (d/dt dG) n: the pair's Q of (25)
+        v_s = vdot - q + self.gains.kv * e_v  # (26) along n: d e_v / dt = K_v e_v
+        cmd = self.w_inv * (jac.T @ y) + n * v_s  # (19): dG^+ w + n v_s
+        return self._bounded(cmd, g, e2, e_v, v, sigma, n)
+
+    def _velocity(self, eta2: tuple[float, ...] | np.ndarray) -> TeamOutput:
+        """(27) summed over the edges: v_m = K_m^v sum_e dG_e/d(eta2_m) G_e, so that dG/dt = dG diag(K^v)
+        dG^T G (negative definite for K^v < 0 and dG of full rank)."""
+        x2 = np.asarray(eta2, dtype=float)
+        jets = self.jets(x2)
+        jac = self.jacobian(jets)
+        g = np.array([j.g for j in jets])
+        cmd = np.array(self.gains.kvel, dtype=float) * (jac.T @ g)
+        sv = np.linalg.svd(jac * self.w_inv_sqrt, compute_uv=False)
+        return self._bounded(cmd, g, jac @ cmd, 0.0, 0.0, float(sv[-1]), np.zeros(self.size))
+
+    def _bounded(
+        self, cmd: np.ndarray, g: np.ndarray, e2: np.ndarray, e_v: float, v: float, sigma: float, n: np.ndarray
+    ) -> TeamOutput:
+        """The output with the commands scaled down, their direction kept, so that none exceeds max_accel
+        (sync_control.bound_commands: the status values are those of the law before the bound; a non-finite
+        command is passed on unchanged)."""
+        scale = 1.0
+        top = float(np.max(np.abs(cmd)))
+        if top > self.gains.max_accel and bool(np.all(np.isfinite(cmd))):
+            scale = self.gains.max_accel / top
+            cmd = cmd * scale
+        return TeamOutput(tuple(cmd.tolist()), tuple(g.tolist()), tuple(e2.tolist()), e_v, v, sigma, scale,
+                          tuple(n.tolist()))  # fmt: skip
