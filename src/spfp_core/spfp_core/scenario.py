@@ -174,6 +174,47 @@ def parse_constraint(name: str, f: _Fields) -> ConstraintSpec:
     return ConstraintSpec(name, k.name, params)
 
 
+def parse_constraints(cf: _Fields) -> dict[str, ConstraintSpec]:
+    """A `constraints` mapping: name -> constraint, at least one."""
+    constraints = {name: parse_constraint(name, cf.sub(name)) for name in list(cf.data)}
+    cf.done()
+    if not constraints:
+        raise ConfigError(cf.path, "at least one constraint is required")
+    return constraints
+
+
+# --- the robots ----------------------------------------------------------------------------------
+def parse_unicycle(uf: _Fields) -> tuple[ParametricCurve, UnicycleState, UnicycleGains]:
+    """A unicycle's `curve`, `initial` and `gains` (the caller checks that nothing else is left)."""
+    curve = parse_curve(uf.sub("curve"), 2)
+    ui = uf.sub("initial")
+    x0 = UnicycleState(ui.number("x1"), ui.number("x2"), ui.number("x3"), ui.number("x4", 0.0))
+    ui.done()
+    return curve, x0, _dataclass_fields(uf.sub("gains", required=False), UnicycleGains())
+
+
+ArmStart = tuple[tuple[float, float, float], tuple[float, float, float, float], tuple[float, float, float, float]]
+
+
+def parse_arm(mf: _Fields, rate: float) -> tuple[Path, ParametricCurve, ArmStart, ArmGains]:
+    """An arm's `urdf`, `curve`, `initial` (wrist, q_guess, qdot) and `gains` (the caller checks that nothing
+    else is left)."""
+    urdf = Path(mf.string("urdf")) if mf.has("urdf") else default_urdf()
+    curve = parse_curve(mf.sub("curve"), 3)
+    mi = mf.sub("initial")
+    wrist = mi.vector("wrist", 3)
+    q_guess = mi.vector("q_guess", 4)
+    qdot = mi.vector("qdot", 4, (0.0, 0.0, 0.0, 0.0))
+    mi.done()
+    gains = _dataclass_fields(mf.sub("gains", required=False), ArmGains())
+    bw = gains.observer_bandwidth
+    if not (math.isfinite(bw) and 0.0 <= bw <= rate):
+        raise ConfigError(
+            f"{mf.path}.gains.observer_bandwidth", f"must be in [0, control_rate = {rate:g}] rad/s, got {bw}"
+        )
+    return urdf, curve, (wrist, q_guess, qdot), gains  # type: ignore[return-value]
+
+
 # --- the scenario --------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Uncertainty:
@@ -286,6 +327,12 @@ def load_scenario(path: str | Path) -> Scenario:
         raise ConfigError("scenario", f"cannot read {path}: {err.strerror}") from None
     except yaml.YAMLError as err:
         raise ConfigError("scenario", f"{path} is not valid YAML: {err}") from None
+    if isinstance(data, dict) and "members" in data:
+        raise ConfigError(
+            f"{path}: members",
+            "a team scenario: team_scenario.load_team reads it; the runs, the nodes and the commands take the "
+            "pair's format (unicycle:, manipulator:) until they run teams (docs/scenario.md, 'A team')",
+        )
     try:
         return parse_scenario(data, source=str(path))
     except ConfigError as err:
@@ -359,34 +406,14 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
         raise ConfigError("sync_gains.max_accel", f"must be > 0 m/s^2, got {sync_gains.max_accel}")
 
     uf = f.sub("unicycle")
-    curve_a = parse_curve(uf.sub("curve"), 2)
-    ui = uf.sub("initial")
-    x0 = UnicycleState(ui.number("x1"), ui.number("x2"), ui.number("x3"), ui.number("x4", 0.0))
-    ui.done()
-    ugains = _dataclass_fields(uf.sub("gains", required=False), UnicycleGains())
+    curve_a, x0, ugains = parse_unicycle(uf)
     uf.done()
 
     mf = f.sub("manipulator")
-    urdf = Path(mf.string("urdf")) if mf.has("urdf") else default_urdf()
-    curve_b = parse_curve(mf.sub("curve"), 3)
-    mi = mf.sub("initial")
-    wrist = mi.vector("wrist", 3)
-    q_guess = mi.vector("q_guess", 4)
-    qdot = mi.vector("qdot", 4, (0.0, 0.0, 0.0, 0.0))
-    mi.done()
-    agains = _dataclass_fields(mf.sub("gains", required=False), ArmGains())
-    bw = agains.observer_bandwidth
-    if not (math.isfinite(bw) and 0.0 <= bw <= rate):
-        raise ConfigError(
-            "manipulator.gains.observer_bandwidth", f"must be in [0, control_rate = {rate:g}] rad/s, got {bw}"
-        )
+    urdf, curve_b, (wrist, q_guess, qdot), agains = parse_arm(mf, rate)
     mf.done()
 
-    cf = f.sub("constraints")
-    constraints = {name: parse_constraint(name, cf.sub(name)) for name in list(cf.data)}
-    cf.done()
-    if not constraints:
-        raise ConfigError("constraints", "at least one constraint is required")
+    constraints = parse_constraints(f.sub("constraints"))
 
     sched_raw = f.raw("schedule")
     if not isinstance(sched_raw, list) or not sched_raw:
@@ -438,8 +465,7 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
 def validate_geometry(sc: Scenario) -> None:
     """Checks that need the curves: constraints fit the path lengths, the arm reaches its whole path
     away from singularities, both robots start inside their projection tubes."""
-    from .arm_model import ArmKinematics, ArmModel, inverse_kinematics
-    from .spline_checks import check_spline_geometry, nearest_waypoint
+    from .spline_checks import check_spline_geometry
 
     ca, cb = sc.curves()
     check_spline_geometry(ca, "unicycle.curve")
@@ -450,25 +476,41 @@ def validate_geometry(sc: Scenario) -> None:
         ca.project_global([sc.unicycle_initial.x1, sc.unicycle_initial.x2])
     except ProjectionError as err:
         raise ConfigError("unicycle.initial", str(err)) from None
-    arm = ArmModel.from_urdf(sc.urdf)
+    check_arm_path(cb, sc.urdf, sc.arm_wrist_initial, sc.arm_q_guess, "manipulator")
+
+
+def check_arm_path(
+    cb: ClosedCurve, urdf: Path, wrist: tuple[float, ...], q_guess: tuple[float, ...], where: str,
+    world: Any = None,
+) -> None:  # fmt: skip
+    """The arm of `urdf` starts inside its path's tube, reaches every point of its path (in its base frame)
+    away from singularities, and reaches its start; ConfigError naming `where`.curve (or its waypoint) or
+    `where`.initial otherwise, a point of the path given as `world` (a map from the base frame) makes it."""
+    from .arm_model import ArmKinematics, ArmModel, inverse_kinematics
+    from .spline_checks import nearest_waypoint
+
+    arm = ArmModel.from_urdf(urdf)
     kin = ArmKinematics(arm)
     try:
-        cb.project_global(list(sc.arm_wrist_initial))
+        cb.project_global(list(wrist))
     except ProjectionError as err:
-        raise ConfigError("manipulator.initial.wrist", str(err)) from None
+        raise ConfigError(f"{where}.initial.wrist", str(err)) from None
     pts = cb.sample(96)[:-1]
-    where = "manipulator.curve"
+    field_name = f"{where}.curve"
 
     def near(point: np.ndarray) -> str:  # the waypoint to name, for a spline
-        nonlocal where
+        nonlocal field_name
         if isinstance(cb.param, PeriodicSpline):
             i = nearest_waypoint(cb.param, point)
-            where = f"manipulator.curve.waypoints[{i}]"
+            field_name = f"{where}.curve.waypoints[{i}]"
             return f" (near waypoint {i})"
         return ""
 
-    i0 = int(np.argmin(np.linalg.norm(pts - np.asarray(sc.arm_wrist_initial), axis=1)))
-    qi = np.asarray(sc.arm_q_guess)
+    def shown(point: np.ndarray) -> list[float]:
+        return (np.asarray(world(point)) if world is not None else point).round(4).tolist()
+
+    i0 = int(np.argmin(np.linalg.norm(pts - np.asarray(wrist), axis=1)))
+    qi = np.asarray(q_guess)
     for k in range(len(pts)):
         j = (i0 + k) % len(pts)
         try:
@@ -476,21 +518,20 @@ def validate_geometry(sc: Scenario) -> None:
         except ConfigError:
             tail = near(pts[j])
             raise ConfigError(
-                where, f"point {pts[j].round(4).tolist()} of the path is out of the arm's reach{tail}"
+                field_name, f"point {shown(pts[j])} of the path is out of the arm's reach{tail}"
             ) from None
         _, jac, _ = kin.output(qi, np.zeros(4))
         smin = float(np.linalg.svd(jac[:, :3], compute_uv=False)[-1])
         if smin < 0.02:
             tail = near(pts[j])
             raise ConfigError(
-                where,
-                f"point {pts[j].round(4).tolist()} of the path is near a kinematic singularity "
-                f"(sigma_min = {smin:.3g} m){tail}",
+                field_name,
+                f"point {shown(pts[j])} of the path is near a kinematic singularity (sigma_min = {smin:.3g} m){tail}",
             )
     try:
-        inverse_kinematics(kin, np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
+        inverse_kinematics(kin, np.asarray(wrist), np.asarray(q_guess))
     except ConfigError as err:
-        raise ConfigError("manipulator.initial", err.message) from None
+        raise ConfigError(f"{where}.initial", err.message) from None
 
 
 def active_constraint(schedule: tuple[tuple[float, str], ...], t: float) -> str:
