@@ -164,12 +164,6 @@ class Recording(Robot):
     def own_eta(self, obs: Any) -> tuple[float, float]:
         return self.robot.own_eta(obs)
 
-    def starting(self, obs: Any, teammates: list) -> bool:
-        return self.robot.starting(obs, teammates)
-
-    def pick(self, so: Any) -> float:
-        return self.robot.pick(so)
-
     def command_extrapolated(self, obs: Any, v_par: float, stamp_ns: int, factor: float) -> Any:
         self.factors.append(factor)
         return self.robot.command_extrapolated(obs, v_par, stamp_ns, factor)

@@ -130,10 +130,13 @@ class MeanLaw(Law):
     def build(self, cfg: SyncConfig) -> Any:
         return None
 
-    def evaluate(self, built, index, own, teammates, t, starting, accel) -> SyncOutput:  # noqa: ANN001
+    def evaluate(self, built, index, own, teammates, t, given, accel) -> SyncOutput:  # noqa: ANN001
         mean = (own[1] + sum(e[1] for e in teammates.values())) / (1 + len(teammates))
         v = mean - own[1]
         return SyncOutput(v, v, 0.0, 0.0, 0.0, 0.0, mean, 1.0, 1.0)
+
+    def component(self, so: SyncOutput, index: int) -> float:
+        return so.va
 
 
 class Point(Robot):
@@ -150,12 +153,6 @@ class Point(Robot):
 
     def own_eta(self, x: tuple[float, float]) -> tuple[float, float]:
         return x
-
-    def starting(self, x: Any, teammates: list) -> bool:
-        return False
-
-    def pick(self, so: SyncOutput) -> float:
-        return so.va
 
     def command(self, x: Any, v_par: float, stamp_ns: int) -> float:
         return v_par

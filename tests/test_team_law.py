@@ -81,9 +81,12 @@ class _Both(Law):
     def component(self, so, index):  # noqa: ANN001, ANN201
         return self.inner.component(so, index)
 
-    def evaluate(self, built, index, own, teammates, t, starting, accel):  # noqa: ANN001, ANN201
-        so = self.inner.evaluate(built, index, own, teammates, t, starting, accel)
-        if not starting:
+    def starting(self, given):  # noqa: ANN001, ANN201
+        return self.inner.starting(given)
+
+    def evaluate(self, built, index, own, teammates, t, given, accel):  # noqa: ANN001, ANN201
+        so = self.inner.evaluate(built, index, own, teammates, t, given, accel)
+        if not self.inner.starting(given):
             a, b = (own, teammates[1]) if index == 0 else (teammates[0], own)
             for how in ("rotation", "continuous"):
                 law = self.laws.setdefault((id(built[0]), how), _pair_law(built[0], how))
@@ -155,7 +158,8 @@ def test_a_four_member_tree_converges_and_switches_an_edge_to_a_circle_without_a
     edges = [Edge("l1", "u1", "a1", Line(0.41, 0.70, 1.0, 1.0)), Edge("p", "u1", "u2", Periodic(0.41, 0.55, 0.05, 0.0)),
              Edge("l2", "u2", "a2", Line(0.55, 0.62, 1.0, 1.0))]  # fmt: skip
     law = GraphLaw(TeamGraph(members, tuple(edges)), _gains(4))
-    check_zero_set(law, (0.0, 0.01, 0.02, 0.03), lengths)
+    report = check_zero_set(law, [(0.0, 0.01, 0.02, 0.03)], lengths)
+    assert report.closed and report.sigma_min > 0.4  # (0.46 measured)
     x1, x2, n, evs = _simulate(law, np.array([0.0, 0.01, 0.02, 0.03]), np.zeros(4), lengths, 0.0, 25.0, DT)
     out = law.evaluate(x1, x2, 25.0, PROFILE, n)
     assert max(abs(g) for g in out.g) < CONVERGED and abs(out.e_v) < CONVERGED
@@ -163,7 +167,7 @@ def test_a_four_member_tree_converges_and_switches_an_edge_to_a_circle_without_a
     circle = _tangent_circle(0.41, 0.70, (x1[0], x1[2]), (x2[0], x2[2]), 0.05)
     edges[0] = Edge("l1", "u1", "a1", circle)
     switched = GraphLaw(TeamGraph(members, tuple(edges)), _gains(4))
-    check_zero_set(switched, tuple(x1), lengths)
+    assert check_zero_set(switched, [tuple(x1)], lengths).closed
     after = switched.evaluate(x1, x2, 25.0, PROFILE, n)
     assert abs(after.e_v - out.e_v) < 1e-9 and max(abs(g) for g in after.g) < CONVERGED  # no jump: same e, same e_v
     x1, x2, n, evs = _simulate(switched, x1, x2, lengths, 25.0, 35.0, DT / 2, n)  # (a circle of 5 cm: finer)
@@ -180,6 +184,8 @@ def test_an_eight_member_chain_converges_and_weights_make_v_the_rms_speed():
     start = np.array([0.01 * i for i in range(8)])
     for weights in (None, (1.0 / 8,) * 8):
         law = GraphLaw(graph, _gains(8), weights)
+        report = check_zero_set(law, [tuple(start)], lengths)
+        assert report.closed and report.sigma_min > 0.25  # (0.29 measured)
         x1, x2, n, _ = _simulate(law, start, np.zeros(8), lengths, 0.0, 20.0, DT)
         out = law.evaluate(x1, x2, 20.0, PROFILE, n)
         assert max(abs(g) for g in out.g) < CONVERGED and abs(out.e_v) < CONVERGED
@@ -245,20 +251,22 @@ def test_velocity_edges_sum_the_papers_27_over_the_tree_and_converge():
     assert x2[1] == pytest.approx(2.0 * x2[0]) and x2[2] == pytest.approx(x2[1] / 3.0)
 
 
-def test_a_layout_whose_zero_set_drops_the_rank_of_dg_is_refused_naming_both_edges():
+@pytest.mark.parametrize("c1, start", [(0.05, 0.01), (0.05, 0.0137), (0.1, 0.02), (0.2, 0.03)])
+def test_a_layout_whose_zero_set_drops_the_rank_of_dg_is_refused_naming_both_edges(c1, start):
     """Two periodic edges (16) that make b follow a and c alike: on the zero set a = c, and where a and c turn
-    (sin = 0) the rows of dG are both along b: rank 1, and (19) would ask for unbounded commands."""
+    (sin = 0) the rows of dG are both along b: rank 1, and (19) would ask for unbounded commands. Found
+    wherever the trace's samples fall (the cofactors of dG change sign against n there)."""
     lengths = (0.4, 0.6, 0.4)
-    graph = TeamGraph(("a", "b", "c"), (Edge("ab", "a", "b", Periodic(0.4, 0.6, 0.05, 0.0)),
-                                        Edge("cb", "c", "b", Periodic(0.4, 0.6, 0.05, 0.0))))  # fmt: skip
+    graph = TeamGraph(("a", "b", "c"), (Edge("ab", "a", "b", Periodic(0.4, 0.6, c1, 0.0)),
+                                        Edge("cb", "c", "b", Periodic(0.4, 0.6, c1, 0.0))))  # fmt: skip
     law = GraphLaw(graph, _gains(3))
     with pytest.raises(ConfigError) as err:
-        check_zero_set(law, (0.01, 0.05, 0.01), lengths)
+        check_zero_set(law, [(start, 0.05, start)], lengths)
     assert err.value.field == "edges.ab" and "with ab and cb, dG loses its rank" in str(err.value)
     # the same tree with c on its own phase is fine: its zero set closes, dG of rank 2 all along
     tree = (Edge("ab", "a", "b", Periodic(0.4, 0.6, 0.05, 0.0)), Edge("cb", "c", "b", Line(0.4, 0.6, 1.0, 1.0)))
     healthy = GraphLaw(TeamGraph(("a", "b", "c"), tree), _gains(3))
-    report = check_zero_set(healthy, (0.01, 0.05, 0.01), lengths)
+    report = check_zero_set(healthy, [(0.01, 0.05, 0.01)], lengths)
     assert report.closed and report.sigma_min > 0.1
     point = project(healthy, (0.01, 0.05, 0.01), lengths)
     assert max(abs(j.g) for j in healthy.jets(point)) < 1e-13

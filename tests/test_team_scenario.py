@@ -75,6 +75,9 @@ def test_an_arm_at_its_base_follows_its_path_in_the_base_frame():
         assert world.curve_in_base().derivatives(lam)[0] == pytest.approx(arm1.curve.derivatives(lam)[0], abs=1e-12)
     assert world.wrist_in_base() == pytest.approx(arm1.wrist, abs=1e-12)
     assert world.path().length == pytest.approx(arm1.path().length, rel=1e-12)
+    # URDF's rpy: R = Rz(yaw) Ry(pitch) Rx(roll); a pitch of 90 degrees turns x into -z, a roll y into z
+    assert BasePose(rpy=(0.0, math.pi / 2, 0.0)).rotation() @ [1, 0, 0] == pytest.approx([0, 0, -1], abs=1e-15)
+    assert BasePose(rpy=(math.pi / 2, 0.0, 0.0)).rotation() @ [0, 1, 0] == pytest.approx([0, 0, 1], abs=1e-15)
 
 
 def _moved(curve, r: np.ndarray, t: np.ndarray):  # noqa: ANN001, ANN202
@@ -142,8 +145,11 @@ def test_a_team_that_cannot_run_is_refused_naming_what_is_wrong_and_its_line(cas
     err = _refused(_edit(team4_data, change), tmp_path)
     assert err.field.startswith(f"{tmp_path / 'team.yaml'}"), err
     assert err.field.endswith(f": {field}") and words in err.message, err
-    if field.startswith(("members[", "members.", "edges.", "schedule[")):
-        assert ", line " in err.field  # the line of the named entry in the file
+    if case == "an unknown kind":  # the line of the named entry itself, not of its list
+        text = (tmp_path / "team.yaml").read_text().splitlines()
+        assert err.field.endswith(f"line {text.index('  kind: drone') + 1}: members.base1.kind")
+    elif field.startswith(("members[", "members.", "edges.", "schedule[")):
+        assert ", line " in err.field
 
 
 def test_a_layout_whose_zero_set_drops_the_rank_is_refused_at_load_naming_both_edges(team4_data):

@@ -48,6 +48,7 @@ from .unicycle_control import UnicycleGains
 NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")  # a member's name is its ROS namespace
 SPEED_METRICS = ("euclidean", "rms")
 DEFAULT_KVEL = -5.0  # [1/s] K^v of (27), each member's
+SWITCH_SEEDS = 4  # points of a state's zero set from which the next state's is traced
 
 
 @dataclass(frozen=True)
@@ -307,7 +308,7 @@ def parse_team(data: Any, source: str = "") -> TeamScenario:
     gf = f.sub("sync_gains", required=False)
     d = SyncGains()
     sync = SyncGains(gf.vector("ke", 2, d.ke), gf.number("kv", d.kv), d.kvel, gf.number("max_accel", d.max_accel))  # type: ignore[arg-type]
-    kvel_raw = gf.data.pop("kvel", None) if gf.has("kvel") else None
+    kvel_raw = gf.raw("kvel") if gf.has("kvel") else None
     gf.done()
     if not (sync.ke[0] < 0 and sync.ke[1] < 0 and sync.kv < 0):
         raise ConfigError("sync_gains", f"ke and kv must be negative, got ke {sync.ke}, kv {sync.kv}")
@@ -317,7 +318,9 @@ def parse_team(data: Any, source: str = "") -> TeamScenario:
     raw_members = _list(f, "members")
     names: list[str] = []
     for i, item in enumerate(raw_members):
-        name = _member_name(item.get("name") if isinstance(item, dict) else None, f"members[{i}].name")
+        if not isinstance(item, dict):
+            raise ConfigError(f"members[{i}]", f"expected a mapping, got {type(item).__name__}")
+        name = _member_name(item.get("name"), f"members[{i}].name")
         if name in names:
             raise ConfigError(f"members[{i}].name", f"two members are named {name!r}")
         names.append(name)
@@ -336,8 +339,11 @@ def parse_team(data: Any, source: str = "") -> TeamScenario:
 
     edges: list[EdgeSpec] = []
     for i, item in enumerate(_list(f, "edges")):
-        ef = _Fields(item, f"edges[{i}]")
-        name = _member_name(ef.raw("name"), f"edges[{i}].name")
+        if not isinstance(item, dict):
+            raise ConfigError(f"edges[{i}]", f"expected a mapping, got {type(item).__name__}")
+        name = _member_name(item.get("name"), f"edges[{i}].name")
+        if any(e.name == name for e in edges):
+            raise ConfigError(f"edges[{i}].name", f"two edges are named {name!r}")
         ef = _Fields({k: v for k, v in item.items() if k != "name"}, f"edges.{name}")
         between = ef.raw("between")
         if not isinstance(between, list) or len(between) != 2 or not all(isinstance(x, str) for x in between):
@@ -347,8 +353,6 @@ def parse_team(data: Any, source: str = "") -> TeamScenario:
                 raise ConfigError(f"edges.{name}.between", f"{x!r} is not a member (members: {', '.join(names)})")
         constraints = parse_constraints(ef.sub("constraints"))
         ef.done()
-        if any(e.name == name for e in edges):
-            raise ConfigError(f"edges[{i}].name", f"two edges are named {name!r}")
         edges.append(EdgeSpec(name, between[0], between[1], constraints))
 
     schedule: list[tuple[float, str, str]] = []
@@ -441,13 +445,17 @@ def validate_team(team: TeamScenario) -> None:
                 spec.build(ls[index[e.a]], ls[index[e.b]])
             except ConfigError as err:
                 raise ConfigError(f"edges.{e.name}.{err.field}", err.message) from None
+    if len(team.edges) == 1:  # dG is one row, nonzero wherever (19) is defined
+        return
+    seeds = [start]
     for t, presets in team.states():
         law = team.law(presets, ls)
-        if len(team.edges) > 1:  # one edge: dG is one nonzero row wherever (19) is defined
-            try:
-                check_zero_set(law, start, ls)
-            except ConfigError as err:
-                raise ConfigError(err.field, f"{err.message} (the constraints in force from t = {t:g} s)") from None
+        try:
+            report = check_zero_set(law, seeds, ls)
+        except ConfigError as err:
+            raise ConfigError(err.field, f"{err.message} (the constraints in force from t = {t:g} s)") from None
+        # a switch finds the team somewhere on this zero set: the next state's traces start from points of it
+        seeds = [start, *(report.points[k * len(report.points) // SWITCH_SEEDS] for k in range(SWITCH_SEEDS))]
 
 
 def team_of_pair(sc: Scenario) -> TeamScenario:

@@ -79,7 +79,7 @@ class TeamGraph:
             root[ra] = rb
         groups = self.components(range(len(self.members)))
         if len(groups) > 1:
-            apart = ", ".join(self.members[i] for i in groups[1])
+            apart = ", ".join(self.members[i] for group in groups[1:] for i in group)
             raise ConfigError(
                 "edges",
                 f"member(s) {apart} not connected to {self.members[groups[0][0]]!r}: the edges must connect every "

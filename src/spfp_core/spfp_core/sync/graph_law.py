@@ -133,8 +133,9 @@ class GraphLaw:
         elif n_ref is not None:
             flip = float(np.dot(n * self.w, n_ref)) < 0.0
         else:
-            total = float(n.sum())
-            flip = total < 0.0 if abs(total) > 1e-12 else float(n[np.flatnonzero(np.abs(n) > 1e-12)[0]]) < 0.0
+            total, top = float(n.sum()), float(np.max(np.abs(n)))
+            first = float(n[np.flatnonzero(np.abs(n) > 1e-9 * top)[0]])  # ties: the first member that moves
+            flip = total < 0.0 if abs(total) > 1e-9 * top else first < 0.0
         return (-n if flip else n), float(sv[-1]) if len(sv) else 0.0
 
     def evaluate(
@@ -144,8 +145,12 @@ class GraphLaw:
         t: float,
         profile: VelocityProfile,
         n_ref: tuple[float, ...] | np.ndarray | None = None,
+        given: dict[int, float] | None = None,
     ) -> TeamOutput:
-        """The law at time t [s] from every member's (eta1 [m], eta2 [m/s])."""
+        """The law at time t [s] from every member's (eta1 [m], eta2 [m/s]). `given`: members whose
+        tangential motion the law does not command (a unicycle in its start-up law, a robot played from a
+        bag) -> their acceleration along their paths [m/s^2] as far as it is known: the others then solve
+        (20) alone (follow)."""
         if self.graph.domain == "velocity":
             return self._velocity(eta2)
         x2 = np.asarray(eta2, dtype=float)
@@ -172,7 +177,32 @@ class GraphLaw:
         q = -float(np.dot(jdot_n, z))  # <n', eta2>_W, n' = -dG^+ (d/dt dG) n: the pair's Q of (25)
         v_s = vdot - q + self.gains.kv * e_v  # (26) along n: d e_v / dt = K_v e_v
         cmd = self.w_inv * (jac.T @ y) + n * v_s  # (19): dG^+ w + n v_s
+        if given:
+            cmd = self._follow(jac, w, given, sigma, cmd)
         return self._bounded(cmd, g, e2, e_v, v, sigma, n)
+
+    def _follow(
+        self, jac: np.ndarray, w: np.ndarray, given: dict[int, float], sigma: float, cmd: np.ndarray
+    ) -> np.ndarray:
+        """The commands of the members not given, solving (20) with the given members' accelerations known:
+        dG_free v_free = w - dG_given a_given, least squares in the metric (sync_control.follower_sync for a
+        pair: v_b = (K_e e - eta2^T Hess G eta2 - G_a a_a) / G_b), the given members' commands 0. Where the
+        members not given cannot correct the team alone (dG_free's smallest singular value below a tenth of
+        dG's), the whole team's commands `cmd` instead (the pair falls back to (19) too, but with v'(t) = 0)."""
+        free = [i for i in range(self.size) if i not in given]
+        fixed = [i for i in range(self.size) if i in given]
+        rows = [r for r in range(jac.shape[0]) if np.any(jac[r, free] != 0.0)]
+        if not free or not rows:
+            return np.zeros(self.size)
+        part = jac[np.ix_(rows, free)] * self.w_inv_sqrt[free]
+        sv = np.linalg.svd(part, compute_uv=False)
+        if float(sv[min(len(rows), len(free)) - 1]) < 0.1 * sigma:
+            return cmd
+        rhs = w[rows] - jac[np.ix_(rows, fixed)] @ np.array([given[i] for i in fixed])
+        v_free, *_ = np.linalg.lstsq(part, rhs, rcond=None)
+        out = np.zeros(self.size)
+        out[free] = v_free * self.w_inv_sqrt[free]
+        return out
 
     def _velocity(self, eta2: tuple[float, ...] | np.ndarray) -> TeamOutput:
         """(27) summed over the edges: v_m = K_m^v sum_e dG_e/d(eta2_m) G_e, so that dG/dt = dG diag(K^v)

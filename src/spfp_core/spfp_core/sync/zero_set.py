@@ -6,7 +6,7 @@ commands (a 3-member layout with two turning points at once on one path of the t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -20,29 +20,31 @@ MAX_TRACE_STEPS = 20_000  # the trace ends here if the curve has not closed
 @dataclass(frozen=True)
 class ZeroSetReport:
     """The trace of the zero set: whether it closed (came back to its start), the steps taken, the smallest
-    singular value of dG with rows of length 1 along it (`sigma_min`, in (0, 1]; 1 for a pair), where
-    (eta1 [m]) and, there, the two edges whose constraints are closest to dependent."""
+    singular value of dG with rows of length 1 along it (`sigma_min`, in (0, 1]; 1 for a pair; 0 where the
+    trace crossed a point of rank < N - 1), where (eta1 [m]) and, there, the two edges whose constraints are
+    closest to dependent; `points`, the points traced."""
 
     closed: bool
     steps: int
     sigma_min: float
     where: tuple[float, ...]
     edges: tuple[str, ...]
+    points: tuple[tuple[float, ...], ...] = field(default=(), compare=False, repr=False)
 
 
 def _wrap(eta1: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     return np.mod(eta1, lengths)
 
 
-def _apart(x: np.ndarray, y: np.ndarray, lengths: np.ndarray) -> float:
-    """The distance of two points of the torus of path coordinates [m]."""
-    d = np.abs(np.mod(x - y + 0.5 * lengths, lengths) - 0.5 * lengths)
-    return float(np.linalg.norm(d))
+def _apart(x: np.ndarray, y: np.ndarray, lengths: np.ndarray, w: np.ndarray) -> float:
+    """The distance of two points of the torus of path coordinates, in the speed metric [m]."""
+    d = np.mod(x - y + 0.5 * lengths, lengths) - 0.5 * lengths
+    return float(math.sqrt(float(np.dot(w * d, d))))
 
 
 def project(law: GraphLaw, eta1: tuple[float, ...], lengths: tuple[float, ...], tol: float = 1e-13) -> np.ndarray:
-    """The point of G^-1(0) that Gauss-Newton's smallest steps reach from `eta1` (ConfigError naming the
-    edges if it does not within 50 steps)."""
+    """A point of G^-1(0) near `eta1`: where Gauss-Newton's smallest steps (in the metric) lead from it
+    (ConfigError naming the edges if they do not within 50 steps)."""
     x = np.array(eta1, dtype=float)
     ls = np.array(lengths, dtype=float)
     for _ in range(50):
@@ -57,37 +59,77 @@ def project(law: GraphLaw, eta1: tuple[float, ...], lengths: tuple[float, ...], 
     raise ConfigError("edges", f"no point of the team's zero set found near the start (edges {names})")
 
 
+def _advance(law: GraphLaw, x: np.ndarray, n: np.ndarray, h: float, ls: np.ndarray) -> np.ndarray | None:
+    """x moved by h along n, then back onto G = 0 across the curve (Newton, smallest steps); None if the
+    correction does not converge (near a point where dG loses its rank)."""
+    x = x + h * n
+    for _ in range(8):
+        jets = law.jets(x)
+        g = np.array([j.g for j in jets])
+        if float(np.max(np.abs(g))) < 1e-12:
+            return _wrap(x, ls)
+        corr, *_ = np.linalg.lstsq(law.jacobian(jets) * law.w_inv_sqrt, g, rcond=None)
+        x = x - corr * law.w_inv_sqrt
+    return None
+
+
 def trace(law: GraphLaw, start: np.ndarray, lengths: tuple[float, ...], step: float | None = None) -> ZeroSetReport:
     """Follow G^-1(0) from `start` (a point of it) forward along n by `step` [m in the metric] (None: 1/400 of
-    the shortest path) with a Newton correction after each step, until it closes or MAX_TRACE_STEPS."""
+    the shortest path) with a Newton correction after each step, until it closes or MAX_TRACE_STEPS, then
+    again at 1/25 of the step around the smallest value seen. A point where dG loses its rank is found even
+    between samples: there the cofactor vector of dG (the paper's R_{pi/2} grad G for a pair) passes through 0
+    and turns against the continuous n (det [dG; n^T] changes sign)."""
     ls = np.array(lengths, dtype=float)
     h = step or float(ls.min()) / 400.0
     x = start.copy()
     n_ref: np.ndarray | None = None
-    worst = (math.inf, tuple(x.tolist()), ("",))
+    sign = 0.0
+    worst = (math.inf, tuple(x.tolist()), ("",), 0)
+    points: list[tuple[float, ...]] = []
     left = False
     for k in range(MAX_TRACE_STEPS):
-        jets = law.jets(x)
-        jac = law.jacobian(jets)
+        jac = law.jacobian(law.jets(x))
         n, _ = law.kernel(jac, n_ref)
         sigma, pair = _independence(law, jac)
+        side = math.copysign(1.0, float(np.linalg.det(np.vstack([jac, n]))))
+        if sign and side != sign:  # crossed a point of lower rank since the last sample
+            sigma = 0.0
+        sign = side
         if sigma < worst[0]:
-            worst = (sigma, tuple(x.tolist()), pair)
-        away = _apart(x, start, ls)
+            worst = (sigma, tuple(x.tolist()), pair, k)
+        points.append(tuple(x.tolist()))
+        away = _apart(x, start, ls, law.w)
         if left and away < 0.6 * h:
-            return ZeroSetReport(True, k, worst[0], worst[1], worst[2])
+            return _refined(law, ZeroSetReport(True, k, worst[0], worst[1], worst[2], tuple(points)), worst[3], h, ls)
         left = left or away > 3.0 * h
         n_ref = n
-        x = x + h * n
-        for _ in range(8):  # back onto G = 0, across the curve
-            jets = law.jets(x)
-            g = np.array([j.g for j in jets])
-            if float(np.max(np.abs(g))) < 1e-13:
-                break
-            corr, *_ = np.linalg.lstsq(law.jacobian(jets) * law.w_inv_sqrt, g, rcond=None)
-            x = x - corr * law.w_inv_sqrt
-        x = _wrap(x, ls)
-    return ZeroSetReport(False, MAX_TRACE_STEPS, worst[0], worst[1], worst[2])
+        moved = _advance(law, x, n, h, ls)
+        if moved is None:
+            return ZeroSetReport(False, k, 0.0, tuple(x.tolist()), pair, tuple(points))
+        x = moved
+    report = ZeroSetReport(False, MAX_TRACE_STEPS, worst[0], worst[1], worst[2], tuple(points))
+    return _refined(law, report, worst[3], h, ls)
+
+
+def _refined(law: GraphLaw, report: ZeroSetReport, at: int, h: float, ls: np.ndarray) -> ZeroSetReport:
+    """The report with the smallest singular value sought again over the two steps around sample `at`."""
+    if report.sigma_min == 0.0 or not report.points:
+        return report
+    x = np.array(report.points[max(at - 1, 0)])
+    n_ref: np.ndarray | None = None
+    best = (report.sigma_min, report.where, report.edges)
+    for _ in range(50):
+        jac = law.jacobian(law.jets(x))
+        n, _ = law.kernel(jac, n_ref)
+        sigma, pair = _independence(law, jac)
+        if sigma < best[0]:
+            best = (sigma, tuple(x.tolist()), pair)
+        n_ref = n
+        moved = _advance(law, x, n, h / 25.0, ls)
+        if moved is None:
+            return ZeroSetReport(report.closed, report.steps, 0.0, tuple(x.tolist()), pair, report.points)
+        x = moved
+    return ZeroSetReport(report.closed, report.steps, best[0], best[1], best[2], report.points)
 
 
 def _independence(law: GraphLaw, jac: np.ndarray) -> tuple[float, tuple[str, ...]]:
@@ -106,14 +148,23 @@ def _independence(law: GraphLaw, jac: np.ndarray) -> tuple[float, tuple[str, ...
 
 
 def check_zero_set(
-    law: GraphLaw, eta1: tuple[float, ...], lengths: tuple[float, ...], margin: float = RANK_MARGIN
+    law: GraphLaw, seeds: list[tuple[float, ...]], lengths: tuple[float, ...], margin: float = RANK_MARGIN
 ) -> ZeroSetReport:
-    """The trace from the zero set's point nearest `eta1`; ConfigError naming the edges if dG comes closer
-    than `margin` to losing its rank anywhere on it (velocity constraints: nothing to trace, the report of
-    the start)."""
+    """The traces of the zero set from the points found near each seed (eta1 [m]; a seed that leads onto a
+    curve already traced adds nothing): ConfigError naming the edges if dG comes closer than `margin` to
+    losing its rank anywhere on them. The report is the worst of the traces, its points all of theirs,
+    `closed` whether every trace closed (velocity constraints: nothing to trace)."""
     if law.graph.domain == "velocity":
-        return ZeroSetReport(True, 0, 1.0, tuple(eta1), ())
-    report = trace(law, project(law, eta1, lengths), lengths)
+        return ZeroSetReport(True, 0, 1.0, tuple(seeds[0]), ())
+    ls = np.array(lengths, dtype=float)
+    h = float(ls.min()) / 400.0
+    reports: list[ZeroSetReport] = []
+    for seed in seeds:
+        start = project(law, seed, lengths)
+        if any(_near_any(start, r.points, ls, law.w, 2.0 * h) for r in reports):
+            continue
+        reports.append(trace(law, start, lengths))
+    report = min(reports, key=lambda r: r.sigma_min)
     if not report.sigma_min >= margin:
         where = ", ".join(f"{m} {x:.4g} m" for m, x in zip(law.graph.members, report.where))
         raise ConfigError(
@@ -122,4 +173,13 @@ def check_zero_set(
             f"{report.sigma_min:.2g} of rows of length 1, below {margin:g}) at {where}: the law would ask for "
             "unbounded commands there",
         )
-    return report
+    points = tuple(p for r in reports for p in r.points)
+    return ZeroSetReport(all(r.closed for r in reports), sum(r.steps for r in reports), report.sigma_min,
+                         report.where, report.edges, points)  # fmt: skip
+
+
+def _near_any(x: np.ndarray, points: tuple[tuple[float, ...], ...], ls: np.ndarray, w: np.ndarray, d: float) -> bool:
+    if not points:
+        return False
+    diff = np.mod(np.array(points) - x + 0.5 * ls, ls) - 0.5 * ls
+    return bool(np.min(np.sqrt(np.sum(w * diff * diff, axis=1))) < d)

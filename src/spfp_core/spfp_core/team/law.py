@@ -31,14 +31,30 @@ class Law:
 
     def evaluate(
         self, built: Any, index: int, own: tuple[float, float], teammates: dict[int, tuple[float, float]],
-        t: float, starting: bool, accel: float,
-    ) -> SyncOutput:  # fmt: skip
+        t: float, given: tuple[int, ...], accel: float,
+    ) -> Any:  # fmt: skip
+        """The law's output at time t [s] from the own (eta1, eta2) and the teammates'; `given`: the members
+        whose tangential motion it does not command (starting up, or played), `accel` [m/s^2] their
+        estimated acceleration along their paths (follow_peer)."""
         raise NotImplementedError
 
-    def component(self, so: SyncOutput, index: int) -> float:
+    def starting(self, given: tuple[int, ...]) -> bool:
+        """Whether the law is not the synchronized one this step (no prediction ahead, no teammate
+        accelerations kept): while any member's motion is given."""
+        return bool(given)
+
+    def component(self, so: Any, index: int) -> float:
         """Member `index`'s tangential command [m/s^2] in the law's output; a law that does not say gives 0:
         its teammates' states are then carried and predicted at their speed alone."""
         return 0.0
+
+    def status(self, so: Any) -> tuple[float, ...]:
+        """The six values of the member's status (spfp_msgs/SyncStatus): G, e1, e2, e_v, v(t), |dG|."""
+        return so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm
+
+    def reset(self) -> None:
+        """The timeline starts again (a restarted plant): whatever the law kept from step to step is
+        forgotten."""
 
 
 class PairLaw(Law):
@@ -71,13 +87,17 @@ class PairLaw(Law):
         own: tuple[float, float],
         teammates: dict[int, tuple[float, float]],
         t: float,
-        starting: bool,
+        given: tuple[int, ...],
         accel: float,
     ) -> SyncOutput:
-        """The law's output at time t [s] from the own (eta1, eta2) and the teammate's."""
+        """The law's output at time t [s] from the own (eta1, eta2) and the teammate's: follower_sync while
+        the unicycle's motion is given (its start-up law, or played), else (19)/(26) or (27)."""
         other = teammates[1 - index]
         eta_a, eta_b = (own, other) if index == 0 else (other, own)
-        return tangential_commands(built[0], eta_a, eta_b, t, built[1], self.gains, starting, accel)
+        return tangential_commands(built[0], eta_a, eta_b, t, built[1], self.gains, 0 in given, accel)
 
-    def component(self, so: SyncOutput, index: int) -> float:
+    def starting(self, given: tuple[int, ...]) -> bool:
+        return 0 in given
+
+    def component(self, so: Any, index: int) -> float:
         return so.va if index == 0 else so.vb

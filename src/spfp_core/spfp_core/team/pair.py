@@ -72,7 +72,7 @@ def arm_member(
     ca, cb = sc.curves()
     if ctrl is None:
         ctrl = ArmController(arm or ArmModel.from_urdf(sc.urdf), cb, sc.arm_gains, sc.dt)
-    robot = ArmRobot(ctrl, cb.length, settings.follow_peer)
+    robot = ArmRobot(ctrl, cb.length)
     return MemberSession(
         robot, pair_law(sc, ca.length, cb.length), settings, initial or initial_config(sc), {0: ca.length}
     )

@@ -11,10 +11,8 @@ import numpy as np
 from ..arm_control import ArmController, ArmPath
 from ..curve import ClosedCurve
 from ..subclassable import mypyc_attr
-from ..sync_control import SyncOutput
 from ..unicycle import UnicycleInput, UnicycleState
-from ..unicycle_control import MODE_NORMAL_FORM, MODE_STARTUP, UnicycleController, UnicycleGains, UnicyclePath
-from .messages import PeerState
+from ..unicycle_control import MODE_NORMAL_FORM, UnicycleController, UnicycleGains, UnicyclePath
 
 # [m/s] the motion along the path while degraded: the unicycle creeps (its transversal feedback is singular
 # at rest, M_delta of radius 3e-4; a third of the start-up speed), the arm comes to rest
@@ -32,9 +30,9 @@ class PathValues:
 @mypyc_attr(allow_interpreted_subclasses=True)
 class Robot:
     """What a session needs of its robot (member `index`, path of `length` [m]): a plant state observed
-    (an observation of the robot's own type), its path values, its (eta1, eta2), whether it starts up, its
-    tangential input picked from the law's output, the command for an input v_par [m/s] along its path, and
-    a reset after a restarted plant. A base class, not a Protocol: compiled, the session calls a subclass's
+    (an observation of the robot's own type), its path values (with its mode: MODE_STARTUP while a unicycle
+    starts up), its (eta1, eta2), the command for an input v_par [m/s^2] along its path, and a reset after a
+    restarted plant. A base class, not a Protocol: compiled, the session calls a subclass's
     methods directly."""
 
     index: int = 0
@@ -47,12 +45,6 @@ class Robot:
         raise NotImplementedError
 
     def own_eta(self, obs: Any) -> tuple[float, float]:
-        raise NotImplementedError
-
-    def starting(self, obs: Any, teammates: list[PeerState]) -> bool:
-        raise NotImplementedError
-
-    def pick(self, so: SyncOutput) -> float:
         raise NotImplementedError
 
     def command(self, obs: Any, v_par: float, stamp_ns: int) -> Any:
@@ -89,12 +81,6 @@ class UnicycleRobot(Robot):
 
     def own_eta(self, p: UnicyclePath) -> tuple[float, float]:
         return p.eta1, p.eta2
-
-    def starting(self, p: UnicyclePath, teammates: list[PeerState]) -> bool:
-        return self.ctrl.mode == MODE_STARTUP
-
-    def pick(self, so: SyncOutput) -> float:
-        return so.va
 
     def command(self, p: UnicyclePath, v_par: float, stamp_ns: int) -> UnicycleInput:
         return _finite_input(self.ctrl.command(p, v_par))
@@ -143,11 +129,10 @@ class ArmObservation:
 
 class ArmRobot(Robot):
     """Member 1 of the paper's pair: transverse feedback linearization (7), its tangential input v_b of
-    (19)-(27). With `follow_peer` the teammate's motion is given (a bag played into the loop), so the arm
-    synchronizes alone with follower_sync, as during the unicycle's start-up. Command: joint torques [N m]."""
+    (19)-(27). Command: joint torques [N m]."""
 
-    def __init__(self, ctrl: ArmController, path_length: float, follow_peer: bool = False) -> None:
-        self.index, self.ctrl, self.length, self.follow_peer = 1, ctrl, path_length, follow_peer
+    def __init__(self, ctrl: ArmController, path_length: float) -> None:
+        self.index, self.ctrl, self.length = 1, ctrl, path_length
 
     def observe(self, s: ArmState) -> ArmObservation:
         return ArmObservation(self.ctrl.observe(s.q, s.v), s.q, s.v, s.applied)
@@ -158,12 +143,6 @@ class ArmRobot(Robot):
 
     def own_eta(self, o: ArmObservation) -> tuple[float, float]:
         return o.path.eta1, o.path.eta2
-
-    def starting(self, o: ArmObservation, teammates: list[PeerState]) -> bool:
-        return self.follow_peer or any(p.mode == MODE_STARTUP for p in teammates)
-
-    def pick(self, so: SyncOutput) -> float:
-        return so.vb
 
     def command(self, o: ArmObservation, v_par: float, stamp_ns: int) -> np.ndarray:
         return _finite_torques(self.ctrl.command(o.path, o.q, o.v, v_par, stamp_ns, o.applied))

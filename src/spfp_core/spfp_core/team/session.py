@@ -21,7 +21,7 @@ from typing import Any
 from ..errors import ConfigError, ControlError, SpfpError
 from ..scenario import DEFAULT_DISCRETIZATION, DISCRETIZATIONS
 from ..sync_config import SyncConfig, newest, select_active
-from ..sync_control import SyncOutput
+from ..unicycle_control import MODE_STARTUP
 from .law import Law
 from .messages import (
     ERROR,
@@ -408,8 +408,9 @@ class MemberSession:
                 self._switch_to(chosen)
         own_eta = self.robot.own_eta(obs)
         t = self._time(ns)
-        so = None
+        so: Any = None
         starting = False
+        given: tuple[int, ...] = ()
         etas: dict[int, tuple[float, float]] = {}
         accel = 0.0
         if not missing:
@@ -420,10 +421,11 @@ class MemberSession:
                     self._log(WARN, f"peer path state unusable at t = {t:.3f} s", now, "unusable")
                     return
                 etas[m.index] = eta
-            starting = self.robot.starting(obs, [p for p, _ in got])
+            given = self._given(own.state, got)
+            starting = self.law.starting(given)
             accel = max((m.accel for m in self.mates.values()), key=abs) if self.s.follow_peer else 0.0
             try:
-                so = self.law.evaluate(self.built, self.index, own_eta, etas, t, starting, accel)
+                so = self.law.evaluate(self.built, self.index, own_eta, etas, t, given, accel)
             except ControlError as err:
                 self._log(ERROR, f"no command at t = {t:.3f} s: {err}", now, "law")
                 return
@@ -436,14 +438,14 @@ class MemberSession:
         if self.peer_lost or so is None:  # (so is None only when a teammate is missing: then peer_lost)
             v_par = s.degraded_gain * (s.degraded_speed - own_eta[1])
         else:
-            v_par = self.robot.pick(so)
+            v_par = self.law.component(so, self.index)
             if s.ahead > 0.0 and not starting and s.discretization != "extrapolate":
                 try:
                     so_ahead = self._law_ahead(own_eta, v_par, etas, t, accel)
                 except ControlError as err:
                     self._log(ERROR, f"no command at t = {t:.3f} s: {err}", now, "law")
                     return
-                v_ahead = self.robot.pick(so_ahead)
+                v_ahead = self.law.component(so_ahead, self.index)
         try:
             if s.discretization == "extrapolate":
                 cmd = self.robot.command_extrapolated(
@@ -459,20 +461,29 @@ class MemberSession:
         out = self._out
         out.command, out.command_stamp = cmd, ns
         self._answered = (ns, own, cmd)
-        values = (so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm) if so is not None else (0.0,) * 6
+        values = self.law.status(so) if so is not None else (0.0,) * 6
         out.status = self._status(ns, values)
 
     def _law_ahead(
         self, own_eta: tuple[float, float], v_par: float, etas: dict[int, tuple[float, float]], t: float,
         accel: float,
-    ) -> SyncOutput:  # fmt: skip
+    ) -> Any:  # fmt: skip
         """The law at the team's state predicted `ahead` past the sampled one (docs/sampled-data.md): each
         member's (eta1, eta2) moved on (15) with its tangential command of the sampled state held (ours
         v_par, each teammate's _mate_accel), at time t + ahead."""
         h = self.s.ahead
         own = _moved(own_eta, self.robot.length, v_par, h)
         mates = {i: _moved(eta, self.mates[i].path_length, self._mate_accel[i], h) for i, eta in etas.items()}
-        return self.law.evaluate(self.built, self.index, own, mates, t + h, False, accel)
+        return self.law.evaluate(self.built, self.index, own, mates, t + h, (), accel)
+
+    def _given(self, own: PeerState, got: list[tuple[PeerState, SyncConfig]]) -> tuple[int, ...]:
+        """The members whose tangential motion the law does not command this step: those in their start-up
+        law (a unicycle approaching its path) and, with follow_peer, every teammate (its motion is played)."""
+        given = [self.index] if own.mode == MODE_STARTUP else []
+        for m, (p, _) in zip(self.mates.values(), got):  # (got[i] is mate i's: none is missing)
+            if self.s.follow_peer or p.mode == MODE_STARTUP:
+                given.append(m.index)
+        return tuple(sorted(given))
 
     def _extrapolation(self, ns: int, degraded: bool, starting: bool) -> float:
         """The factor the robot extrapolates its commands of this sample and the last by (docs/sampled-data.md):
@@ -580,6 +591,7 @@ class MemberSession:
         self._mate_accel = {}
         self._extrapolated = None
         self.robot.reset()
+        self.law.reset()
 
     def _log(self, level: int, text: str, now: float | None = None, key: str | None = None) -> None:
         """A log line for the adapter; with `key`, at most one per THROTTLE of `now` per key."""

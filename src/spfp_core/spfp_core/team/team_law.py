@@ -1,0 +1,145 @@
+"""The law of a team of N members on a constraint graph (sync.graph_law) as the sessions' `Law`, and the
+shared config that names each edge's constraint.
+
+A team's config is a SyncConfig of kind "team": its name lists every edge's constraint in edge order
+("base1_arm1:line,bases:periodic,base2_arm2:line") and its params are their coefficients, one after the
+other (each kind's count, constraint_kinds). The agreement of the members on the active config (versions,
+the same-step switch: sync_config) is the pair's, unchanged.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..constraint_kinds import kind
+from ..errors import ConfigError
+from ..sync.graph import Edge, TeamGraph
+from ..sync.graph_law import GraphLaw, TeamGains, TeamOutput
+from ..sync_config import SyncConfig, build_profile
+from ..sync_control import VelocityProfile
+from .law import Law
+
+TEAM_KIND = "team"
+
+
+@dataclass(frozen=True)
+class EdgeKinds:
+    """An edge of the team: its two members (indices: a the first argument of its constraints) and the
+    constraints it may carry, name -> kind."""
+
+    name: str
+    a: int
+    b: int
+    kinds: dict[str, str]
+
+
+def team_config(edges: tuple[EdgeKinds, ...], chosen: dict[str, tuple[str, tuple[float, ...]]],
+                profile: tuple[float, float, float]) -> SyncConfig:  # fmt: skip
+    """The version-less config with each edge's constraint: chosen[edge] = (constraint name, coefficients)."""
+    names, params = [], []
+    for e in edges:
+        name, coefficients = chosen[e.name]
+        names.append(f"{e.name}:{name}")
+        params += [float(x) for x in coefficients]
+    return SyncConfig(",".join(names), TEAM_KIND, tuple(params), profile)
+
+
+class TeamBuilt:
+    """A config made ready to evaluate: its law and its velocity profile."""
+
+    __slots__ = ("law", "profile")
+
+    def __init__(self, law: GraphLaw, profile: VelocityProfile) -> None:
+        self.law, self.profile = law, profile
+
+
+class TeamLaw(Law):
+    """GraphLaw for the member sessions of a team of `members` (names, member i the i-th) with paths of
+    `lengths` [m]: every member evaluates it on every member's (eta1, eta2) and applies its own component.
+    It keeps n from step to step (the continuous orientation), across switches, until `reset`."""
+
+    def __init__(
+        self,
+        members: tuple[str, ...],
+        lengths: tuple[float, ...],
+        edges: tuple[EdgeKinds, ...],
+        gains: TeamGains,
+        weights: tuple[float, ...] | None = None,
+        orientation: str = "continuous",
+    ) -> None:
+        self.members, self.lengths, self.edges, self.gains = members, lengths, edges, gains
+        self.weights, self.orientation = weights, orientation
+        self.max_accel = gains.max_accel
+        self._n: tuple[float, ...] | None = None  # n of the last evaluation: the next one is oriented along it
+
+    def check_team(self, index: int, teammates: dict[int, float]) -> None:
+        if sorted([index, *teammates]) != list(range(len(self.members))):
+            raise ConfigError(
+                "team", f"the team law has members 0..{len(self.members) - 1}, got {index} with {sorted(teammates)}"
+            )
+
+    def check(self, cfg: SyncConfig) -> None:
+        """ConfigError naming the field unless `cfg` gives every edge one of its constraints, with
+        coefficients every member can build, on a graph of one domain."""
+        self.build(cfg)
+
+    def build(self, cfg: SyncConfig) -> TeamBuilt:
+        if cfg.kind != TEAM_KIND:
+            raise ConfigError("constraint", f"a team's config is of kind {TEAM_KIND!r}, got {cfg.kind!r}")
+        parts = cfg.name.split(",")
+        if len(parts) != len(self.edges):
+            raise ConfigError("constraint", f"names {len(parts)} edges' constraints, the team has {len(self.edges)}")
+        built, at = [], 0
+        for e, part in zip(self.edges, parts):
+            edge, _, name = part.partition(":")
+            if edge != e.name or name not in e.kinds:
+                raise ConfigError(f"edges.{e.name}", f"no constraint {part!r} (it has {sorted(e.kinds)})")
+            k = kind(e.kinds[name])
+            flat = cfg.params[at : at + k.count]
+            at += k.count
+            try:
+                c = k.build(name, self.lengths[e.a], self.lengths[e.b], flat)
+            except ConfigError as err:
+                raise ConfigError(f"edges.{e.name}.{err.field}", err.message) from None
+            built.append(Edge(e.name, self.members[e.a], self.members[e.b], c))
+        if at != len(cfg.params):
+            raise ConfigError("constraint", f"{len(cfg.params)} coefficients for constraints that take {at}")
+        graph = TeamGraph(self.members, tuple(built))
+        return TeamBuilt(GraphLaw(graph, self.gains, self.weights, self.orientation), build_profile(cfg))
+
+    def evaluate(
+        self,
+        built: Any,
+        index: int,
+        own: tuple[float, float],
+        teammates: dict[int, tuple[float, float]],
+        t: float,
+        given: tuple[int, ...],
+        accel: float,
+    ) -> TeamOutput:
+        """The law at time t [s] on every member's (eta1, eta2); the members of `given` followed (their
+        acceleration `accel` [m/s^2] if played, else 0)."""
+        eta1 = np.empty(len(self.members))
+        eta2 = np.empty(len(self.members))
+        eta1[index], eta2[index] = own
+        for i, (e1, e2) in teammates.items():
+            eta1[i], eta2[i] = e1, e2
+        follow = {i: (accel if i != index else 0.0) for i in given} if given else None
+        out = built.law.evaluate(eta1, eta2, t, built.profile, self._n, follow)
+        self._n = out.n
+        return out
+
+    def component(self, so: Any, index: int) -> float:
+        return so.commands[index]
+
+    def status(self, so: Any) -> tuple[float, ...]:
+        """The team's summary in the six status values: the largest |G| of its edges (twice), the largest
+        |dG/dt|, e_v, v(t), and dG's smallest singular value."""
+        g = max(abs(x) for x in so.g)
+        return g, g, max(abs(x) for x in so.e2), so.e_v, so.v_ref, so.sigma_min
+
+    def reset(self) -> None:
+        self._n = None
