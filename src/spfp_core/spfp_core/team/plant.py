@@ -26,7 +26,7 @@ from ..arm_model import ArmKinematics, ArmModel, inverse_kinematics
 from ..errors import ConfigError
 from ..plants import ArmPlant
 from ..safety import ArmHold, brake_unicycle, saturate_efforts, saturate_unicycle
-from ..scenario import Scenario
+from ..scenario import Scenario, Uncertainty
 from ..unicycle import UnicycleInput, UnicycleState, unicycle_step
 
 LOCKSTEP_COMMAND_WAIT = 6.0  # [s] default lockstep command_timeout: longer than the controllers' peer_wait
@@ -41,18 +41,22 @@ def build_plants(sc: Scenario) -> tuple[UnicycleState, ArmPlant, ArmModel]:
     """The plants of a scenario at their initial state: (unicycle state, arm plant, nominal arm model).
     The arm plant's model carries the scenario's uncertainty; the nominal model is the controllers'."""
     nominal = ArmModel.from_urdf(sc.urdf)
-    u = sc.uncertainty
-    if u.nominal:
-        plant_model = nominal
-    elif u.corner is not None:
-        sa, sd, sm = u.corner
-        plant_model = nominal.perturbed(
-            *(np.full(4, 1.0 + s * w) for s, w in ((sa, u.armature), (sd, u.damping), (sm, u.mass)))
-        )
-    else:
-        plant_model = nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
+    plant_model = uncertain_model(nominal, sc.uncertainty)
     q0 = inverse_kinematics(ArmKinematics(nominal), np.asarray(sc.arm_wrist_initial), np.asarray(sc.arm_q_guess))
     return sc.unicycle_initial, ArmPlant(plant_model, q0, np.asarray(sc.arm_qdot_initial)), nominal
+
+
+def uncertain_model(nominal: ArmModel, u: Uncertainty) -> ArmModel:
+    """The plant's model of an arm: the nominal one with the errors of `u` (a draw of its seed, or a corner
+    of the box)."""
+    if u.nominal:
+        return nominal
+    if u.corner is not None:
+        sa, sd, sm = u.corner
+        return nominal.perturbed(
+            *(np.full(4, 1.0 + s * w) for s, w in ((sa, u.armature), (sd, u.damping), (sm, u.mass)))
+        )
+    return nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
 
 
 class PlantStates:

@@ -65,11 +65,14 @@ class Robot:
 
 
 class UnicycleRobot(Robot):
-    """Member 0 of the paper's pair: path following (6)-(14), its tangential input v_a of (19)-(27).
+    """A unicycle member (member 0 of the paper's pair): path following (6)-(14), its tangential input of
+    (19)-(27).
     State: UnicycleState; command: UnicycleInput (u1 [m/s^2], u2 [rad/s])."""
 
-    def __init__(self, curve: ClosedCurve, gains: UnicycleGains, ctrl: UnicycleController | None = None) -> None:
-        self.index, self.curve, self.gains = 0, curve, gains
+    def __init__(
+        self, curve: ClosedCurve, gains: UnicycleGains, ctrl: UnicycleController | None = None, index: int = 0
+    ) -> None:
+        self.index, self.curve, self.gains = index, curve, gains
         self.length = curve.length
         self.ctrl = ctrl if ctrl is not None else UnicycleController(curve, gains)
 
@@ -128,11 +131,11 @@ class ArmObservation:
 
 
 class ArmRobot(Robot):
-    """Member 1 of the paper's pair: transverse feedback linearization (7), its tangential input v_b of
-    (19)-(27). Command: joint torques [N m]."""
+    """An arm member (member 1 of the paper's pair): transverse feedback linearization (7), its tangential
+    input of (19)-(27). Command: joint torques [N m]."""
 
-    def __init__(self, ctrl: ArmController, path_length: float) -> None:
-        self.index, self.ctrl, self.length = 1, ctrl, path_length
+    def __init__(self, ctrl: ArmController, path_length: float, index: int = 1) -> None:
+        self.index, self.ctrl, self.length = index, ctrl, path_length
 
     def observe(self, s: ArmState) -> ArmObservation:
         return ArmObservation(self.ctrl.observe(s.q, s.v), s.q, s.v, s.applied)
