@@ -3,22 +3,61 @@ the paper's robots and plants; its figures on the pair's windows and limits (tea
 
 from __future__ import annotations
 
+import json
+import subprocess
+import sys
+
 import pytest
 
 from spfp_core.scenario import SCENARIOS
 from spfp_core.team.team_run import run_team
-from spfp_core.team_metrics import team_checks
+from spfp_core.team_metrics import passed, team_checks
 from spfp_core.team_scenario import load_team
+
+TEAM4 = SCENARIOS / "team4.yaml"
 
 
 @pytest.fixture(scope="module")
 def team4():
-    return load_team(SCENARIOS / "team4.yaml")
+    return load_team(TEAM4)
 
 
 @pytest.mark.parametrize("plant", ["nominal", "uncertain"])
 def test_team4_meets_the_pairs_figures_with_a_switch_to_a_circle(team4, plant):
     log = run_team(team4, uncertain=plant == "uncertain")
-    failed = [(what, value, limit) for what, value, limit, ok in team_checks(log, team4, plant) if not ok]
-    assert not failed
+    checks = team_checks(log, team4, plant)
+    assert len(checks) == 4 * 3 + 3 * 2 + 2 and passed(checks) is True, [c for c in checks if not c["pass"]]
     assert log.active[24_999] == 0 and log.active[25_000] == 1 and log.agree.all()  # one step for all: 25 s
+
+
+def _spfp(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "spfp_bringup.cli", *args], capture_output=True, text=True, timeout=300
+    )
+
+
+def test_demo_runs_a_team_file_in_one_process_and_says_what_a_short_run_cannot_check(tmp_path):
+    out = tmp_path / "run"
+    res = _spfp("demo", "--embedded", "--nominal", "--duration", "2", "--scenario", str(TEAM4), "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "embedded team of 4: base1, base2, arm1, arm2" in res.stdout and "nominal plants" in res.stdout
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["members"] == ["base1", "base2", "arm1", "arm2"] and m["end_s"] == pytest.approx(2.0)
+    assert m["passed"] is None and all(c["pass"] is None for c in m["checks"])  # 2 s: no window reached
+    assert "n/a   base1 distance on [15, 25) [m]: no sample in the window" in res.stdout
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        ((), "a team scenario runs with --embedded only"),
+        (("--embedded", "--seed", "-3"), "--seed: must be an integer >= 0, got -3"),
+        (("--embedded", "--view"), "--view is not available for a team scenario yet"),
+        (("--embedded", "--duration", "0"), "--duration must be > 0"),
+    ],
+)
+def test_demo_refuses_what_a_team_run_cannot_do_before_anything_runs(tmp_path, args, words):
+    out = tmp_path / "run"
+    res = _spfp("demo", "--scenario", str(TEAM4), "--out", str(out), *args)
+    assert res.returncode == 2 and words in res.stderr, res.stderr
+    assert not out.exists()

@@ -18,8 +18,10 @@ def _max(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bool) -> fl
     return float(np.max(np.abs(x[m]))) if m.any() else math.nan
 
 
-def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[tuple[str, float, float, bool]]:
-    """(what, value, limit, passed) of every check; `plant`: "nominal" or "uncertain" (the limits)."""
+def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[dict]:
+    """Every check as {"name", "value", "limit", "pass", "why"} (metrics.py's form): `pass` None, with
+    `why`, where the run has no sample in the check's window (a short run); `plant`: "nominal" or
+    "uncertain" (the limits)."""
     lim = LIMITS[plant]
     end = float(log.t[-1])
     switches = sorted({t for t, _, _ in team.schedule if t > 0.0})
@@ -38,10 +40,13 @@ def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[tuple[str,
         lo, hi, closed = windows[key]
         return f"[{lo:g}, {hi:g}{']' if closed else ')'}"
 
-    out: list[tuple[str, float, float, bool]] = []
+    out: list[dict] = []
 
     def check(what: str, value: float, limit: float) -> None:
-        out.append((what, value, limit, math.isfinite(value) and value <= limit))
+        if math.isfinite(value):
+            out.append({"name": what, "value": value, "limit": limit, "pass": value <= limit, "why": ""})
+        else:
+            out.append({"name": what, "value": None, "limit": limit, "pass": None, "why": "no sample in the window"})
 
     for i, m in enumerate(team.members):
         for key in ("before", "through", "after"):
@@ -61,3 +66,9 @@ def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[tuple[str,
     for key in ("before", "late"):
         check(f"|e_v| on {name(key)} [m/s]", _max(log.t, log.e_v, *windows[key]), lim["e_v"])
     return out
+
+
+def passed(checks: list[dict]) -> bool | None:
+    """True if every check that applies passed, False if one failed, None if none applies."""
+    applied = [c["pass"] for c in checks if c["pass"] is not None]
+    return all(applied) if applied else None
