@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
@@ -17,14 +18,29 @@ from spfp_core.team_scenario import load_team
 TEAM4 = SCENARIOS / "team4.yaml"
 
 
+PLANTS = ("nominal", "uncertain")
+
+
+def _run(plant: str):  # noqa: ANN202
+    """team4's 50 s run on one plant, in a worker process."""
+    return run_team(load_team(TEAM4), uncertain=plant == "uncertain")
+
+
 @pytest.fixture(scope="module")
 def team4():
     return load_team(TEAM4)
 
 
-@pytest.mark.parametrize("plant", ["nominal", "uncertain"])
-def test_team4_meets_the_pairs_figures_with_a_switch_to_a_circle(team4, plant):
-    log = run_team(team4, uncertain=plant == "uncertain")
+@pytest.fixture(scope="module")
+def logs() -> dict:
+    """Both plants' runs, two at a time (they are independent; this host has two cores)."""
+    with ProcessPoolExecutor(max_workers=2) as ex:
+        return dict(zip(PLANTS, ex.map(_run, PLANTS), strict=True))
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+def test_team4_meets_the_pairs_figures_with_a_switch_to_a_circle(team4, logs, plant):
+    log = logs[plant]
     checks = team_checks(log, team4, plant)
     assert len(checks) == 4 * 3 + 3 * 2 + 2 and passed(checks) is True, [c for c in checks if not c["pass"]]
     assert log.active[24_999] == 0 and log.active[25_000] == 1 and log.agree.all()  # one step for all: 25 s
