@@ -68,10 +68,11 @@ def _config(team, edges, at: float):  # noqa: ANN001, ANN202
     return team_config(edges, chosen, (p.mean, p.amplitude, p.period))
 
 
-def _run(steps: int, startup_until: float = 0.0, switch_at: float | None = None):  # noqa: ANN202
+def _run(steps: int, startup_until: float = 0.0, switch_at: float | None = None, lost=None):  # noqa: ANN001, ANN202
+    """`lost`: (member, from [s], to [s]): its session and plant stop meanwhile (a killed node and robot)."""
     team, lengths, edges, gains = _team()
     initial = _config(team, edges, 0.0)
-    settings = session_settings(1000.0, "lockstep", 0.0, plant_timeout=10.0, discretization="hold")
+    settings = session_settings(1000.0, "lockstep", 0.0, plant_timeout=100.0, peer_wait=0.01, discretization="hold")
     n = len(lengths)
     laws = [TeamLaw(team.names, lengths, edges, gains, team.weights, team.orientation) for _ in range(n)]
     robots = [DoubleIntegrator(i, lengths[i], startup_until if i == 0 else 0.0) for i in range(n)]
@@ -82,31 +83,45 @@ def _run(steps: int, startup_until: float = 0.0, switch_at: float | None = None)
     x1 = np.array([0.0, 0.05, 0.1, 0.2])
     x2 = np.zeros(n)
     active: list[list[str]] = []
+    clock = 0.0  # the sessions' `now` [s]: the step's time, and more while a step waits for a lost member
+    trace = []
     for k in range(steps):
         t = k * DT
+        clock = max(clock, t)
         if switch_at is not None and abs(t - switch_at + 0.5) < 1e-9:  # asked of member 2, 0.5 s ahead
             sessions[2].request(_config(team, edges, 25.0), switch_time=switch_at)
+        here = [i for i in range(n) if lost is None or i != lost[0] or not lost[1] <= t < lost[2]]
         commands: dict[int, float] = {}
-        outs = [(i, s.on_plant_state(k * DT_NS, (x1[i], x2[i], t), t)) for i, s in enumerate(sessions)]
+        outs = [(i, sessions[i].on_plant_state(k * DT_NS, (x1[i], x2[i], t), clock)) for i in here]
         for i, out in outs:
             if out.command is not None:
                 commands[i] = out.command
-            for j, s in enumerate(sessions):
+            for j in here:
                 if j != i:
-                    res = s.on_teammate(i, out.path.state, out.path.config, t)
+                    res = sessions[j].on_teammate(i, out.path.state, out.path.config, clock)
                     if res.command is not None:
                         commands[j] = res.command
-        assert sorted(commands) == list(range(n)), f"step {k}: commands of {sorted(commands)}"
-        assert len({law._n for law in laws}) == 1  # the same law on the same etas: one n for all
+        if sorted(commands) != here:  # a member waits for one that is gone: forced after peer_wait
+            clock += 0.02
+            for j in here:
+                if j not in commands:
+                    res = sessions[j].poll(clock)
+                    if res.command is not None:
+                        commands[j] = res.command
+        assert sorted(commands) == here, f"step {k}: commands of {sorted(commands)}"
+        if len(here) == n:
+            assert len({law._n for law in laws}) == 1  # the same law on the same etas: one n for all
         active.append([s.active.name for s in sessions])
-        u = np.array([commands[i] for i in range(n)])
-        x1 = np.mod(x1 + x2 * DT + 0.5 * u * DT * DT, lengths)
-        x2 = x2 + u * DT
-    return team, laws, sessions, x1, x2, active
+        u = np.array([commands.get(i, 0.0) for i in range(n)])
+        moving = np.array([i in here for i in range(n)])
+        x1 = np.where(moving, np.mod(x1 + x2 * DT + 0.5 * u * DT * DT, lengths), x1)
+        x2 = np.where(moving, x2 + u * DT, x2)
+        trace.append((t, x1.copy(), x2.copy(), [s.peer_lost for s in sessions]))
+    return team, laws, sessions, x1, x2, active, trace
 
 
 def test_a_team_of_four_sessions_synchronizes_on_the_graph_and_switches_an_edge_at_one_step():
-    team, laws, sessions, x1, x2, active = _run(12_000, switch_at=6.0)
+    team, laws, sessions, x1, x2, active, _ = _run(12_000, switch_at=6.0)
     law = sessions[0].built.law
     out = law.evaluate(x1, x2, 12.0, sessions[0].built.profile, laws[0]._n)
     assert max(abs(g) for g in out.g) < 1e-4 and abs(out.e_v) < 1e-4  # the held law at 1 kHz: residuals O(h)
@@ -119,9 +134,30 @@ def test_a_team_of_four_sessions_synchronizes_on_the_graph_and_switches_an_edge_
 def test_the_team_follows_a_member_in_its_start_up_law():
     """Member 0 (base1) runs its own start-up law for 2 s: the others follow it on (20) alone; then the team
     law takes over."""
-    team, laws, sessions, x1, x2, _ = _run(6000, startup_until=2.0)
+    team, laws, sessions, x1, x2, _, _ = _run(6000, startup_until=2.0)
     out = sessions[0].built.law.evaluate(x1, x2, 6.0, sessions[0].built.profile, laws[0]._n)
     assert max(abs(g) for g in out.g) < 1e-3 and abs(out.e_v) < 1e-3
+
+
+def test_a_lost_member_leaves_a_sub_team_that_goes_on_at_its_share_of_the_speed_and_takes_it_back():
+    """arm2 (member 3) is gone from 6 s to 10 s: base1, base2 and arm1, still joined by two edges, go on
+    synchronized among themselves at the speed their part of the team had (not faster); arm2 back, the
+    whole team synchronizes again."""
+    team, laws, sessions, x1, x2, _, trace = _run(16_000, lost=(3, 6.0, 10.0))
+    t_of = {round(t, 3): (a, b, c) for t, a, b, c in trace}
+    a1, a2, lost_flags = t_of[9.5]
+    assert lost_flags[:3] == [True, True, True]  # arm2 is lost to the others
+    law = sessions[0].built.law
+    g = [j.g for j in law.jets(a1)]
+    names = [e.name for e in law.graph.edges]
+    assert abs(g[names.index("base1_arm1")]) < 1e-4 and abs(g[names.index("bases")]) < 1e-4
+    share = float(np.linalg.norm(np.array(laws[0]._full_n)[:3]))  # of the unit n before the loss
+    v, _ = sessions[0].built.profile.value(9.5)
+    assert 0.3 < share < 1.0 and float(np.linalg.norm(a2[:3])) == pytest.approx(share * v, rel=1e-3)
+    assert x1[3] != pytest.approx(t_of[6.0][0][3], abs=1e-6)  # arm2 moves again
+    out = law.evaluate(x1, x2, 16.0, sessions[0].built.profile, laws[0]._n)
+    assert max(abs(x) for x in out.g) < 1e-4 and abs(out.e_v) < 1e-4  # the whole team again
+    assert not any(s.peer_lost for s in sessions)
 
 
 def test_a_config_that_names_no_constraint_of_an_edge_is_refused_and_changes_nothing():

@@ -39,6 +39,7 @@ from .scenario import (
     parse_constraints,
     parse_unicycle,
 )
+from .spline import PeriodicSpline
 from .sync.graph import Edge, TeamGraph
 from .sync.graph_law import ORIENTATIONS, GraphLaw, TeamGains
 from .sync_control import SyncGains, VelocityProfile
@@ -75,6 +76,9 @@ class BasePose:
         return self.rotation().T @ (np.asarray(world, dtype=float) - np.asarray(self.xyz))
 
 
+_IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
 @dataclass(frozen=True)
 class Moved:
     """A parametric curve moved rigidly: c(lam) = R inner(lam) + shift (its arc length unchanged)."""
@@ -89,6 +93,9 @@ class Moved:
 
     def derivatives(self, lam: float) -> Jet:
         r = self.rot
+        if r == _IDENTITY:  # a base moved without turning: the derivatives are the inner curve's
+            d0, d1, d2, d3 = self.inner.derivatives(lam)
+            return [d0[0] + self.shift[0], d0[1] + self.shift[1], d0[2] + self.shift[2]], d1, d2, d3
         out = []
         for k, d in enumerate(self.inner.derivatives(lam)):
             v = [sum(r[i][j] * d[j] for j in range(3)) for i in range(3)]
@@ -426,7 +433,8 @@ def validate_team(team: TeamScenario) -> None:
     for m in team.members:
         where = f"members.{m.name}"
         path = m.path()
-        check_spline_geometry(closed_curve(m.curve, f"{where}.curve"), f"{where}.curve")  # (as drawn: world)
+        if isinstance(m.curve, PeriodicSpline):  # as drawn, in the world frame
+            check_spline_geometry(closed_curve(m.curve, f"{where}.curve"), f"{where}.curve")
         if isinstance(m, UnicycleMember):
             try:
                 starts.append(path.project_global([m.initial.x1, m.initial.x2]).s)

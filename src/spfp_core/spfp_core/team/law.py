@@ -19,6 +19,8 @@ class Law:
     subclass's methods directly."""
 
     max_accel: float = 0.0
+    # a law that goes on with the teammates left when some are lost (team_of); the others degrade instead
+    partial: bool = False
 
     def check_team(self, index: int, teammates: dict[int, float]) -> None:
         raise NotImplementedError
@@ -51,6 +53,10 @@ class Law:
     def status(self, so: Any) -> tuple[float, ...]:
         """The six values of the member's status (spfp_msgs/SyncStatus): G, e1, e2, e_v, v(t), |dG|."""
         return so.g, so.e1, so.e2, so.e_v, so.v_ref, so.grad_norm
+
+    def team_of(self, index: int, alive: list[int]) -> tuple[int, ...]:
+        """The members member `index` synchronizes with when only `alive` are there (partial laws)."""
+        return tuple(sorted(alive))
 
     def reset(self) -> None:
         """The timeline starts again (a restarted plant): whatever the law kept from step to step is

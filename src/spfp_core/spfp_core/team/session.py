@@ -379,30 +379,38 @@ class MemberSession:
         ns, obs, own = self._pending
         first = self._first_stamp_ns if self._first_stamp_ns is not None else ns
         waiting = self.s.mode == "lockstep" or ns - first <= self.s.peer_timeout_ns
-        got: list[tuple[PeerState, SyncConfig]] = []
+        # a law for teams of any size goes on with the teammates it has (`partial`); the pair's degrades
+        partial = self.law.partial
+        loose = self.peer_lost and not partial  # degraded: it waits for nobody
+        got: dict[int, tuple[PeerState, SyncConfig]] = {}
         missing = False
         for m in self.mates.values():
             g = m.states.get(ns)
-            if g is None and (self.s.mode == "realtime" or force or self.peer_lost or m.stalled):
+            if g is None and (self.s.mode == "realtime" or force or loose or m.stalled):
                 g = m.nearest(ns)
             if g is None:
-                if not force and not self.peer_lost and waiting:
+                if not force and not loose and waiting and not (partial and m.stalled):
                     return  # wait: this step's path state (lockstep) or its first one (realtime)
                 missing = True
             else:
-                got.append(g)
+                got[m.index] = g
         self._pending = None
-        age_ns = ns - got[0][0].stamp_ns if got else 0  # the oldest teammate state's age (negative: ahead)
-        for p, _ in got:
-            age_ns = max(age_ns, ns - p.stamp_ns)
+        age_ns = 0  # the oldest teammate state's age (negative: ahead)
+        for i, (p, _) in enumerate(got.values()):
+            age_ns = ns - p.stamp_ns if i == 0 else max(age_ns, ns - p.stamp_ns)
         if missing:
             age_ns = ns - first
         self._set_peer_lost(missing or age_ns > self.s.peer_timeout_ns, ns)  # nobody to sync with
         self.peer_age = age_ns * 1e-9
-        if not missing:
+        team: tuple[int, ...] | None = None  # the members the law runs on this step (None: all of them)
+        if partial and self.peer_lost:  # the teammates left, as far as the edges among them reach
+            alive = [self.index] + [i for i, (p, _) in got.items() if ns - p.stamp_ns <= self.s.peer_timeout_ns]
+            team = self.law.team_of(self.index, alive)
+        synced = not missing if team is None else len(team) >= 2
+        if synced:
             chosen = active = self.active
-            for _, cfg in got:
-                if cfg is not active or own.config is not active:
+            for i, (_, cfg) in got.items():
+                if (team is None or i in team) and (cfg is not active or own.config is not active):
                     chosen = select_active(chosen, own.config, cfg, ns)
             if chosen is not active and chosen != active:
                 self._switch_to(chosen)
@@ -413,15 +421,17 @@ class MemberSession:
         given: tuple[int, ...] = ()
         etas: dict[int, tuple[float, float]] = {}
         accel = 0.0
-        if not missing:
-            for i, m in enumerate(self.mates.values()):  # got[i] is mate i's (none is missing)
-                eta = self._carried(m, got[i][0], ns)
+        if synced:
+            for i, (p, _) in got.items():
+                if team is not None and i not in team:
+                    continue
+                eta = self._carried(self.mates[i], p, ns)
                 if eta is None:
                     self.dropped += 1
                     self._log(WARN, f"peer path state unusable at t = {t:.3f} s", now, "unusable")
                     return
-                etas[m.index] = eta
-            given = self._given(own.state, got)
+                etas[i] = eta
+            given = self._given(own.state, {i: g for i, g in got.items() if i in etas})
             starting = self.law.starting(given)
             accel = max((m.accel for m in self.mates.values()), key=abs) if self.s.follow_peer else 0.0
             try:
@@ -435,7 +445,8 @@ class MemberSession:
         # degraded (peer lost): the transversal loop stays as it is, the motion along the path slows down
         s = self.s
         v_ahead: float | None = None
-        if self.peer_lost or so is None:  # (so is None only when a teammate is missing: then peer_lost)
+        degraded = so is None or (self.peer_lost and team is None)  # (so is None only with a teammate lost)
+        if degraded:
             v_par = s.degraded_gain * (s.degraded_speed - own_eta[1])
         else:
             v_par = self.law.component(so, self.index)
@@ -448,9 +459,7 @@ class MemberSession:
                 v_ahead = self.law.component(so_ahead, self.index)
         try:
             if s.discretization == "extrapolate":
-                cmd = self.robot.command_extrapolated(
-                    obs, v_par, ns, self._extrapolation(ns, self.peer_lost or so is None, starting)
-                )
+                cmd = self.robot.command_extrapolated(obs, v_par, ns, self._extrapolation(ns, degraded, starting))
             elif v_ahead is None:
                 cmd = self.robot.command(obs, v_par, ns)
             else:
@@ -476,13 +485,13 @@ class MemberSession:
         mates = {i: _moved(eta, self.mates[i].path_length, self._mate_accel[i], h) for i, eta in etas.items()}
         return self.law.evaluate(self.built, self.index, own, mates, t + h, (), accel)
 
-    def _given(self, own: PeerState, got: list[tuple[PeerState, SyncConfig]]) -> tuple[int, ...]:
+    def _given(self, own: PeerState, got: dict[int, tuple[PeerState, SyncConfig]]) -> tuple[int, ...]:
         """The members whose tangential motion the law does not command this step: those in their start-up
         law (a unicycle approaching its path) and, with follow_peer, every teammate (its motion is played)."""
         given = [self.index] if own.mode == MODE_STARTUP else []
-        for m, (p, _) in zip(self.mates.values(), got):  # (got[i] is mate i's: none is missing)
+        for i, (p, _) in got.items():
             if self.s.follow_peer or p.mode == MODE_STARTUP:
-                given.append(m.index)
+                given.append(i)
         return tuple(sorted(given))
 
     def _extrapolation(self, ns: int, degraded: bool, starting: bool) -> float:

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ..constraint_kinds import kind
+from ..constraints import Line
 from ..errors import ConfigError
 from ..sync.graph import Edge, TeamGraph
 from ..sync.graph_law import GraphLaw, TeamGains, TeamOutput
@@ -73,7 +74,12 @@ class TeamLaw(Law):
         self.members, self.lengths, self.edges, self.gains = members, lengths, edges, gains
         self.weights, self.orientation = weights, orientation
         self.max_accel = gains.max_accel
+        self.partial = True
         self._n: tuple[float, ...] | None = None  # n of the last evaluation: the next one is oriented along it
+        self._full_n: tuple[float, ...] | None = None  # the whole team's last n (its share sets a sub-team's speed)
+        self._subs: dict[tuple[int, tuple[int, ...]], tuple[GraphLaw, float]] = {}  # (config, members) -> law, speed
+        line = Line(1.0, 1.0, 1.0, 1.0)  # the graph's shape: its edges' ends, whatever their constraints
+        self._shape = TeamGraph(members, tuple(Edge(e.name, members[e.a], members[e.b], line) for e in edges))
 
     def check_team(self, index: int, teammates: dict[int, float]) -> None:
         if sorted([index, *teammates]) != list(range(len(self.members))):
@@ -110,6 +116,14 @@ class TeamLaw(Law):
         graph = TeamGraph(self.members, tuple(built))
         return TeamBuilt(GraphLaw(graph, self.gains, self.weights, self.orientation), build_profile(cfg))
 
+    def team_of(self, index: int, alive: list[int]) -> tuple[int, ...]:
+        """The sub-team of member `index` when only `alive` are there: the members the edges among them
+        connect it to (the tree without the lost members is a forest)."""
+        for group in self._shape.components(alive):
+            if index in group:
+                return group
+        return (index,)
+
     def evaluate(
         self,
         built: Any,
@@ -120,17 +134,55 @@ class TeamLaw(Law):
         given: tuple[int, ...],
         accel: float,
     ) -> TeamOutput:
-        """The law at time t [s] on every member's (eta1, eta2); the members of `given` followed (their
-        acceleration `accel` [m/s^2] if played, else 0)."""
-        eta1 = np.empty(len(self.members))
-        eta2 = np.empty(len(self.members))
+        """The law at time t [s] on every member's (eta1, eta2), or, with members lost (not among
+        `teammates`), on the sub-team of `index`; the members of `given` followed (their acceleration
+        `accel` [m/s^2] if played, else 0)."""
+        n = len(self.members)
+        eta1, eta2 = np.zeros(n), np.zeros(n)
         eta1[index], eta2[index] = own
         for i, (e1, e2) in teammates.items():
             eta1[i], eta2[i] = e1, e2
         follow = {i: (accel if i != index else 0.0) for i in given} if given else None
-        out = built.law.evaluate(eta1, eta2, t, built.profile, self._n, follow)
-        self._n = out.n
-        return out
+        if len(teammates) == n - 1:
+            out = built.law.evaluate(eta1, eta2, t, built.profile, self._n, follow)
+            self._n = self._full_n = out.n
+            if self._subs:  # the team is whole again: a next loss keeps the shares of that moment
+                self._subs = {}
+            return out
+        team = tuple(sorted([index, *teammates]))
+        law, speed = self._sub(built, team)
+        p = built.profile
+        profile = VelocityProfile(p.mean * speed, p.amplitude * speed, p.period)
+        ref = None if self._n is None else tuple(self._n[i] for i in team)
+        local = {team.index(i): a for i, a in follow.items()} if follow else None
+        sub = law.evaluate(eta1[list(team)], eta2[list(team)], t, profile, ref, local)
+        commands, nfull = [0.0] * n, [0.0] * n
+        for k, i in enumerate(team):
+            commands[i], nfull[i] = sub.commands[k], sub.n[k]
+        self._n = tuple(nfull)
+        return TeamOutput(tuple(commands), sub.g, sub.e2, sub.e_v, sub.v_ref, sub.sigma_min, sub.scale, self._n)
+
+    def _sub(self, built: TeamBuilt, team: tuple[int, ...]) -> tuple[GraphLaw, float]:
+        """The law of the sub-team `team` (its members, the edges among them) and the share of v(t) it
+        keeps: the metric length of its part of the whole team's last n, so that its members go on at the
+        speeds they had (docs/team-law.md)."""
+        key = (id(built), team)
+        if key not in self._subs:
+            names = tuple(self.members[i] for i in team)
+            edges = tuple(e for e in built.law.graph.edges if e.a in names and e.b in names)
+            w = None if self.weights is None else tuple(self.weights[i] for i in team)
+            g = self.gains
+            gains = TeamGains(g.ke, g.kv, tuple(g.kvel[i] for i in team), g.max_accel)
+            law = GraphLaw(TeamGraph(names, edges), gains, w, self.orientation)
+            full = self._full_n
+            if full is None:
+                speed = 1.0
+            else:
+                weights = self.weights or (1.0,) * len(self.members)
+                speed = float(np.sqrt(sum(weights[i] * full[i] ** 2 for i in team)))
+            self._subs = {k: v for k, v in self._subs.items() if k[0] == id(built)}
+            self._subs[key] = (law, speed)
+        return self._subs[key]
 
     def component(self, so: Any, index: int) -> float:
         return so.commands[index]
@@ -142,4 +194,5 @@ class TeamLaw(Law):
         return g, g, max(abs(x) for x in so.e2), so.e_v, so.v_ref, so.sigma_min
 
     def reset(self) -> None:
-        self._n = None
+        self._n = self._full_n = None
+        self._subs = {}
