@@ -109,14 +109,14 @@ def _run(steps: int, startup_until: float = 0.0, switch_at: float | None = None,
                     if res.command is not None:
                         commands[j] = res.command
         assert sorted(commands) == here, f"step {k}: commands of {sorted(commands)}"
-        if len(here) == n:
+        if lost is None:  # (a member back is taken in at its second step: the first is its teammates' last alone)
             assert len({law._n for law in laws}) == 1  # the same law on the same etas: one n for all
         active.append([s.active.name for s in sessions])
         u = np.array([commands.get(i, 0.0) for i in range(n)])
         moving = np.array([i in here for i in range(n)])
         x1 = np.where(moving, np.mod(x1 + x2 * DT + 0.5 * u * DT * DT, lengths), x1)
         x2 = np.where(moving, x2 + u * DT, x2)
-        trace.append((t, x1.copy(), x2.copy(), [s.peer_lost for s in sessions]))
+        trace.append((t, x1.copy(), x2.copy(), [s.peer_lost for s in sessions], laws[0]._full_n))
     return team, laws, sessions, x1, x2, active, trace
 
 
@@ -144,20 +144,20 @@ def test_a_lost_member_leaves_a_sub_team_that_goes_on_at_its_share_of_the_speed_
     synchronized among themselves at the speed their part of the team had (not faster); arm2 back, the
     whole team synchronizes again."""
     team, laws, sessions, x1, x2, _, trace = _run(16_000, lost=(3, 6.0, 10.0))
-    t_of = {round(t, 3): (a, b, c) for t, a, b, c in trace}
-    a1, a2, lost_flags = t_of[9.5]
+    t_of = {round(t, 3): (a, b, c, d) for t, a, b, c, d in trace}
+    a1, a2, lost_flags, full_n = t_of[9.5]
     assert lost_flags[:3] == [True, True, True]  # arm2 is lost to the others
     law = sessions[0].built.law
     g = [j.g for j in law.jets(a1)]
     names = [e.name for e in law.graph.edges]
     assert abs(g[names.index("base1_arm1")]) < 1e-4 and abs(g[names.index("bases")]) < 1e-4
-    share = float(np.linalg.norm(np.array(laws[0]._full_n)[:3]))  # of the unit n before the loss
+    share = float(np.linalg.norm(np.array(full_n)[:3]))  # of the whole team's unit n before the loss
     v, _ = sessions[0].built.profile.value(9.5)
     assert 0.3 < share < 1.0 and float(np.linalg.norm(a2[:3])) == pytest.approx(share * v, rel=1e-3)
     assert x1[3] != pytest.approx(t_of[6.0][0][3], abs=1e-6)  # arm2 moves again
     out = law.evaluate(x1, x2, 16.0, sessions[0].built.profile, laws[0]._n)
     assert max(abs(x) for x in out.g) < 1e-4 and abs(out.e_v) < 1e-4  # the whole team again
-    assert not any(s.peer_lost for s in sessions)
+    assert not any(s.peer_lost for s in sessions) and len({law._n for law in laws}) == 1
 
 
 def test_a_config_that_names_no_constraint_of_an_edge_is_refused_and_changes_nothing():
