@@ -372,9 +372,12 @@ def _line_of(text: str, field: str) -> int | None:
     return None
 
 
-def parse_scenario(data: Any, source: str = "") -> Scenario:
-    """Validate a scenario mapping (the YAML's content)."""
-    f = _Fields(data, "")
+RunFields = tuple[float, float, int, float, str, float, "Uncertainty", VelocityProfile]
+
+
+def parse_run(f: _Fields) -> RunFields:
+    """The run's settings of a scenario (the pair's or a team's): duration, control_rate, plant_substeps,
+    record_rate, discretization, settling_time, uncertainty, velocity_profile."""
     duration = f.number("duration", positive=True)
     rate = f.number("control_rate", 1000.0, positive=True)
     substeps = f.integer("plant_substeps", 2, minimum=2)
@@ -387,18 +390,23 @@ def parse_scenario(data: Any, source: str = "") -> Scenario:
         raise ConfigError("settling_time", f"must be >= 0 s, got {settling_time}")
     if record_rate > rate:
         raise ConfigError("record_rate", f"must not exceed control_rate ({rate}), got {record_rate}")
-
     unc = f.sub("uncertainty", required=False)
     uncertainty = Uncertainty(
         unc.number("armature", 0.0), unc.number("damping", 0.0), unc.number("mass", 0.0), unc.integer("seed", 0, 0)
     )  # (each value checked by Uncertainty itself)
     unc.done()
-
     pf = f.sub("velocity_profile", required=False)
     profile = VelocityProfile(
         pf.number("mean", 0.05), pf.number("amplitude", 0.025), pf.number("period", 10.0, positive=True)
     )
     pf.done()
+    return duration, rate, substeps, record_rate, discretization, settling_time, uncertainty, profile
+
+
+def parse_scenario(data: Any, source: str = "") -> Scenario:
+    """Validate a scenario mapping (the YAML's content)."""
+    f = _Fields(data, "")
+    duration, rate, substeps, record_rate, discretization, settling_time, uncertainty, profile = parse_run(f)
     sync_gains = _dataclass_fields(f.sub("sync_gains", required=False), SyncGains())
     if not (sync_gains.ke[0] < 0 and sync_gains.ke[1] < 0 and sync_gains.kv < 0 and max(sync_gains.kvel) < 0):
         raise ConfigError("sync_gains", f"all gains must be negative, got {sync_gains}")

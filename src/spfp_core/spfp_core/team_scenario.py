@@ -24,9 +24,6 @@ from .curve import ClosedCurve, closed_curve
 from .errors import ConfigError, ProjectionError
 from .parametric import Jet, ParametricCurve
 from .scenario import (
-    DEFAULT_DISCRETIZATION,
-    DEFAULT_SETTLING_TIME,
-    DISCRETIZATIONS,
     ConstraintSpec,
     Scenario,
     Uncertainty,
@@ -37,6 +34,7 @@ from .scenario import (
     load_scenario,
     parse_arm,
     parse_constraints,
+    parse_run,
     parse_unicycle,
 )
 from .spline import PeriodicSpline
@@ -290,28 +288,7 @@ def _kvel(raw: Any, names: list[str]) -> dict[str, float]:
 def parse_team(data: Any, source: str = "") -> TeamScenario:
     """Validate a team scenario mapping (a YAML file with `members:` and `edges:`)."""
     f = _Fields(data, "")
-    duration = f.number("duration", positive=True)
-    rate = f.number("control_rate", 1000.0, positive=True)
-    substeps = f.integer("plant_substeps", 2, minimum=2)
-    record_rate = f.number("record_rate", rate, positive=True)
-    if record_rate > rate:
-        raise ConfigError("record_rate", f"must not exceed control_rate ({rate}), got {record_rate}")
-    discretization = f.string("discretization", DEFAULT_DISCRETIZATION)
-    if discretization not in DISCRETIZATIONS:
-        raise ConfigError("discretization", f"must be one of {', '.join(DISCRETIZATIONS)}, got {discretization!r}")
-    settling_time = f.number("settling_time", DEFAULT_SETTLING_TIME)
-    if not settling_time >= 0.0:
-        raise ConfigError("settling_time", f"must be >= 0 s, got {settling_time}")
-    unc = f.sub("uncertainty", required=False)
-    uncertainty = Uncertainty(
-        unc.number("armature", 0.0), unc.number("damping", 0.0), unc.number("mass", 0.0), unc.integer("seed", 0, 0)
-    )
-    unc.done()
-    pf = f.sub("velocity_profile", required=False)
-    profile = VelocityProfile(
-        pf.number("mean", 0.05), pf.number("amplitude", 0.025), pf.number("period", 10.0, positive=True)
-    )
-    pf.done()
+    duration, rate, substeps, record_rate, discretization, settling_time, uncertainty, profile = parse_run(f)
     gf = f.sub("sync_gains", required=False)
     d = SyncGains()
     sync = SyncGains(gf.vector("ke", 2, d.ke), gf.number("kv", d.kv), d.kvel, gf.number("max_accel", d.max_accel))  # type: ignore[arg-type]
