@@ -116,7 +116,8 @@ def _run(steps: int, startup_until: float = 0.0, switch_at: float | None = None,
         moving = np.array([i in here for i in range(n)])
         x1 = np.where(moving, np.mod(x1 + x2 * DT + 0.5 * u * DT * DT, lengths), x1)
         x2 = np.where(moving, x2 + u * DT, x2)
-        trace.append((t, x1.copy(), x2.copy(), [s.peer_lost for s in sessions], laws[0]._full_n))
+        report = sessions[0].report()[1] if lost is not None else ""
+        trace.append((t, x1.copy(), x2.copy(), [s.peer_lost for s in sessions], laws[0]._full_n, report))
     return team, laws, sessions, x1, x2, active, trace
 
 
@@ -144,9 +145,10 @@ def test_a_lost_member_leaves_a_sub_team_that_goes_on_at_its_share_of_the_speed_
     synchronized among themselves at the speed their part of the team had (not faster); arm2 back, the
     whole team synchronizes again."""
     team, laws, sessions, x1, x2, _, trace = _run(16_000, lost=(3, 6.0, 10.0))
-    t_of = {round(t, 3): (a, b, c, d) for t, a, b, c, d in trace}
-    a1, a2, lost_flags, full_n = t_of[9.5]
+    t_of = {round(t, 3): rest for t, *rest in trace}
+    a1, a2, lost_flags, full_n, report = t_of[9.5]
     assert lost_flags[:3] == [True, True, True]  # arm2 is lost to the others
+    assert report == "teammate lost: synchronized with members 0, 1, 2"  # (/diagnostics)
     law = sessions[0].built.law
     g = [j.g for j in law.jets(a1)]
     names = [e.name for e in law.graph.edges]

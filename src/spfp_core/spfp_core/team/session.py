@@ -186,6 +186,7 @@ class MemberSession:
         self._throttled: dict[str, float] = {}
         self._out = Outbox()
         self.peer_lost = self.plant_lost = False
+        self.sub_team: tuple[int, ...] | None = None  # teammates lost: the members it synchronizes with
         self.peer_age = 0.0
         self.peer_losses = self.deadline_misses = self.forced_steps = self.bounded_steps = self.dropped = 0
         # each teammate's tangential command [m/s^2] in the law's last output: a teammate's path state older
@@ -355,7 +356,11 @@ class MemberSession:
         if self.plant_lost:
             level, msg = ERROR, "plant lost: not commanding"
         elif self.peer_lost:
-            level, msg = WARN, "peer lost: degraded (on its path, slowing down)"
+            sub = self.sub_team
+            if sub is not None and len(sub) >= 2:
+                level, msg = WARN, f"teammate lost: synchronized with members {', '.join(map(str, sub))}"
+            else:
+                level, msg = WARN, "peer lost: degraded (on its path, slowing down)"
         elif self._last_state_at is None:
             level, msg = OK, "waiting for the plant"
         else:
@@ -406,6 +411,7 @@ class MemberSession:
         if partial and self.peer_lost:  # the teammates left, as far as the edges among them reach
             alive = [self.index] + [i for i, (p, _) in got.items() if ns - p.stamp_ns <= self.s.peer_timeout_ns]
             team = self.law.team_of(self.index, alive)
+        self.sub_team = team
         synced = not missing if team is None else len(team) >= 2
         if synced:
             chosen = active = self.active
