@@ -73,7 +73,7 @@ def test_demo_runs_a_team_file_in_one_process_and_says_what_a_short_run_cannot_c
     ],
 )
 def test_demo_refuses_what_a_team_run_cannot_do_before_anything_runs(tmp_path, args, words):
-    out = tmp_path / "run"
+    out = tmp_path / "new" / "run"
     res = _spfp("demo", "--scenario", str(TEAM4), "--out", str(out), *args)
     assert res.returncode == 2 and words in res.stderr, res.stderr
-    assert not out.exists()
+    assert not (tmp_path / "new").exists()  # the output folder, its parents included, untouched

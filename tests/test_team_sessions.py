@@ -87,6 +87,7 @@ def _run(steps: int, startup_until: float = 0.0, switch_at: float | None = None,
     trace = []
     for k in range(steps):
         t = k * DT
+        before = (x1.copy(), x2.copy())
         clock = max(clock, t)
         if switch_at is not None and abs(t - switch_at + 0.5) < 1e-9:  # asked of member 2, 0.5 s ahead
             sessions[2].request(_config(team, edges, 25.0), switch_time=switch_at)
@@ -112,12 +113,12 @@ def _run(steps: int, startup_until: float = 0.0, switch_at: float | None = None,
         if lost is None:  # (a member back is taken in at its second step: the first is its teammates' last alone)
             assert len({law._n for law in laws}) == 1  # the same law on the same etas: one n for all
         active.append([s.active.name for s in sessions])
-        u = np.array([commands.get(i, 0.0) for i in range(n)])
+        u = np.array([commands.get(i, 0.0) for i in range(n)])  # (recorded before the step below)
         moving = np.array([i in here for i in range(n)])
         x1 = np.where(moving, np.mod(x1 + x2 * DT + 0.5 * u * DT * DT, lengths), x1)
         x2 = np.where(moving, x2 + u * DT, x2)
         report = sessions[0].report()[1] if lost is not None else ""
-        trace.append((t, x1.copy(), x2.copy(), [s.peer_lost for s in sessions], laws[0]._full_n, report))
+        trace.append((t, *before, [s.peer_lost for s in sessions], laws[0]._full_n, report, u))
     return team, laws, sessions, x1, x2, active, trace
 
 
@@ -135,8 +136,13 @@ def test_a_team_of_four_sessions_synchronizes_on_the_graph_and_switches_an_edge_
 def test_the_team_follows_a_member_in_its_start_up_law():
     """Member 0 (base1) runs its own start-up law for 2 s: the others follow it on (20) alone; then the team
     law takes over."""
-    team, laws, sessions, x1, x2, _, _ = _run(6000, startup_until=2.0)
-    out = sessions[0].built.law.evaluate(x1, x2, 6.0, sessions[0].built.profile, laws[0]._n)
+    team, laws, sessions, x1, x2, _, trace = _run(6000, startup_until=2.0)
+    law, profile = sessions[0].built.law, sessions[0].built.profile
+    t, a1, a2, _, _, _, u = trace[1500]  # 1.5 s: base1 still in its start-up law
+    follow = law.evaluate(a1, a2, t, profile, None, {0: 0.0}).commands
+    whole = law.evaluate(a1, a2, t, profile, laws[0]._n).commands
+    assert u[1:] == pytest.approx(follow[1:], abs=1e-12) and u[1:] != pytest.approx(whole[1:], abs=1e-6)
+    out = law.evaluate(x1, x2, 6.0, profile, laws[0]._n)
     assert max(abs(g) for g in out.g) < 1e-3 and abs(out.e_v) < 1e-3
 
 
@@ -146,7 +152,7 @@ def test_a_lost_member_leaves_a_sub_team_that_goes_on_at_its_share_of_the_speed_
     whole team synchronizes again."""
     team, laws, sessions, x1, x2, _, trace = _run(16_000, lost=(3, 6.0, 10.0))
     t_of = {round(t, 3): rest for t, *rest in trace}
-    a1, a2, lost_flags, full_n, report = t_of[9.5]
+    a1, a2, lost_flags, full_n, report, _ = t_of[9.5]
     assert lost_flags[:3] == [True, True, True]  # arm2 is lost to the others
     assert report == "teammate lost: synchronized with members 0, 1, 2"  # (/diagnostics)
     law = sessions[0].built.law
@@ -167,6 +173,12 @@ def test_a_config_that_names_no_constraint_of_an_edge_is_refused_and_changes_not
     law = TeamLaw(team.names, lengths, edges, gains)
     good = _config(team, edges, 0.0)
     law.check(good)
+    settings = session_settings(1000.0, "lockstep", 0.0)
+    session = MemberSession(DoubleIntegrator(0, lengths[0]), law, settings, good, {j: lengths[j] for j in (1, 2, 3)})
+    before = (session.active, session.latest, session.built)
+    with pytest.raises(ConfigError, match="edges.bases"):
+        session.request(good._replace(name=good.name.replace("bases:periodic", "bases:circle")), switch_time=1.0)
+    assert (session.active, session.latest, session.built) == before
     with pytest.raises(ConfigError, match="edges.bases: no constraint 'bases:circle'"):
         law.check(good._replace(name=good.name.replace("bases:periodic", "bases:circle")))
     with pytest.raises(ConfigError, match="coefficients"):

@@ -186,12 +186,13 @@ def _check_transport(args: argparse.Namespace) -> None:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     from .run_embedded import analyse, run_embedded
-    from .run_team import demo_team, is_team_file
+    from .run_team import demo_team, is_team_file, team_as_run
 
     path = Path(args.scenario) if args.scenario else default_scenario()
     if is_team_file(path):  # a team: in one process for now
+        team = team_as_run(args, path)  # (checked before the output folder is touched)
         out = _fresh_dir(Path(args.out) if args.out else Path("runs") / time.strftime("demo-%Y%m%d-%H%M%S"))
-        return demo_team(args, path, out)
+        return demo_team(args, team, path, out)
     sc, raw = _load(args)
     if args.embedded and args.view is not None:
         raise UsageError("--view shows the nodes' topics: the --embedded run publishes none (use ./spfp view --bag)")

@@ -25,7 +25,7 @@ def is_team_file(path: Path) -> bool:
     return isinstance(data, dict) and "members" in data
 
 
-def _team(args: argparse.Namespace, path: Path):  # noqa: ANN202
+def team_as_run(args: argparse.Namespace, path: Path):  # noqa: ANN201
     """The team of `path` with the command line's overrides, each checked before anything runs."""
     from spfp_core.errors import ConfigError
     from spfp_core.scenario import Uncertainty
@@ -45,8 +45,19 @@ def _team(args: argparse.Namespace, path: Path):  # noqa: ANN202
         if not args.control_rate > 0:
             raise UsageError(f"--control-rate must be > 0, got {args.control_rate}")
         team = replace(team, control_rate=args.control_rate, record_rate=min(team.record_rate, args.control_rate))
+        for m in team.members:
+            if isinstance(m, ArmMember) and m.gains.observer_bandwidth * team.dt > 1.0:
+                raise UsageError(
+                    f"members.{m.name}: its observer_bandwidth {m.gains.observer_bandwidth:g} rad/s is above the "
+                    f"control rate {team.control_rate:g} Hz"
+                )
     if args.discretization is not None:
         team = replace(team, discretization=args.discretization)
+    if args.seed is not None:
+        try:
+            Uncertainty(seed=args.seed)
+        except ConfigError as err:
+            raise UsageError(f"--seed: {err.message}") from None
     if args.seed is not None and not args.nominal:
         members, arm = [], 0
         for m in team.members:
@@ -62,12 +73,12 @@ def _team(args: argparse.Namespace, path: Path):  # noqa: ANN202
     return team
 
 
-def demo_team(args: argparse.Namespace, path: Path, out: Path) -> int:
-    """Run the team, print its checks, write out/metrics.json; the exit code of the demo."""
+def demo_team(args: argparse.Namespace, team, path: Path, out: Path) -> int:  # noqa: ANN001
+    """Run `team` (team_as_run's, of the file `path`), print its checks, write out/metrics.json; the exit
+    code of the demo."""
     from spfp_core.team.team_run import run_team
     from spfp_core.team_metrics import passed, team_checks
 
-    team = _team(args, path)
     arms = [m for m in team.members if m.kind == "manipulator"]
     uncertain = not args.nominal and any(not m.uncertainty.nominal for m in arms)
     kind = (

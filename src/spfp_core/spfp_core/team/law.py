@@ -40,6 +40,14 @@ class Law:
         estimated acceleration along their paths (follow_peer)."""
         raise NotImplementedError
 
+    def predict(
+        self, built: Any, index: int, own: tuple[float, float], teammates: dict[int, tuple[float, float]],
+        t: float, given: tuple[int, ...], accel: float,
+    ) -> Any:  # fmt: skip
+        """The law at a predicted state (docs/sampled-data.md): `evaluate`, leaving what the law keeps from
+        step to step as the last step left it."""
+        return self.evaluate(built, index, own, teammates, t, given, accel)
+
     def starting(self, given: tuple[int, ...]) -> bool:
         """Whether the law is not the synchronized one this step (no prediction ahead, no teammate
         accelerations kept): while any member's motion is given."""

@@ -193,7 +193,7 @@ class MemberSession:
         # than ours (realtime) is carried to our stamp on (15) with it, its speed too
         self._mate_accel: dict[int, float] = {}
         # extrapolate: (stamp, active config, degraded, starting) of the last command
-        self._extrapolated: tuple[int, SyncConfig, bool, bool] | None = None
+        self._extrapolated: tuple[int, SyncConfig, bool, bool, tuple[int, ...] | None] | None = None
 
     # --- inputs -------------------------------------------------------------------------------------
     def on_plant_state(self, ns: int, state: Any, now: float) -> Outbox:
@@ -465,7 +465,8 @@ class MemberSession:
                 v_ahead = self.law.component(so_ahead, self.index)
         try:
             if s.discretization == "extrapolate":
-                cmd = self.robot.command_extrapolated(obs, v_par, ns, self._extrapolation(ns, degraded, starting))
+                factor = self._extrapolation(ns, degraded, starting, team)
+                cmd = self.robot.command_extrapolated(obs, v_par, ns, factor)
             elif v_ahead is None:
                 cmd = self.robot.command(obs, v_par, ns)
             else:
@@ -489,7 +490,7 @@ class MemberSession:
         h = self.s.ahead
         own = _moved(own_eta, self.robot.length, v_par, h)
         mates = {i: _moved(eta, self.mates[i].path_length, self._mate_accel[i], h) for i, eta in etas.items()}
-        return self.law.evaluate(self.built, self.index, own, mates, t + h, (), accel)
+        return self.law.predict(self.built, self.index, own, mates, t + h, (), accel)
 
     def _given(self, own: PeerState, got: dict[int, tuple[PeerState, SyncConfig]]) -> tuple[int, ...]:
         """The members whose tangential motion the law does not command this step: those in their start-up
@@ -500,14 +501,17 @@ class MemberSession:
                 given.append(i)
         return tuple(sorted(given))
 
-    def _extrapolation(self, ns: int, degraded: bool, starting: bool) -> float:
+    def _extrapolation(self, ns: int, degraded: bool, starting: bool, team: tuple[int, ...] | None) -> float:
         """The factor the robot extrapolates its commands of this sample and the last by (docs/sampled-data.md):
         ahead over the time between them; 0 (the command of the sample, held) on the first step, after a gap
         of more than two periods, and where the law changed in between (a switch of the constraint, the
-        degraded or the start-up law on one side only)."""
+        degraded or the start-up law on one side only, another sub-team)."""
         last = self._extrapolated
-        self._extrapolated = (ns, self.active, degraded, starting)
-        if last is None or last[1] is not self.active or last[2] != degraded or last[3] != starting:
+        self._extrapolated = (ns, self.active, degraded, starting, team)
+        if (
+            last is None or last[1] is not self.active or last[2] != degraded or last[3] != starting
+            or last[4] != team
+        ):  # fmt: skip
             return 0.0
         gap = ns - last[0]
         return self.s.ahead / (gap * 1e-9) if 0 < gap <= 2 * self.s.period_ns else 0.0

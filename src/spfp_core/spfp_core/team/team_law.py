@@ -77,7 +77,7 @@ class TeamLaw(Law):
         self.partial = True
         self._n: tuple[float, ...] | None = None  # n of the last evaluation: the next one is oriented along it
         self._full_n: tuple[float, ...] | None = None  # the whole team's last n (its share sets a sub-team's speed)
-        self._subs: dict[tuple[int, tuple[int, ...]], tuple[GraphLaw, float]] = {}  # (config, members) -> law, speed
+        self._subs: dict[tuple[TeamBuilt, tuple[int, ...]], tuple[GraphLaw, float]] = {}  # (config, members) -> ...
         line = Line(1.0, 1.0, 1.0, 1.0)  # the graph's shape: its edges' ends, whatever their constraints
         self._shape = TeamGraph(members, tuple(Edge(e.name, members[e.a], members[e.b], line) for e in edges))
 
@@ -162,11 +162,27 @@ class TeamLaw(Law):
         self._n = tuple(nfull)
         return TeamOutput(tuple(commands), sub.g, sub.e2, sub.e_v, sub.v_ref, sub.sigma_min, sub.scale, self._n)
 
+    def predict(
+        self,
+        built: Any,
+        index: int,
+        own: tuple[float, float],
+        teammates: dict[int, tuple[float, float]],
+        t: float,
+        given: tuple[int, ...],
+        accel: float,
+    ) -> TeamOutput:
+        kept = self._n, self._full_n
+        try:
+            return self.evaluate(built, index, own, teammates, t, given, accel)
+        finally:
+            self._n, self._full_n = kept
+
     def _sub(self, built: TeamBuilt, team: tuple[int, ...]) -> tuple[GraphLaw, float]:
         """The law of the sub-team `team` (its members, the edges among them) and the share of v(t) it
         keeps: the metric length of its part of the whole team's last n, so that its members go on at the
         speeds they had (docs/team-law.md)."""
-        key = (id(built), team)
+        key = (built, team)  # (the config's objects, kept alive by the key)
         if key not in self._subs:
             names = tuple(self.members[i] for i in team)
             edges = tuple(e for e in built.law.graph.edges if e.a in names and e.b in names)
@@ -180,7 +196,7 @@ class TeamLaw(Law):
             else:
                 weights = self.weights or (1.0,) * len(self.members)
                 speed = float(np.sqrt(sum(weights[i] * full[i] ** 2 for i in team)))
-            self._subs = {k: v for k, v in self._subs.items() if k[0] == id(built)}
+            self._subs = {k: v for k, v in self._subs.items() if k[0] is built}
             self._subs[key] = (law, speed)
         return self._subs[key]
 

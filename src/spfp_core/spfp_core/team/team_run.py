@@ -121,11 +121,12 @@ def run_team(team: TeamScenario, uncertain: bool = True, duration: float | None 
     )  # fmt: skip
     names = [_config(team, edges, presets).name for _, presets in states]
     last = len(sessions) - 1
+    pending = -1.0  # [s] the time of the switch asked last: the next is asked once it has taken effect
     for k in range(steps + 1):
         t = k * team.dt
-        while requests and requests[0][0] <= t + 1e-12:
-            _, at, cfg = requests.pop(0)
-            sessions[last].request(cfg, switch_time=at)
+        if requests and requests[0][0] <= t + 1e-12 and t >= pending:
+            _, pending, cfg = requests.pop(0)
+            sessions[last].request(cfg, switch_time=pending)
         commands: dict[int, Any] = {}
         status: Any = None  # member 0's, with its command
         outs = [(i, s.on_plant_state(k * dt_ns, plants[i].state(), t)) for i, s in enumerate(sessions)]
