@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from spfp_bringup import cli, launch, run_embedded, sweep
+from spfp_bringup import bench, cli, launch, run_embedded, sweep
 
 
 @pytest.fixture()
@@ -19,6 +19,7 @@ def nothing_runs(monkeypatch):  # noqa: ANN001, ANN201
     monkeypatch.setattr(launch, "run_launch", started)
     monkeypatch.setattr(run_embedded, "run_embedded", started)
     monkeypatch.setattr(sweep, "run_sweep", started)
+    monkeypatch.setattr(bench, "run_bench", started)
 
 
 BAD = [
@@ -32,13 +33,17 @@ BAD = [
     (["launch", "--view", "70000"], "--view must be a port in 1..65535, got 70000"),
     (["demo", "--view", "0"], "--view must be a port in 1..65535, got 0"),
     (["sweep", "--jobs", "0"], "--jobs must be at least 1"),
+    (["bench", "--team", "-2"], "--team must be >= 0 s (0: not measured), got -2.0"),
+    (["bench", "--lockstep", "nan"], "--lockstep must be >= 0 s (0: not measured), got nan"),
+    (["bench", "--runs", "0"], "--runs must be >= 1, got 0"),
+    (["bench", "--duration", "0"], "--duration must be > 0 s, got 0.0"),
 ]
 
 
 @pytest.mark.parametrize(("argv", "message"), BAD, ids=[" ".join(a) for a, _ in BAD])
 def test_bad_input_is_one_line_and_exit_2_before_anything_is_created(argv, message, nothing_runs, tmp_path, capsys):  # noqa: ANN001
     out = tmp_path / "out"
-    extra = [] if argv[0] == "launch" else ["--out", str(out)]
+    extra = [] if argv[0] in ("launch", "bench") else ["--out", str(out)]
     assert cli.main([*argv, *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0] == f"spfp {argv[0]}: error: {err[0].split(': error: ', 1)[1]}"

@@ -214,6 +214,11 @@ def run_bench(args: argparse.Namespace) -> int:
 
         res["params"] = param_times()
         print_param_times(res["params"])
+    if args.team:
+        from .bench_team import print_team_times, team_step_times
+
+        res["team"] = team_step_times(args.team)
+        print_team_times(res["team"])
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
         print(f"wrote {args.json}")

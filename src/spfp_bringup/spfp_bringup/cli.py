@@ -4,6 +4,7 @@ checks with --strict, 2 bad input (the message names what was wrong; nothing was
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 import sys
@@ -437,6 +438,14 @@ def cmd_view(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
+    if not (args.duration > 0 and math.isfinite(args.duration)):
+        raise UsageError(f"--duration must be > 0 s, got {args.duration}")
+    if args.runs < 1:
+        raise UsageError(f"--runs must be >= 1, got {args.runs}")
+    for name in ("lockstep", "bag", "realtime", "team"):
+        value = getattr(args, name)
+        if not (value >= 0 and math.isfinite(value)):
+            raise UsageError(f"--{name} must be >= 0 s (0: not measured), got {value}")
     return run_bench(args)
 
 
@@ -605,6 +614,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--realtime", type=float, default=0.0, metavar="S", help="also measure realtime latency at 200 and 500 Hz"
     )
     b.add_argument("--peers", action="store_true", help="also compare the peers (tracking, pure pursuit)")
+    b.add_argument(
+        "--team", type=float, default=0.0, metavar="S",
+        help="also time S simulated seconds of the embedded team of 2, 4, 8 and 16 members",
+    )  # fmt: skip
     b.add_argument(
         "--commands",
         action="store_true",
