@@ -191,7 +191,10 @@ class GraphLaw:
         dG's), the whole team's commands `cmd` instead (the pair falls back to (19) too, but with v'(t) = 0)."""
         free = [i for i in range(self.size) if i not in given]
         fixed = [i for i in range(self.size) if i in given]
-        rows = [r for r in range(jac.shape[0]) if np.any(jac[r, free] != 0.0)]
+        dg = jac.tolist()
+        rows = [
+            r for r, (a, b) in enumerate(self.ends) if (a not in given and dg[r][a]) or (b not in given and dg[r][b])
+        ]  # (the rows with a coefficient of a member not given)
         if not free or not rows:
             return np.zeros(self.size)
         part = jac[np.ix_(rows, free)] * self.w_inv_sqrt[free]
