@@ -162,19 +162,10 @@ class TeamLaw(Law):
         self._n = tuple(nfull)
         return TeamOutput(tuple(commands), sub.g, sub.e2, sub.e_v, sub.v_ref, sub.sigma_min, sub.scale, self._n)
 
-    def predict(
-        self,
-        built: Any,
-        index: int,
-        own: tuple[float, float],
-        teammates: dict[int, tuple[float, float]],
-        t: float,
-        given: tuple[int, ...],
-        accel: float,
-    ) -> TeamOutput:
+    def predict(self, *args: Any) -> TeamOutput:  # (Law.predict's arguments)
         kept = self._n, self._full_n
         try:
-            return self.evaluate(built, index, own, teammates, t, given, accel)
+            return self.evaluate(*args)
         finally:
             self._n, self._full_n = kept
 
