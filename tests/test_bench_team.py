@@ -26,6 +26,10 @@ def test_the_bench_team_of_eight_is_team8s_members():
     assert sorted(ours.names) == sorted(team8.names)
     lengths = dict(zip(team8.names, team8.lengths()))
     assert all(abs(lengths[n] - length) < 1e-12 for n, length in zip(ours.names, ours.lengths()))
+    edges = {frozenset((e.a, e.b)): e for e in team8.edges}  # the same edges, with the same constraints
+    assert sorted(edges) == sorted(frozenset((e.a, e.b)) for e in ours.edges)
+    for e in ours.edges:
+        assert e.constraints == edges[frozenset((e.a, e.b))].constraints
 
 
 def test_the_team_of_sixteen_runs_on_its_paths():

@@ -10,9 +10,10 @@ from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
+from spfp_core.metrics import verdict as passed
 from spfp_core.scenario import SCENARIOS
 from spfp_core.team.team_run import run_team
-from spfp_core.team_metrics import passed, team_checks
+from spfp_core.team_metrics import team_checks
 from spfp_core.team_scenario import load_team
 
 TEAM4 = SCENARIOS / "team4.yaml"

@@ -152,10 +152,12 @@ def test_a_team_that_cannot_run_is_refused_naming_what_is_wrong_and_its_line(cas
         assert ", line " in err.field
 
 
-def test_a_layout_whose_zero_set_drops_the_rank_is_refused_at_load_naming_both_edges(team4_data):
+@pytest.mark.parametrize("orientation", ["continuous", "rotation"])
+def test_a_layout_whose_zero_set_drops_the_rank_is_refused_at_load_naming_both_edges(team4_data, orientation):
     """Both arms tied to the first base by the same periodic constraint (16) over paths of one length: on the
-    zero set they move alike, and where both turn dG has rank 2 of 3."""
+    zero set they move alike, and where both turn dG has rank 2 of 3; whatever the orientation of n."""
     data = copy.deepcopy(team4_data)
+    data["orientation"] = orientation
     data["edges"] = [
         {"name": "a1", "between": ["arm1", "base1"], "constraints": {"p": {"type": "periodic", "c1": 0.05, "c2": 0.0}}},
         {"name": "a2", "between": ["arm2", "base1"], "constraints": {"p": {"type": "periodic", "c1": 0.05, "c2": 0.0}}},
@@ -166,6 +168,15 @@ def test_a_layout_whose_zero_set_drops_the_rank_is_refused_at_load_naming_both_e
         parse_team(data)
     assert err.value.field == "edges.a1" and "with a1 and a2, dG loses its rank" in err.value.message
     assert "(the constraints in force from t = 0 s)" in err.value.message
+
+
+def test_a_team_on_velocity_constraints_alone_loads_with_nothing_to_trace(team4_data):
+    data = copy.deepcopy(team4_data)
+    for e in data["edges"]:
+        e["constraints"] = {"v": {"type": "velocity", "weights": [1.0, -1.0]}}
+    data["schedule"] = [{"time": 0.0, "edge": e["name"], "constraint": "v"} for e in data["edges"]]
+    team = parse_team(data)
+    assert len(team.edges) == 3 and team.law(team.presets_at(0.0)).graph.domain == "velocity"
 
 
 def test_the_pairs_loader_says_what_a_team_file_is_rather_than_ask_for_its_unicycle():

@@ -81,12 +81,13 @@ def team_step_times(seconds: float, sizes: tuple[int, ...] = SIZES) -> dict[str,
         wall = time.perf_counter() - t0
         steps = int(round(seconds * team.control_rate)) + 1
         rows[str(n)] = {"members": n, "steps": steps, "wall_s": wall, "per_step_us": wall / steps * 1e6}
-    return {"simulated_seconds": seconds, "sizes": rows, "targets": TEAM_TARGETS}
+    return {"simulated_seconds": seconds, "control_rate_hz": team.control_rate, "sizes": rows, "targets": TEAM_TARGETS}
 
 
 def print_team_times(res: dict[str, Any]) -> None:
     rows = res["sizes"]
-    print(f"embedded team, {res['simulated_seconds']:g} s at 1000 Hz from the start, nominal plants:")
+    rate = res["control_rate_hz"]
+    print(f"embedded team, {res['simulated_seconds']:g} s at {rate:g} Hz from the start, nominal plants:")
     pair = rows.get("2", {}).get("per_step_us")
     for key, r in rows.items():
         ratio = f", {r['per_step_us'] / pair:.1f}x N = 2" if pair else ""

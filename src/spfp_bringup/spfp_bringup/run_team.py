@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -16,13 +17,14 @@ from .usage import UsageError
 
 
 def is_team_file(path: Path) -> bool:
-    """The scenario file is a team's (its YAML has members:); False for the pair's, or one that does not
-    read (load_scenario then says why)."""
+    """The scenario file is a team's (team_scenario.is_team_file); False for the pair's, or one that does
+    not read (load_scenario then says why)."""
+    from spfp_core.team_scenario import is_team_file as is_team_data
+
     try:
-        data = yaml.safe_load(path.read_text())
+        return is_team_data(yaml.safe_load(path.read_text()))
     except (OSError, yaml.YAMLError):
         return False
-    return isinstance(data, dict) and "members" in data
 
 
 def team_as_run(args: argparse.Namespace, path: Path):  # noqa: ANN201
@@ -38,11 +40,11 @@ def team_as_run(args: argparse.Namespace, path: Path):  # noqa: ANN201
         raise UsageError("a team scenario runs with --embedded only, for now (its nodes are not built yet)")
     team = load_team(path)
     if args.duration is not None:
-        if not args.duration > 0:
+        if not (args.duration > 0 and math.isfinite(args.duration)):
             raise UsageError(f"--duration must be > 0, got {args.duration}")
         team = replace(team, duration=args.duration)
     if args.control_rate is not None:
-        if not args.control_rate > 0:
+        if not (args.control_rate > 0 and math.isfinite(args.control_rate)):
             raise UsageError(f"--control-rate must be > 0, got {args.control_rate}")
         team = replace(team, control_rate=args.control_rate, record_rate=min(team.record_rate, args.control_rate))
         for m in team.members:
@@ -76,8 +78,9 @@ def team_as_run(args: argparse.Namespace, path: Path):  # noqa: ANN201
 def demo_team(args: argparse.Namespace, team, path: Path, out: Path) -> int:  # noqa: ANN001
     """Run `team` (team_as_run's, of the file `path`), print its checks, write out/metrics.json; the exit
     code of the demo."""
+    from spfp_core.metrics import verdict as passed
     from spfp_core.team.team_run import run_team
-    from spfp_core.team_metrics import passed, team_checks
+    from spfp_core.team_metrics import team_checks
 
     arms = [m for m in team.members if m.kind == "manipulator"]
     uncertain = not args.nominal and any(not m.uncertainty.nominal for m in arms)

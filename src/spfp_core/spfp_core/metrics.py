@@ -74,7 +74,7 @@ def recorded_switches(trace: Trace) -> list[tuple[float, str, str]]:
     return [(float(t[k]), names[k - 1], names[k]) for k in range(1, len(names)) if names[k] != names[k - 1]]
 
 
-def _verdict(checks: list[dict[str, Any]]) -> bool | None:
+def verdict(checks: list[dict[str, Any]]) -> bool | None:
     """True if every check that applies passed, False if one failed, None if none applies to the run."""
     applied = [c["pass"] for c in checks if c["pass"] is not None]
     return all(applied) if applied else None
@@ -86,7 +86,7 @@ def _trace_end(trace: Trace) -> float:
     return max(ends) if ends else 0.0
 
 
-def _window_max(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bool) -> float:
+def max_in_window(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bool) -> float:
     m = (t >= lo - 1e-9) & ((t <= hi + 1e-9) if closed else (t < hi - 1e-9))
     if not np.any(m):
         return math.nan
@@ -133,7 +133,7 @@ def compute_metrics(
         return f"[{lo:g}, {hi:g}{']' if closed else ')'}"
 
     def window_max(t: np.ndarray, x: np.ndarray, key: str) -> float:  # NaN where the window does not apply
-        return math.nan if why_not[key] else _window_max(t, x, *windows[key])
+        return math.nan if why_not[key] else max_in_window(t, x, *windows[key])
 
     dist = {
         robot: {wname(k): window_max(t, d, k) for k in ("before", "through", "after")}
@@ -208,5 +208,5 @@ def compute_metrics(
             "tau_Nm": [float(v) for v in np.max(np.abs(trace.cmd_b), axis=0)],
         },
         "checks": checks,
-        "passed": _verdict(checks),
+        "passed": verdict(checks),
     }

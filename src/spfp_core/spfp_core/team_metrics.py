@@ -6,16 +6,10 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from .metrics import LIMITS
+from .metrics import max_in_window as _max
 from .team.team_run import TeamLog
 from .team_scenario import TeamScenario
-
-
-def _max(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bool) -> float:
-    m = (t >= lo - 1e-9) & ((t <= hi + 1e-9) if closed else (t < hi - 1e-9))
-    return float(np.max(np.abs(x[m]))) if m.any() else math.nan
 
 
 def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[dict]:
@@ -66,9 +60,3 @@ def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[dict]:
     for key in ("before", "late"):
         check(f"|e_v| on {name(key)} [m/s]", _max(log.t, log.e_v, *windows[key]), lim["e_v"])
     return out
-
-
-def passed(checks: list[dict]) -> bool | None:
-    """True if every check that applies passed, False if one failed, None if none applies."""
-    applied = [c["pass"] for c in checks if c["pass"] is not None]
-    return all(applied) if applied else None

@@ -440,7 +440,9 @@ def validate_team(team: TeamScenario) -> None:
         except ConfigError as err:
             raise ConfigError(err.field, f"{err.message} (the constraints in force from t = {t:g} s)") from None
         # a switch finds the team somewhere on this zero set: the next state's traces start from points of it
-        seeds = [start, *(report.points[k * len(report.points) // SWITCH_SEEDS] for k in range(SWITCH_SEEDS))]
+        # (velocity constraints have no zero set to trace: the start alone)
+        points = report.points
+        seeds = [start, *(points[k * len(points) // SWITCH_SEEDS] for k in range(SWITCH_SEEDS) if points)]
 
 
 def team_of_pair(sc: Scenario) -> TeamScenario:

@@ -78,7 +78,11 @@ def trace(law: GraphLaw, start: np.ndarray, lengths: tuple[float, ...], step: fl
     the shortest path) with a Newton correction after each step, until it closes or MAX_TRACE_STEPS, then
     again at 1/25 of the step around the smallest value seen. A point where dG loses its rank is found even
     between samples: there the cofactor vector of dG (the paper's R_{pi/2} grad G for a pair) passes through 0
-    and turns against the continuous n (det [dG; n^T] changes sign)."""
+    and turns against the continuous n (det [dG; n^T] changes sign). The trace follows the continuous n
+    whatever the law's orientation (the paper's rotation turns with the cofactors and would hide the sign
+    change)."""
+    if law.orientation != "continuous":
+        law = GraphLaw(law.graph, law.gains, tuple(law.w.tolist()), "continuous")
     ls = np.array(lengths, dtype=float)
     h = step or float(ls.min()) / 400.0
     x = start.copy()
