@@ -297,6 +297,54 @@ def test_the_launch_recorder_is_ready_only_once_its_topics_have_a_matched_publis
         assert rec.wait(timeout=30) == 0, rec.stderr.read()
 
 
+_SWEEP = """
+import sys, time, rclpy
+from pathlib import Path
+from spfp_bags.bag_record import BagRecorder
+from spfp_msgs.msg import UnicycleCommand
+from spfp_ros.topics import STREAM_QOS
+rclpy.init()
+from builtin_interfaces.msg import Time
+from spfp_ros.topics import PROGRESS_QOS
+rec = BagRecorder(
+    Path(sys.argv[1]), ["/unicycle/cmd"], use_sim_time=True, node_name="sweep_rec", period_ns=1_000_000,
+    progress_topics=("/unicycle/cmd",), lockstep=True,
+)
+node = rclpy.create_node("sweep_pub")
+pub = node.create_publisher(UnicycleCommand, "/unicycle/cmd", STREAM_QOS)
+heard = []
+node.create_subscription(Time, "/sweep_rec/progress", lambda m: heard.append(m.nanosec), PROGRESS_QOS)
+end = time.monotonic() + 20.0
+while pub.get_subscription_count() < 1:
+    assert time.monotonic() < end, "no recorder matched"
+    time.sleep(0.02)
+for k in range(50):
+    m = UnicycleCommand()
+    m.header.stamp.nanosec = k * 1_000_000
+    pub.publish(m)
+taken, end = 0, time.monotonic() + 20.0
+while taken < 50 and time.monotonic() < end:  # no executor: only the sweep takes what is queued
+    taken += rec.maybe_sweep(0.0)
+    time.sleep(0.02)
+end = time.monotonic() + 0.55  # nothing new: the progress is sent again every 0.1 s
+while time.monotonic() < end:
+    rec.maybe_send_progress()
+    rclpy.spin_once(node, timeout_sec=0.01)
+print(taken, rec.counts["/unicycle/cmd"], len(heard) >= 4 and set(heard) == {49_000_000})
+rec.close()
+"""
+
+
+def test_the_recorder_takes_what_is_queued_for_it_and_repeats_its_progress(tmp_path):
+    """The EventsExecutor takes as many messages as the middleware reported; the sweep takes what is queued
+    besides. The progress is sent again while it stands still: a plant that missed it would otherwise wait
+    until it gives the recorder up (seen with four cores' worth of busy loops beside a composed run)."""
+    res = subprocess.run(
+        [sys.executable, "-c", _SWEEP, str(tmp_path / "bag")], capture_output=True, text=True, timeout=90
+    )
+    assert res.returncode == 0 and res.stdout.split() == ["50", "50", "True"], res.stderr[-2000:]
+
+
 def test_bad_input_is_refused_with_exit_code_2_and_nothing_is_overwritten(live, wall, tmp_path):
     cases = [
         (("bag", "play", str(live), "--remap", "/unicycle/odom:=not a topic"), "invalid topic name"),

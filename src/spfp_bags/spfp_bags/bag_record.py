@@ -69,6 +69,9 @@ def contract_qos(topic: str) -> QoSProfile:
     return QoSProfile(history=HistoryPolicy.KEEP_ALL, depth=q.depth, reliability=q.reliability, durability=q.durability)
 
 
+SWEEP_S = 0.02  # [s] every subscription's queue emptied this often besides the executor's events
+
+
 class BagRecorder(Node):
     def __init__(
         self,
@@ -107,6 +110,7 @@ class BagRecorder(Node):
         self.flush_period = flush_period
         self._last_flush = time.monotonic()
         self.subs: dict[str, Subscription] = {}
+        self._last_sweep = 0.0
         self._ready_topics, self._ready_by = ready_when_matched, time.monotonic() + READY_MAX_S
         for topic in sorted(self.wanted & set(CONTRACT)):
             qos = contract_qos(topic)
@@ -167,6 +171,29 @@ class BagRecorder(Node):
 
         self.subs[topic] = self.create_subscription(cls, topic, on_message, qos, raw=True)
 
+    def maybe_sweep(self, every: float = SWEEP_S) -> int:
+        """Take every message already queued for a subscription, whatever the executor was told (every
+        `every` seconds; 0: now): the EventsExecutor takes as many messages as the middleware reported, and
+        one it was not told of would otherwise wait in the queue until the stop, the recorder's progress
+        held behind it. The number taken."""
+        now = time.monotonic()
+        if now - self._last_sweep < every:
+            return 0
+        self._last_sweep = now
+        taken = 0
+        for sub in list(self.subs.values()):
+            while True:
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+                if got is None:
+                    break
+                if self.use_sim_time:  # (our callbacks: the message alone, or with its info, as _subscribe made them)
+                    sub.callback(got[0])
+                else:
+                    sub.callback(*got)
+                taken += 1
+        return taken
+
     def maybe_announce_ready(self) -> None:
         """Serve ~/ready once every topic of ready_when_matched has a matched publisher (at the latest after
         READY_MAX_S, with a warning naming the topics still unmatched)."""
@@ -218,15 +245,20 @@ class BagRecorder(Node):
 
     def maybe_send_progress(self) -> None:
         """~/progress: the stamp through which every progress topic is in the bag, when it has moved on (at
-        once by PROGRESS_STEPS steps, else after PROGRESS_QUIET_S), so a plant waiting for it goes on."""
+        once by PROGRESS_STEPS steps, else after PROGRESS_QUIET_S), so a plant waiting for it goes on; and
+        the same again every PROGRESS_REPEAT_S, so that a plant that missed it is not left waiting."""
         if self._progress_pub is None:
             return
         ns = self.gaps.progress_ns(self.progress_topics)
-        if ns <= self._progress_sent:
+        if ns < 0:
             return
         now = time.monotonic()
         period = self.gaps.period_ns or 1_000_000
-        if ns - self._progress_sent < PROGRESS_STEPS * period and now - self._progress_at < PROGRESS_QUIET_S:
+        if ns <= self._progress_sent:
+            if now - self._progress_at < PROGRESS_REPEAT_S:
+                return
+            ns = self._progress_sent
+        elif ns - self._progress_sent < PROGRESS_STEPS * period and now - self._progress_at < PROGRESS_QUIET_S:
             return
         self._progress_sent, self._progress_at = ns, now
         self._progress_pub.publish(Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000))
@@ -270,6 +302,7 @@ def default_output() -> Path:
 
 PROGRESS_STEPS = 20  # ~/progress at once when it moved on by this many steps ...
 PROGRESS_QUIET_S = 0.005  # ... or by less, this long after the last
+PROGRESS_REPEAT_S = 0.1  # ... and, unchanged, again this long after the last
 # the streams of one message a control step whose missing steps a recorder counts (/clock: every few)
 STEP_STREAMS = frozenset(TYPES) - {CLOCK}
 
@@ -289,6 +322,7 @@ def _drain(ex, node: BagRecorder) -> None:  # noqa: ANN001
     seen = sum(node.counts.values())
     while rclpy.ok() and time.monotonic() - start < DRAIN_MAX_S and time.monotonic() - last < DRAIN_QUIET_S:
         ex.spin_once(timeout_sec=0.02)
+        node.maybe_sweep(0.0)
         n = sum(node.counts.values())
         if n != seen:
             seen, last = n, time.monotonic()
@@ -369,6 +403,7 @@ def _record(  # noqa: PLR0913
             print(f"spfp bag record: recording to {out} ({storage}); Ctrl-C stops", file=sys.stderr)
         while rclpy.ok() and not stop:
             ex.spin_once(timeout_sec=node.spin_timeout())
+            node.maybe_sweep()
             node.maybe_send_progress()
             node.maybe_flush()
             node.maybe_announce_ready()
