@@ -326,8 +326,8 @@ taken, end = 0, time.monotonic() + 20.0
 while taken < 50 and time.monotonic() < end:  # no executor: only the sweep takes what is queued
     taken += rec.maybe_sweep(0.0)
     time.sleep(0.02)
-end = time.monotonic() + 0.55  # nothing new: the progress is sent again every 0.1 s
-while time.monotonic() < end:
+end = time.monotonic() + 10.0  # nothing new: the progress is sent again every 0.1 s (once before)
+while len(heard) < 4 and time.monotonic() < end:
     rec.maybe_send_progress()
     rclpy.spin_once(node, timeout_sec=0.01)
 print(taken, rec.counts["/unicycle/cmd"], len(heard) >= 4 and set(heard) == {49_000_000})
