@@ -19,6 +19,7 @@ from ..errors import ConfigError, ControlError
 from ..records import record_repr
 from ..sync_control import SyncGains, VelocityProfile
 from .graph import TeamGraph
+from .tree_solve import TreeSystem
 
 TEAMOUTPUT_FIELDS = ("commands", "g", "e2", "e_v", "v_ref", "sigma_min", "scale", "n")
 
@@ -109,6 +110,9 @@ class GraphLaw:
         self.w_inv_sqrt = np.sqrt(self.w_inv)
         self.ends = graph.ends()
         self.constraints = [e.constraint for e in graph.edges]
+        self._wl = self.w.tolist()
+        self._wl_inv = self.w_inv.tolist()
+        self._system = TreeSystem(list(self.ends), self._wl_inv) if graph.domain == "position" else None
 
     def jets(self, eta: tuple[float, ...] | np.ndarray) -> list[Jet2]:
         """Each edge's G and its derivatives at the members' eta (eta1 for position edges, eta2 for velocity)."""
@@ -153,33 +157,72 @@ class GraphLaw:
         (20) alone (follow)."""
         if self.graph.domain == "velocity":
             return self._velocity(eta2)
-        x2 = np.asarray(eta2, dtype=float)
+        x2 = [float(v) for v in eta2]
         jets = self.jets(eta1)
-        jac = self.jacobian(jets)
-        n, sigma = self.kernel(jac, n_ref)
+        ends, w, size = self.ends, self._wl, self.size
+        system = self._system
+        assert system is not None
+        smallest = system.factor([(j.ga, j.gb) for j in jets])  # M = dG W^-1 dG^T
+        sigma = self._sigma(jets) if smallest > 0.0 else 0.0
         if not sigma > 1e-12 or not math.isfinite(sigma):
-            raise ControlError(f"(19) undefined: dG of rank < {self.size - 1} at eta1 = {tuple(np.round(eta1, 6))}")
-        g = np.array([j.g for j in jets])
-        e2 = jac @ x2
-        quad = np.empty(len(jets))
-        jdot_n = np.empty(len(jets))
-        for row, (j, (a, b)) in enumerate(zip(jets, self.ends)):
+            raise ControlError(f"(19) undefined: dG of rank < {size - 1} at eta1 = {tuple(np.round(eta1, 6))}")
+        n = self._kernel(jets, n_ref)
+        k1, k2 = self.gains.ke
+        g = [j.g for j in jets]
+        e2 = [j.ga * x2[a] + j.gb * x2[b] for j, (a, b) in zip(jets, ends)]
+        rhs, jdot_n = [], []
+        for j, (a, b), ge, de in zip(jets, ends, g, e2):
             ha = j.gaa * x2[a] + j.gab * x2[b]  # (Hess G_e eta2)_a, _b
             hb = j.gab * x2[a] + j.gbb * x2[b]
-            quad[row] = x2[a] * ha + x2[b] * hb  # eta2^T Hess G_e eta2
-            jdot_n[row] = n[a] * ha + n[b] * hb  # (d/dt dG) n
-        k1, k2 = self.gains.ke
-        w = -quad + k1 * g + k2 * e2  # (20): d2G/dt2 = K_e1 G + K_e2 dG/dt
-        m = (jac * self.w_inv) @ jac.T  # dG W^-1 dG^T
-        y, z = np.linalg.solve(m, np.stack([w, e2], axis=1)).T
+            rhs.append(-(x2[a] * ha + x2[b] * hb) + k1 * ge + k2 * de)  # (20): d2G/dt2 = K_e1 G + K_e2 dG/dt
+            jdot_n.append(n[a] * ha + n[b] * hb)  # (d/dt dG) n
+        y, z = system.solve(rhs), system.solve(e2)
         v, vdot = profile.value(t)
-        e_v = float(np.dot(n * self.w, x2)) - v  # (24) in the metric
-        q = -float(np.dot(jdot_n, z))  # <n', eta2>_W, n' = -dG^+ (d/dt dG) n: the pair's Q of (25)
+        e_v = sum(wi * ni * xi for wi, ni, xi in zip(w, n, x2)) - v  # (24) in the metric
+        q = -sum(a * b for a, b in zip(jdot_n, z))  # <n', eta2>_W, n' = -dG^+ (d/dt dG) n: the pair's Q of (25)
         v_s = vdot - q + self.gains.kv * e_v  # (26) along n: d e_v / dt = K_v e_v
-        cmd = self.w_inv * (jac.T @ y) + n * v_s  # (19): dG^+ w + n v_s
+        cmd = self._pinv_times(jets, y)  # (19): dG^+ w + n v_s
+        cmd = [c + ni * v_s for c, ni in zip(cmd, n)]
         if given:
-            cmd = self._follow(jac, w, given, sigma, cmd)
+            jac = self.jacobian(jets)
+            cmd = self._follow(jac, np.array(rhs), given, sigma, np.array(cmd)).tolist()
         return self._bounded(cmd, g, e2, e_v, v, sigma, n)
+
+    def _pinv_times(self, jets: list[Jet2], y: list[float]) -> list[float]:
+        """W^-1 dG^T y."""
+        out = [0.0] * self.size
+        for j, (a, b), ye in zip(jets, self.ends, y):
+            out[a] += j.ga * ye
+            out[b] += j.gb * ye
+        return [o * wi for o, wi in zip(out, self._wl_inv)]
+
+    def _sigma(self, jets: list[Jet2]) -> float:
+        """dG's smallest singular value in the metric, M factored: for one edge |dG|, else from M's
+        eigenvalues."""
+        system = self._system
+        assert system is not None
+        if len(jets) == 1:
+            return math.sqrt(system.d[0])
+        jac = self.jacobian(jets)
+        return math.sqrt(max(float(np.linalg.eigvalsh((jac * self.w_inv) @ jac.T)[0]), 0.0))
+
+    def _kernel(self, jets: list[Jet2], n_ref: tuple[float, ...] | np.ndarray | None) -> list[float]:
+        """`kernel`'s n with M factored: the projection of `n_ref` on ker dG in the metric, u - W^-1 dG^T
+        M^-1 dG u, along n_ref by construction, where n_ref is not nearly perpendicular to it; else
+        `kernel`'s."""
+        system = self._system
+        assert system is not None
+        if n_ref is None or self.orientation != "continuous":
+            return self.kernel(self.jacobian(jets), n_ref)[0].tolist()
+        u = [float(x) for x in n_ref]
+        du = [j.ga * u[a] + j.gb * u[b] for j, (a, b) in zip(jets, self.ends)]
+        back = self._pinv_times(jets, system.solve(du))
+        p = [ui - bi for ui, bi in zip(u, back)]
+        norm_p = math.sqrt(sum(wi * pi * pi for wi, pi in zip(self._wl, p)))
+        norm_u = math.sqrt(sum(wi * ui * ui for wi, ui in zip(self._wl, u)))
+        if not norm_p > 1e-3 * norm_u:  # n_ref nearly across ker dG (a switch): the SVD's, oriented
+            return self.kernel(self.jacobian(jets), n_ref)[0].tolist()
+        return [pi / norm_p for pi in p]
 
     def _follow(
         self, jac: np.ndarray, w: np.ndarray, given: dict[int, float], sigma: float, cmd: np.ndarray
@@ -216,18 +259,18 @@ class GraphLaw:
         g = np.array([j.g for j in jets])
         cmd = np.array(self.gains.kvel, dtype=float) * (jac.T @ g)
         sv = np.linalg.svd(jac * self.w_inv_sqrt, compute_uv=False)
-        return self._bounded(cmd, g, jac @ cmd, 0.0, 0.0, float(sv[-1]), np.zeros(self.size))
+        e2 = (jac @ cmd).tolist()
+        return self._bounded(cmd.tolist(), g.tolist(), e2, 0.0, 0.0, float(sv[-1]), [0.0] * self.size)
 
     def _bounded(
-        self, cmd: np.ndarray, g: np.ndarray, e2: np.ndarray, e_v: float, v: float, sigma: float, n: np.ndarray
+        self, cmd: list[float], g: list[float], e2: list[float], e_v: float, v: float, sigma: float, n: list[float]
     ) -> TeamOutput:
         """The output with the commands scaled down, their direction kept, so that none exceeds max_accel
         (sync_control.bound_commands: the status values are those of the law before the bound; a non-finite
         command is passed on unchanged)."""
         scale = 1.0
-        top = float(np.max(np.abs(cmd)))
-        if top > self.gains.max_accel and bool(np.all(np.isfinite(cmd))):
+        top = max(abs(c) for c in cmd)
+        if top > self.gains.max_accel and all(math.isfinite(c) for c in cmd):
             scale = self.gains.max_accel / top
-            cmd = cmd * scale
-        return TeamOutput(tuple(cmd.tolist()), tuple(g.tolist()), tuple(e2.tolist()), e_v, v, sigma, scale,
-                          tuple(n.tolist()))  # fmt: skip
+            cmd = [c * scale for c in cmd]
+        return TeamOutput(tuple(cmd), tuple(g), tuple(e2), e_v, v, sigma, scale, tuple(n))

@@ -175,6 +175,9 @@ class MemberSession:
         self.robot, self.law, self.s = robot, law, settings
         self.index = robot.index
         self.mates = {i: Teammate(i, length) for i, length in sorted(teammates.items())}
+        self._mate_list = list(self.mates.values())
+        # lockstep: (stamp, k): the teammates before the k-th have their path states of that stamp
+        self._waited: tuple[int, int] = (-1, 0)
         self.active = self.latest = initial
         self.built = law.build(initial)
         self.last_stamp_ns = 0
@@ -387,6 +390,15 @@ class MemberSession:
         # a law for teams of any size goes on with the teammates it has (`partial`); the pair's degrades
         partial = self.law.partial
         loose = self.peer_lost and not partial  # degraded: it waits for nobody
+        if self.s.mode == "lockstep" and not force and not loose:  # waits for a teammate still to come?
+            k = self._waited[1] if self._waited[0] == ns else 0  # (the ones before k were all here)
+            while k < len(self._mate_list):
+                m = self._mate_list[k]
+                if ns not in m.states and not m.stalled:
+                    self._waited = (ns, k)
+                    return  # (as the loop below would)
+                k += 1
+            self._waited = (ns, k)
         got: dict[int, tuple[PeerState, SyncConfig]] = {}
         missing = False
         for m in self.mates.values():
