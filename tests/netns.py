@@ -1,90 +1,9 @@
-"""Test hosts on this machine: network namespaces joined by veth pairs to a bridge (itself in a namespace
-of its own, so the host's network is never touched), each with its own address, and random packet loss on
-a host's input with iptables' statistic match (this kernel has no netem)."""
+"""The test hosts of spfp_bringup.hosts under the tests' names."""
 
 from __future__ import annotations
 
-import os
-import shutil
-import subprocess
+from spfp_bringup.hosts import DDS_ENV, HostNetwork, unavailable
 
+TestNetwork = HostNetwork
 
-def unavailable() -> str | None:
-    """Why namespaces cannot be used here, or None."""
-    if os.geteuid() != 0:
-        return f"network namespaces need root (CAP_NET_ADMIN); this test runs as uid {os.geteuid()}"
-    for tool in ("ip", "iptables"):
-        if shutil.which(tool) is None:
-            return f"{tool} is not installed (Debian packages iproute2, iptables: tools/system_deps.sh)"
-    probe = f"spfp_probe_{os.getpid()}"
-    r = subprocess.run(["ip", "netns", "add", probe], capture_output=True, text=True)
-    if r.returncode != 0:
-        return f"ip netns add failed: {r.stderr.strip()}"
-    try:
-        r = subprocess.run(
-            ["ip", "netns", "exec", probe, "iptables", "-A", "INPUT", "-m", "statistic", "--mode", "random",
-             "--probability", "0.5", "-j", "DROP"], capture_output=True, text=True,
-        )  # fmt: skip
-        if r.returncode != 0:
-            return f"iptables' statistic match does not work in a namespace: {r.stderr.strip()}"
-    finally:
-        subprocess.run(["ip", "netns", "del", probe], capture_output=True)
-    return None
-
-
-def _ip(*args: str) -> None:
-    subprocess.run(["ip", *args], check=True, capture_output=True, text=True)
-
-
-class TestNetwork:
-    """`hosts` namespaces on 10.77.0.0/24 behind one bridge; names carry the pid (parallel runs)."""
-
-    def __init__(self, hosts: list[str]) -> None:
-        tag = os.getpid() % 100000
-        self.switch = f"spfp{tag}_sw"
-        self.ns = {h: f"spfp{tag}_{h}" for h in hosts}
-        self.addr = {h: f"10.77.0.{i + 1}" for i, h in enumerate(hosts)}
-
-    def __enter__(self) -> TestNetwork:
-        try:
-            _ip("netns", "add", self.switch)
-            _ip("-n", self.switch, "link", "add", "br0", "type", "bridge")
-            _ip("-n", self.switch, "link", "set", "br0", "up")
-            for i, (h, ns) in enumerate(self.ns.items()):
-                _ip("netns", "add", ns)
-                port = f"p{i}"
-                _ip("-n", self.switch, "link", "add", port, "type", "veth", "peer", "name", "eth0", "netns", ns)
-                _ip("-n", self.switch, "link", "set", port, "master", "br0")
-                _ip("-n", self.switch, "link", "set", port, "up")
-                _ip("-n", ns, "addr", "add", f"{self.addr[h]}/24", "dev", "eth0")
-                _ip("-n", ns, "link", "set", "eth0", "up")
-                _ip("-n", ns, "link", "set", "lo", "up")
-                _ip("-n", ns, "route", "add", "224.0.0.0/4", "dev", "eth0")  # DDS discovery (multicast)
-        except BaseException:
-            self.__exit__()
-            raise
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        for ns in [*self.ns.values(), self.switch]:
-            subprocess.run(["ip", "netns", "del", ns], capture_output=True)
-
-    def drop_input(self, host: str, probability: float) -> None:
-        """Drop each packet arriving at `host` with this probability."""
-        if probability <= 0:
-            return
-        subprocess.run(
-            ["ip", "netns", "exec", self.ns[host], "iptables", "-A", "INPUT", "-i", "eth0", "-m", "statistic",
-             "--mode", "random", "--probability", f"{probability:g}", "-j", "DROP"], check=True,
-        )  # fmt: skip
-
-    def dropped(self, host: str) -> int:
-        """Packets the loss rule of `host` has dropped so far."""
-        out = subprocess.run(
-            ["ip", "netns", "exec", self.ns[host], "iptables", "-L", "INPUT", "-v", "-n", "-x"],
-            check=True, capture_output=True, text=True,
-        ).stdout  # fmt: skip
-        return sum(int(line.split()[0]) for line in out.splitlines() if "DROP" in line and "statistic" in line)
-
-    def command(self, host: str, argv: list[str]) -> list[str]:
-        return ["ip", "netns", "exec", self.ns[host], *argv]
+__all__ = ["DDS_ENV", "TestNetwork", "unavailable"]

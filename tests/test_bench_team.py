@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from spfp_bringup.bench_team import SIZES, team_of_size
+from spfp_bringup.bench_team import SIZES, step_traffic, team_of_size
 from spfp_core.scenario import SCENARIOS
 from spfp_core.team.team_run import run_team
 from spfp_core.team_scenario import load_team
@@ -38,3 +38,14 @@ def test_the_team_of_sixteen_runs_on_its_paths():
     assert log.agree.all() and np.isfinite(log.eta2).all()
     start, end = abs(log.distance[0]), abs(log.distance[-1])  # [m]: the unicycles start 2 cm off, as team8's
     assert (end <= start + 1e-4).all() and start.max() > 0.01
+
+
+def test_what_a_lockstep_step_of_a_team_sends_over_dds():
+    """Each member's state, command and path state (an arm also its status), each edge's status and /clock
+    every 10 steps; a path state reaches every teammate, /clock every controller."""
+    two, eight = step_traffic(team_of_size(2)), step_traffic(team_of_size(8))
+    assert two["messages_written"] == pytest.approx(2 * 3 + 1 + 1 + 0.1)
+    assert two["deliveries"] == pytest.approx(2 * (2 + 1) + 0.2)
+    assert eight["messages_written"] == pytest.approx(8 * 3 + 4 + 7 + 0.1)
+    assert eight["deliveries"] == pytest.approx(8 * (2 + 7) + 0.8)
+    assert 4 * two["bytes_written"] < eight["bytes_written"]  # 4x the members, each path state longer

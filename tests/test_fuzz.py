@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 import subprocess
 import time
+from functools import partial
 
 import numpy as np
 import pytest
@@ -69,7 +70,7 @@ def nodes():
         PlantSimNode(parameter_overrides=rt),
     )
     sent: list[tuple[type, bytes]] = []
-    for pub in (uni.path_pub, uni.cmd_pub, arm.path_pub, arm.cmd_pub, arm.status_pub, plant.js_pub, plant.odom_pub):
+    for pub in (uni.path_pub, uni.cmd_pub, arm.path_pub, arm.cmd_pub, arm.status_pub, *plant.state_pubs):
         pub.publish = lambda m, t=pub.msg_type: sent.append((t, m))
     plant.plant.start(0.0)
     yield uni, arm, plant, sent
@@ -97,11 +98,11 @@ def test_random_bytes_to_every_handler(nodes, data):
     uni, arm, plant, sent = nodes
     for handler in (
         uni.on_state_message,
-        uni.on_peer_message,
+        partial(uni.on_peer_message, 1),
         arm.on_state_message,
-        arm.on_peer_message,
-        plant.on_unicycle_command,
-        plant.on_arm_command,
+        partial(arm.on_peer_message, 0),
+        partial(plant.on_unicycle_command, 0),
+        partial(plant.on_arm_command, 1),
     ):
         handler(data)
     _check_published(sent)
@@ -143,12 +144,12 @@ def test_structured_messages_with_wild_values(nodes, stamp, pose, peer, joints, 
     jc = JointState(name=names, effort=cmd[2 : 2 + len(names)])
     _stamp(jc, stamp)
     before = dropped(uni, arm, plant)
-    uni.on_peer_message(serialize_message(ps))
-    arm.on_peer_message(serialize_message(ps))
+    uni.on_peer_message(1, serialize_message(ps))
+    arm.on_peer_message(0, serialize_message(ps))
     uni.on_state_message(serialize_message(odom))
     arm.on_state_message(serialize_message(js))
-    plant.on_unicycle_command(serialize_message(uc))
-    plant.on_arm_command(serialize_message(jc))
+    plant.on_unicycle_command(0, serialize_message(uc))
+    plant.on_arm_command(1, serialize_message(jc))
     plant.publish_states(plant.plant.tick(0.0))  # integrate what was accepted (saturated), publish the states
     _check_published(sent)
     bad = any(not math.isfinite(v) for v in (*pose, *cmd[:2]))

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import yaml
 from conftest import paper_scenario_path
-from netns import TestNetwork, unavailable
+from netns import DDS_ENV, TestNetwork, unavailable
 from spfp_bags.bag_read import read_trace
 
 from spfp_bringup.launch import NODES, Launch, LaunchOptions, _die_with_parent, _params, executable
@@ -28,7 +28,7 @@ pytestmark = pytest.mark.skipif(WHY is not None, reason=f"no test network: {WHY}
 
 # DDS over the namespaces' own network: UDP only (shared memory would bypass the network), discovery on
 # the subnet (multicast)
-ENV = {**os.environ, "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+ENV = {**os.environ, **DDS_ENV}
 HOST = {"unicycle_controller": "uni", "manipulator_controller": "arm", "plant_sim": "plant"}
 
 

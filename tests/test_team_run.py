@@ -61,13 +61,13 @@ def test_demo_runs_a_team_file_in_one_process_and_says_what_a_short_run_cannot_c
     m = json.loads((out / "metrics.json").read_text())
     assert m["members"] == ["base1", "base2", "arm1", "arm2"] and m["end_s"] == pytest.approx(2.0)
     assert m["passed"] is None and all(c["pass"] is None for c in m["checks"])  # 2 s: no window reached
-    assert "n/a   base1 distance on [15, 25) [m]: no sample in the window" in res.stdout
+    assert "n/a   base1 distance on [15, 25) [m]: the run ends at 2 s, within the settling time 15 s" in res.stdout
 
 
 @pytest.mark.parametrize(
     "args, words",
     [
-        ((), "a team scenario runs with --embedded only"),
+        ((), "a team scenario's demo runs with --embedded only"),
         (("--embedded", "--seed", "-3"), "--seed: must be an integer >= 0, got -3"),
         (("--embedded", "--view"), "--view is not available for a team scenario yet"),
         (("--embedded", "--duration", "0"), "--duration must be > 0"),
@@ -78,3 +78,24 @@ def test_demo_refuses_what_a_team_run_cannot_do_before_anything_runs(tmp_path, a
     res = _spfp("demo", "--scenario", str(TEAM4), "--out", str(out), *args)
     assert res.returncode == 2 and words in res.stderr, res.stderr
     assert not (tmp_path / "new").exists()  # the output folder, its parents included, untouched
+
+
+def test_sweep_runs_a_team_file_over_seeds_each_arm_its_own_draw(tmp_path):
+    out = tmp_path / "sweep"
+    res = _spfp("sweep", "--scenario", str(TEAM4), "--seeds", "2", "--duration", "1", "--jobs", "2", "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    doc = json.loads((out / "sweep.json").read_text())
+    assert [r["label"] for r in doc["runs"]] == ["seed 1", "seed 2"]
+    for r in doc["runs"]:
+        assert r["metrics"]["team"] == ["base1", "base2", "arm1", "arm2"] and r["metrics"]["passed"] is None
+    assert "no acceptance check applies to these runs" in res.stdout
+
+
+def test_case_team_gives_each_arm_the_cases_corner_or_seed_plus_its_ordinal(team4):
+    from spfp_bringup.sweep import Case, case_team
+
+    seeded = case_team(team4, Case(5, None, 0.0))
+    assert [m.uncertainty.seed for m in seeded.members if m.kind == "manipulator"] == [5, 6]
+    cornered = case_team(team4, Case(None, (1, -1, 1), 100.0))
+    arms = [m for m in cornered.members if m.kind == "manipulator"]
+    assert all(m.uncertainty.corner == (1, -1, 1) and m.gains.observer_bandwidth == 100.0 for m in arms)

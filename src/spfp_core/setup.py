@@ -15,7 +15,7 @@ COMPILED = [
     "vec", "parametric", "arclength", "curve", "implicit", "bump", "constraints", "sync_control",
     "unicycle", "unicycle_control", "arm_model", "arm_control", "disturbance_observer", "plants", "embedded",
     "sync_config", "safety", "team.messages", "team.law", "team.robots", "team.session", "team.plant",
-    "team.transport", "team.simulator", "sync.tree_solve", "sync.graph_law",
+    "team.transport", "team.simulator", "team.bodies", "sync.tree_solve", "sync.graph_law",
 ]  # fmt: skip
 
 

@@ -132,7 +132,7 @@ class BagRecorder(Node):
             if not infos:
                 continue
             offered = [i.qos_profile for i in infos]
-            qos = contract_qos(topic) if topic in CONTRACT else bag_qos.adapted(offered)
+            qos = contract_qos(topic) if topic in CONTRACT or is_step_stream(topic) else bag_qos.adapted(offered)
             self._subscribe(topic, types[0], qos, [bag_qos.to_bag(q) for q in offered])
 
     def _skip(self, topic: str, why: str) -> None:
@@ -150,7 +150,7 @@ class BagRecorder(Node):
             return
         self.counts[topic] = 0
         write, counts, clock = self.writer.write, self.counts, self.get_clock()
-        seen = self.gaps.tracker(topic) if topic in STEP_STREAMS else self._scenario_seen if topic == SCENARIO else None
+        seen = self.gaps.tracker(topic) if is_step_stream(topic) else self._scenario_seen if topic == SCENARIO else None
         if seen is None:
             seen = _nothing
         if self.use_sim_time:
@@ -303,8 +303,17 @@ def default_output() -> Path:
 PROGRESS_STEPS = 20  # ~/progress at once when it moved on by this many steps ...
 PROGRESS_QUIET_S = 0.005  # ... or by less, this long after the last
 PROGRESS_REPEAT_S = 0.1  # ... and, unchanged, again this long after the last
-# the streams of one message a control step whose missing steps a recorder counts (/clock: every few)
+# the streams of one message a control step whose missing steps a recorder counts (/clock: every few): the
+# pair's, and a team member's (/<member>/odom, ...; topics.member_topics)
 STEP_STREAMS = frozenset(TYPES) - {CLOCK}
+MEMBER_STREAMS = ("odom", "joint_states", "cmd", "path_state", "sync_status")
+
+
+def is_step_stream(topic: str) -> bool:
+    parts = topic.strip("/").split("/")
+    member = len(parts) == 2 and parts[1] in MEMBER_STREAMS
+    edge = len(parts) == 3 and parts[0] == "edges" and parts[2] == "status"  # /edges/<edge>/status
+    return topic in STEP_STREAMS or member or edge
 
 
 def _nothing(_raw: bytes) -> None:

@@ -215,10 +215,21 @@ def run_bench(args: argparse.Namespace) -> int:
         res["params"] = param_times()
         print_param_times(res["params"])
     if args.team:
-        from .bench_team import print_team_times, team_step_times
+        from .bench_team import (
+            print_team_dds_times,
+            print_team_latency,
+            print_team_times,
+            team_dds_times,
+            team_realtime_latency,
+            team_step_times,
+        )
 
         res["team"] = team_step_times(args.team)
         print_team_times(res["team"])
+        res["team_dds"] = team_dds_times(args.team)
+        print_team_dds_times(res["team_dds"])
+        res["team_realtime"] = team_realtime_latency(args.team)
+        print_team_latency(res["team_realtime"])
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=2) + "\n")
         print(f"wrote {args.json}")

@@ -229,6 +229,49 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 1 if (args.strict and m["passed"] is not True) else 0
 
 
+class _TeamSubject:
+    """A team scenario as the sweep reads a scenario: its first arm's uncertainty and gains stand for every
+    arm's (each arm draws seed + its ordinal, or takes the case's corner and observer: sweep.case_team)."""
+
+    def __init__(self, team, source: Path) -> None:  # noqa: ANN001
+        arms = [m for m in team.members if m.kind == "manipulator"]
+        if not arms:
+            raise UsageError(f"{source}: the team has no arm, no plant uncertainty to sweep")
+        self.team, self.source = team, source
+        self.uncertainty, self.arm_gains = arms[0].uncertainty, arms[0].gains
+        self.duration, self.control_rate = team.duration, team.control_rate
+        self.discretization, self.settling_time = team.discretization, team.settling_time
+
+    def text(self, raw: str) -> str:
+        from spfp_core.team_scenario import team_text
+
+        return team_text(self.team, raw)
+
+
+def _sweep_subject(args: argparse.Namespace):  # noqa: ANN202
+    """(the pair's Scenario or a _TeamSubject, the file's text) with the command line's overrides."""
+    from dataclasses import replace
+
+    from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
+
+    from .run_team import is_team_file, team_as_run
+
+    path = Path(args.scenario) if args.scenario else default_scenario()
+    if not is_team_file(path):
+        return _load(args)
+    team = team_as_run(args, path, launch=True)
+    observer = DEFAULT_BANDWIDTH if args.observer is OBSERVER_DEFAULT else args.observer
+    if observer is not None:
+        if not (observer > 0 and observer * team.dt <= 1.0):
+            raise UsageError(f"--observer must be in (0, {team.control_rate:g}] rad/s, got {observer}")
+        members = tuple(
+            replace(m, gains=replace(m.gains, observer_bandwidth=observer)) if m.kind == "manipulator" else m
+            for m in team.members
+        )
+        team = replace(team, members=members)
+    return _TeamSubject(team, path), path.read_text()
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
     import json
 
@@ -244,7 +287,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     from spfp_core.scenario import Uncertainty
 
     _option("--first-seed", lambda seed: Uncertainty(seed=seed), args.first_seed)
-    sc, raw = _load(args)
+    sc, raw = _sweep_subject(args)
     if sc.uncertainty.nominal:
         raise UsageError(f"{sc.source}: the plant has no uncertainty (uncertainty: all 0), nothing to sweep")
     out = _fresh_dir(Path(args.out) if args.out else Path("runs") / time.strftime("sweep-%Y%m%d-%H%M%S"))
@@ -261,7 +304,8 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         f"armature {u.armature:g}, damping {u.damping:g}, mass {u.mass:g}: {what}; {len(cases)} runs, {args.jobs} jobs"
     )
     t0 = time.perf_counter()
-    results = run_sweep(scenario_text(sc, raw), str(sc.source), cases, args.jobs)
+    results = run_sweep(sc.text(raw) if isinstance(sc, _TeamSubject) else scenario_text(sc, raw), str(sc.source),
+                        cases, args.jobs)  # fmt: skip
     wall = time.perf_counter() - t0
     print(RUN_HEADER)
     for r in results:
@@ -301,6 +345,10 @@ def cmd_plot(args: argparse.Namespace) -> int:
         raise UsageError(str(err)) from None
     if not (bag / "metadata.yaml").is_file():
         raise UsageError(f"{bag} is not a rosbag2 folder (no metadata.yaml)")
+    from spfp_bags.team_bag import is_team_bag
+
+    if is_team_bag(bag):
+        return _plot_team(args, bag)
     out = _fresh_dir(Path(args.out))
     sc = None
     if args.scenario:
@@ -312,6 +360,27 @@ def cmd_plot(args: argparse.Namespace) -> int:
     _print_checks(res.metrics)
     print(f"wrote {out}/metrics.json, {out}/figures/")
     print(_verdict_line(res.metrics))
+    return 0
+
+
+def _plot_team(args: argparse.Namespace, bag: Path) -> int:
+    """`plot` of a team's bag: its checks, metrics.json and the team's figures (run_team.report_team)."""
+    from spfp_bags.bag_read import BagError
+    from spfp_bags.team_bag import bag_team, read_team_log
+
+    from spfp_core.errors import ConfigError
+    from spfp_core.team_scenario import load_team
+
+    from .run_team import report_team, team_plant
+
+    try:
+        team = load_team(Path(args.scenario)) if args.scenario else bag_team(bag)
+        log = read_team_log(bag, team)
+    except (BagError, ConfigError) as err:
+        raise UsageError(str(err)) from None
+    out = _fresh_dir(Path(args.out))
+    print(f"spfp plot: a team's bag ({len(team.members)} members: {', '.join(team.names)}), {float(log.t[-1]):g} s")
+    report_team(log, team, team_plant(team), out)
     return 0
 
 
@@ -344,6 +413,14 @@ def cmd_launch(args: argparse.Namespace) -> int:
             os.close(fd)
             args.scenario = tmp
     args.mode = args.mode or "lockstep"
+    if not args.replay:
+        from .run_team import is_team_file
+
+        path = Path(args.scenario) if args.scenario else default_scenario()
+        if is_team_file(path):
+            return _launch_team(args, path)
+    if args.hosts:
+        raise UsageError("--hosts runs a team scenario's nodes (the pair's on test hosts: tests/test_lossy_network.py)")
     try:
         _check_transport(args)
         sc, raw = _load(args)
@@ -359,6 +436,53 @@ def cmd_launch(args: argparse.Namespace) -> int:
     finally:
         if tmp is not None:
             os.unlink(tmp)
+    if record is not None and code == 0:
+        print(f"recorded {record}")
+    return code
+
+
+def _launch_team(args: argparse.Namespace, path: Path) -> int:
+    """`launch` of a team scenario: the plant and a controller process per member (team_launch.py)."""
+    from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
+    from spfp_core.team_scenario import nominal_team, team_text
+
+    from .launch import LaunchOptions
+    from .run_team import team_as_run
+    from .team_launch import run_team_launch
+
+    if args.hosts:
+        from .hosts import unavailable
+
+        if args.transport is not None:
+            raise UsageError("--hosts sets the transport: UDP between the hosts (give no --transport)")
+        why = unavailable()
+        if why is not None:
+            raise UsageError(f"--hosts: {why}")
+    else:
+        _check_transport(args)
+    if args.mode == "realtime" and args.control_rate is None:
+        args.control_rate = REALTIME_RATE
+    team = team_as_run(args, path, launch=True)
+    if args.nominal:
+        team = nominal_team(team)  # (the plant is told too; the stored scenario says so)
+    observer = getattr(args, "observer", None)
+    if observer is OBSERVER_DEFAULT:
+        observer = DEFAULT_BANDWIDTH
+    if observer is not None and not (observer > 0 and observer * team.dt <= 1.0):
+        raise UsageError(f"--observer must be in (0, {team.control_rate:g}] rad/s, got {observer}")
+    record = _fresh_dir(Path(args.record)) if args.record else None
+    print(
+        f"spfp launch: a team of {len(team.members)} ({', '.join(team.names)}), {args.mode}, {team.duration:g} s "
+        f"at {team.control_rate:g} Hz ({team.discretization}); Ctrl-C stops"
+    )
+    opts = LaunchOptions(
+        scenario_path=path, mode=args.mode, duration=team.duration, control_rate=args.control_rate,
+        discretization=args.discretization, nominal=bool(args.nominal), seed=args.seed, observer=observer or 0.0,
+        record=record, scenario_text=team_text(team, path.read_text()), quiet=not getattr(args, "verbose", False),
+        transport="shm" if args.hosts else (getattr(args, "transport", None) or DEFAULT_TRANSPORT),  # hosts: UDP
+        hosts=bool(args.hosts),
+    )  # fmt: skip
+    code = run_team_launch(opts, team)
     if record is not None and code == 0:
         print(f"recorded {record}")
     return code
@@ -553,6 +677,11 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--nominal", action="store_true", help="plant = the controllers' model")
     g.add_argument("--seed", type=int, metavar="N", help="seed of the uncertainty draw")
     la.add_argument("--verbose", action="store_true", help="nodes log at info level")
+    la.add_argument(
+        "--hosts", action="store_true",
+        help="a team scenario: the plant and every member's controller each on a host of its own (network "
+        "namespaces this launch makes on this machine, DDS over UDP between them; root)",
+    )  # fmt: skip
     la.set_defaults(func=cmd_launch)
 
     cli_graph.add_parsers(sub)
@@ -616,7 +745,8 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--peers", action="store_true", help="also compare the peers (tracking, pure pursuit)")
     b.add_argument(
         "--team", type=float, default=0.0, metavar="S",
-        help="also time S simulated seconds of the embedded team of 2, 4, 8 and 16 members",
+        help="also time S simulated seconds of the embedded team of 2, 4, 8 and 16 members, and of 2, 4 and 8 "
+        "over DDS in lockstep (a process per member)",
     )  # fmt: skip
     b.add_argument(
         "--commands",

@@ -12,10 +12,12 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 from spfp_ros.stop_signals import stop_requests
 
 from spfp_core.scenario import Scenario
+from spfp_core.team_scenario import TeamScenario
 
 from .progress import Progress
 from .transport import transport_env
@@ -77,6 +79,7 @@ class LaunchOptions:
     view_port: int | None = None  # also serve the live web view (./spfp view) on this port
     composed: bool = False  # the three nodes in one process (composed.py) instead of three
     transport: str = "udp"  # the DDS transports of the processes started (transport.py)
+    hosts: bool = False  # a team: every process on a host (network namespace) of its own (hosts.py)
     # more parameters per node ({"plant_sim": {"command_timeout": "0.5"}}; tests, developers), applied last
     node_params: dict[str, dict[str, str]] = field(default_factory=dict)
 
@@ -174,14 +177,31 @@ class Launch:
 
         return sorted(t for t in TYPES if not (self.opts.replay and t in (UNICYCLE_ODOM, UNICYCLE_CMD)))
 
+    def recorded_topics(self) -> list[str]:
+        """The topics the recorder is told (none: its default, the pair's contract and the scenario)."""
+        if not self.opts.record_extra:
+            return []
+        from spfp_bags.bag_record import DEFAULT_TOPICS
+
+        return [*DEFAULT_TOPICS, *self.opts.record_extra]
+
+    def member_names(self) -> list[str]:
+        """The robots of the plant's summary, in its order."""
+        return ["unicycle", "arm"]
+
+    def applier(self, schedule: tuple) -> Any:  # noqa: ANN401
+        """The schedule's applier (schedule.ScheduleApplier) for this run's controllers."""
+        from .schedule import ScheduleApplier
+
+        return ScheduleApplier(schedule, initial=self.sc.schedule[0][1] if self.sc.schedule else None)
+
     def recorder_command(self) -> list[str]:
         """The launch's recorder: `./spfp bag record`'s, on simulated time (the bag's timeline is the run's),
         ready once it has matched every stream of the run (bag_record's ready_when_matched)."""
         cmd = [sys.executable, "-m", "spfp_bags.bag_record", str(self.opts.record)]
-        if self.opts.record_extra:
-            from spfp_bags.bag_record import DEFAULT_TOPICS
-
-            cmd += [*DEFAULT_TOPICS, *self.opts.record_extra]  # positional, right after the folder
+        topics = self.recorded_topics()
+        if topics:
+            cmd += topics  # positional, right after the folder
         if not self.opts.record_wall_clock:
             cmd.append("--sim-time")
         cmd += ["--node-name", RECORDER_NODE, "--ready-when-matched", ",".join(self.streams())]
@@ -240,7 +260,8 @@ class Launch:
             for name in group:
                 p = self.procs[name]
                 if p.poll() is None:  # the nodes: SIGTERM (rclpy's handler ends their loop between callbacks)
-                    p.send_signal(signal.SIGTERM if name in NODES else signal.SIGINT)
+                    node = name in NODES or name.endswith("_controller")
+                    p.send_signal(signal.SIGTERM if node else signal.SIGINT)
             for name in group:
                 p = self.procs[name]
                 try:
@@ -279,10 +300,12 @@ def _print_summary(launch: Launch, codes: dict[str, int | None]) -> None:
     s = json.loads(path.read_text())
     rtf = s["sim_s"] / s["wall_s"] if s.get("wall_s") else 0.0
     bag = f"; bag {launch.opts.record}" if launch.opts.record else ""
-    safe = s.get("safe_steps") or [0, 0]
+    names = launch.member_names()
+    safe = s.get("safe_steps") or [0] * len(names)
+    on_safe = ", ".join(f"{name} {n}" for name, n in zip(names, safe))
     print(
-        f"spfp launch: simulated {s['sim_s']:g} s ({s['steps']} steps; on a safe input: unicycle {safe[0]}, arm "
-        f"{safe[-1]}) in {s['wall_s']:.1f} s ({rtf:.2f}x real time){bag}",
+        f"spfp launch: simulated {s['sim_s']:g} s ({s['steps']} steps; on a safe input: {on_safe}) in "
+        f"{s['wall_s']:.1f} s ({rtf:.2f}x real time){bag}",
         file=sys.stderr,
     )
     rec = launch.opts.record_summary
@@ -295,16 +318,24 @@ def _print_summary(launch: Launch, codes: dict[str, int | None]) -> None:
 
 
 def run_launch(
-    opts: LaunchOptions, sc: Scenario, timeout: float | None = None, stopped: list[int] | None = None
+    opts: LaunchOptions,
+    sc: Scenario | TeamScenario,
+    timeout: float | None = None,
+    stopped: list[int] | None = None,
+    launch_of: Any = None,
+    schedule: tuple | None = None,
 ) -> int:
     """Run to the end (the plant exits after `duration`) or until Ctrl-C or SIGTERM; returns the exit code
-    (0 after a stop signal too, whose numbers are appended to `stopped` when given)."""
+    (0 after a stop signal too, whose numbers are appended to `stopped` when given). `launch_of(opts, sc)`:
+    the processes (None: the pair's Launch); `schedule`: the switches to send (None: the pair's scenario's)."""
     from .schedule import LAUNCH_NODE
 
     # a replayed robot carries its constraint switches in its path states: no schedule to apply then; a
     # switch at t = 0 is the scenario's initial constraint, one at or after the end never takes effect
     end = opts.duration or sc.duration
-    schedule = () if opts.replay else tuple((t, name) for t, name in sc.schedule if 0.0 < t < end)
+    launch_of = launch_of or Launch
+    if schedule is None:
+        schedule = () if opts.replay else tuple((t, name) for t, name in sc.schedule if 0.0 < t < end)
     if schedule:
         # the launcher times the schedule's requests by /clock, to which it subscribes once it has found the
         # controllers' parameter service: the plant starts step 0 only then (so no request is ever late)
@@ -321,15 +352,13 @@ def run_launch(
             as_run = Path(tmp) / "scenario.yaml"
             as_run.write_text(opts.scenario_text)
             opts = replace(opts, scenario_path=as_run)
-        return _supervise(Launch(opts, sc), schedule, stop, timeout)
+        return _supervise(launch_of(opts, sc), schedule, stop, timeout)
 
 
 def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: list[int], timeout: float | None) -> int:
     """Start the run, wait for its end, a failed node, a stop signal (`stop`, filled by stop_requests) or
     `timeout`, then stop every process; returns the exit code."""
     from rclpy.executors import ExternalShutdownException
-
-    from .schedule import ScheduleApplier
 
     code, shut_down, applier, bar, ended = 0, False, None, None, False
     end = launch.opts.duration or launch.sc.duration
@@ -338,7 +367,7 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
         pids = ", ".join(f"{name} (pid {p.pid})" for name, p in launch.procs.items())
         print(f"spfp launch: started {pids}", file=sys.stderr)
         with launch.own_transport():
-            applier = ScheduleApplier(schedule, initial=launch.sc.schedule[0][1] if launch.sc.schedule else None)
+            applier = launch.applier(schedule)
         start = time.monotonic()
         bar, first = Progress("simulate"), None
         while not stop:

@@ -27,14 +27,33 @@ LEAD_S = 1.0  # simulated seconds before the switch at which the request is sent
 FIND_S = 30.0  # [s, wall] at most for finding the service; then /clock is subscribed (the run starts) anyway
 
 
-class ScheduleApplier:
-    """Sends each scheduled switch (after t = 0) ahead of time with switch_time set, so that both
-    controllers switch exactly at the scheduled step. Notes each switch for the launcher to print: the
-    schedule's when accepted, any other (a `param set` or `constraint set` from anywhere) when the first
-    controller's `constraint` parameter changes (/parameter_events), with the node it was asked of."""
+Switch = str | dict[str, str]  # the pair's constraint name, or a team's {"edges.<edge>.constraint": name}
 
-    def __init__(self, schedule: tuple[tuple[float, str], ...], initial: str | None = None) -> None:
-        """`schedule`: the switches to send; `initial`: the constraint the run starts with."""
+
+def _as_params(switch: Switch) -> dict[str, str]:
+    return {"constraint": switch} if isinstance(switch, str) else dict(switch)
+
+
+def _label(params: dict[str, str]) -> str:
+    """How a switch is named in the notes: the pair's constraint, or each edge's ("bases:periodic, ...")."""
+    if set(params) == {"constraint"}:
+        return params["constraint"]
+    return ", ".join(f"{k.split('.')[1]}:{v}" for k, v in sorted(params.items()))
+
+
+class ScheduleApplier:
+    """Sends each scheduled switch (after t = 0) ahead of time with switch_time set, so that every
+    controller switches exactly at the scheduled step. Notes each switch for the launcher to print: the
+    schedule's when accepted, any other (a `param set` or `constraint set` from anywhere) when a
+    controller's constraint parameters change (/parameter_events), with the node it was asked of. A switch
+    is the pair's constraint name or a team's edges' constraints ({"edges.<edge>.constraint": name}), sent to
+    `target` (the pair's arm controller, or a team member's)."""
+
+    def __init__(
+        self, schedule: tuple[tuple[float, Switch], ...], initial: Switch | None = None, target: str = TARGET,
+        controllers: tuple[str, ...] = CONTROLLERS,
+    ) -> None:  # fmt: skip
+        """`schedule`: the switches to send; `initial`: the constraint(s) the run starts with."""
         if not rclpy.ok():
             # Ctrl-C and SIGTERM stay the launch's (stop_signals): it stops its nodes itself (rclpy's handler
             # would shut this context down first and make the next spin raise instead)
@@ -45,16 +64,18 @@ class ScheduleApplier:
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self._events = 0  # messages taken: spin_once goes on while it takes some
-        self.pending = [(t, name) for t, name in schedule if t > 0.0]
-        self.active = initial  # the team's constraint, as the controllers' parameters last said
-        self._asked: list[str] = []  # the schedule's switches sent, not yet seen on /parameter_events
-        self._from = self.active  # the constraint before the schedule's switch in flight
+        self.pending = [(t, _as_params(sw)) for t, sw in schedule if t > 0.0]
+        self.target, self.controllers = target, controllers
+        # the team's constraints, as the controllers' parameters last said
+        self.active: dict[str, str] = _as_params(initial) if initial is not None else {}
+        self._asked: list[dict[str, str]] = []  # the schedule's switches sent, not yet seen on /parameter_events
+        self._from = dict(self.active)  # the constraints before the schedule's switch in flight
         self.now = 0.0
         self.errors: list[str] = []
         self.warnings: list[str] = []
-        # the switch whose request is in flight: (its time, name, simulated and wall time of sending)
-        self._due: tuple[float, str, float, float] | None = None
-        self.client = self.node.create_client(SetParametersAtomically, f"{TARGET}/set_parameters_atomically")
+        # the switch whose request is in flight: (its time, parameters, simulated and wall time of sending)
+        self._due: tuple[float, dict[str, str], float, float] | None = None
+        self.client = self.node.create_client(SetParametersAtomically, f"{target}/set_parameters_atomically")
         self._clock = None  # the /clock subscription, made once the service is found (spin_once)
         self._find_by = time.monotonic() + FIND_S
         self._future = None
@@ -68,19 +89,28 @@ class ScheduleApplier:
             ParameterEvent, "/parameter_events", self._on_parameter_event, qos_profile_parameter_events
         )
 
+    def _watched(self, name: str) -> bool:
+        return name == "constraint" or (name.startswith("edges.") and name.endswith(".constraint"))
+
     def _on_parameter_event(self, msg: ParameterEvent) -> None:
         self._events += 1
-        if msg.node not in CONTROLLERS:
+        if msg.node not in self.controllers:
             return
-        for p in msg.changed_parameters:
-            if p.name != "constraint" or p.value.string_value == self.active:
-                continue  # the teammate adopting a switch already noted
-            name, before, self.active = p.value.string_value, self.active, p.value.string_value
-            if name in self._asked:  # the schedule's own: its note comes with the answer
-                self._asked.remove(name)
-                continue
-            t = msg.stamp.sec + 1e-9 * msg.stamp.nanosec
-            self.notes.append(f"switch {before} -> {name} asked of {msg.node} at t = {t:.3f} s (a parameter set)")
+        changed = {p.name: p.value.string_value for p in msg.changed_parameters if self._watched(p.name)}
+        after = {**self.active, **changed}
+        if not changed or after == self.active:
+            return  # a teammate adopting a switch already noted
+        before, self.active = self.active, after
+        asked = [a for a in self._asked if {**before, **a} == after]
+        if asked:  # the schedule's own: its note comes with the answer
+            self._asked.remove(asked[0])
+            return
+        t = msg.stamp.sec + 1e-9 * msg.stamp.nanosec
+        moved = {k: v for k, v in after.items() if before.get(k) != v}
+        self.notes.append(
+            f"switch {_label({k: before.get(k, '?') for k in moved})} -> {_label(moved)} asked of {msg.node} at "
+            f"t = {t:.3f} s (a parameter set)"
+        )
 
     def _on_clock(self, raw: bytes) -> None:
         self._events += 1
@@ -100,7 +130,7 @@ class ScheduleApplier:
             if found or time.monotonic() >= self._find_by:
                 if not found:
                     self.warnings.append(
-                        f"{TARGET}'s parameter service not found within {FIND_S:g} s: the run started without "
+                        f"{self.target}'s parameter service not found within {FIND_S:g} s: the run started without "
                         "it, a scheduled switch may come late"
                     )
                 # only the newest time matters: depth 1, so that a backlog of /clock never delays a switch
@@ -116,33 +146,33 @@ class ScheduleApplier:
             if res is None or not res.result.successful:
                 self.errors.append(f"switch refused: {res.result.reason if res else 'no answer'}")
             elif self._due is not None and self.now <= self._due[0]:
-                t, name, sent_at, _ = self._due
+                t, params, sent_at, _ = self._due
+                before = {k: self._from.get(k, "?") for k in params}
                 self.notes.append(
-                    f"switch {self._from} -> {name} at t = {t:g} s (the scenario's schedule), accepted at "
-                    f"t = {self.now:.3f} s"
+                    f"switch {_label(before)} -> {_label(params)} at t = {t:g} s (the scenario's schedule), "
+                    f"accepted at t = {self.now:.3f} s"
                 )
             elif self._due is not None:
-                t, name, sent_at, sent_wall = self._due
+                t, params, sent_at, sent_wall = self._due
                 self.warnings.append(
-                    f"the switch to {name} due at t = {t:g} s, sent at t = {sent_at:.3f} s, was answered at "
-                    f"t = {self.now:.3f} s ({time.monotonic() - sent_wall:.3f} s of wall time later): it may "
+                    f"the switch to {_label(params)} due at t = {t:g} s, sent at t = {sent_at:.3f} s, was answered "
+                    f"at t = {self.now:.3f} s ({time.monotonic() - sent_wall:.3f} s of wall time later): it may "
                     "have taken effect late"
                 )
             self._future, self._due = None, None
         ahead = self.now >= self.pending[0][0] - LEAD_S if self.pending else False
         if ahead and self._future is None and self.now > self._last_sent:
-            t, name = self.pending.pop(0)
+            t, params = self.pending.pop(0)
             if not self.client.service_is_ready():
-                self.pending.insert(0, (t, name))
+                self.pending.insert(0, (t, params))
                 return
             req = SetParametersAtomically.Request()
-            req.parameters = [
-                Parameter("switch_time", value=float(t)).to_parameter_msg(),
-                Parameter("constraint", value=name).to_parameter_msg(),
+            req.parameters = [Parameter("switch_time", value=float(t)).to_parameter_msg()] + [
+                Parameter(k, value=v).to_parameter_msg() for k, v in params.items()
             ]
-            self._future, self._due = self.client.call_async(req), (t, name, self.now, time.monotonic())
-            self._from = self.active
-            self._asked.append(name)
+            self._future, self._due = self.client.call_async(req), (t, params, self.now, time.monotonic())
+            self._from = dict(self.active)
+            self._asked.append(params)
             self._last_sent = t
 
     def close(self) -> None:

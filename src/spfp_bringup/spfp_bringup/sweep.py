@@ -51,14 +51,18 @@ def corner_cases(observer: float) -> list[Case]:
 
 
 def run_case(text: str, source: str, case: Case) -> dict[str, Any]:
-    """The scenario (as scenario_text wrote it) for one case; an error is returned, not raised."""
+    """The scenario (as scenario_text or team_text wrote it) for one case; an error is returned, not raised."""
     from spfp_core.embedded import EmbeddedRun
     from spfp_core.metrics import compute_metrics, trace_from_log
     from spfp_core.scenario import parse_scenario
+    from spfp_core.team_scenario import is_team_file
 
     out: dict[str, Any] = {"case": asdict(case), "label": case.label}
+    data = yaml.safe_load(text)
+    if is_team_file(data):
+        return _run_team_case(data, source, case, out)
     try:
-        sc = parse_scenario(yaml.safe_load(text), source=source)
+        sc = parse_scenario(data, source=source)
         u = sc.uncertainty
         u = replace(u, corner=case.corner) if case.corner is not None else replace(u, seed=case.seed)
         sc = sc.with_options(uncertainty=u, arm_gains=replace(sc.arm_gains, observer_bandwidth=case.observer))
@@ -66,6 +70,42 @@ def run_case(text: str, source: str, case: Case) -> dict[str, Any]:
         log = EmbeddedRun(sc).run()
         out["sim_s"] = time.perf_counter() - t0
         out["metrics"] = compute_metrics(trace_from_log(log), sc, log.dist_a, log.dist_b)
+    except Exception as err:
+        out["error"] = f"{type(err).__name__}: {err}"
+    return out
+
+
+def case_team(team: Any, case: Case) -> Any:  # noqa: ANN401
+    """The team of one case: every arm at the case's corner, or drawing seed + its ordinal, with the case's
+    observer."""
+    from spfp_core.team_scenario import ArmMember
+
+    members, arm = [], 0
+    for m in team.members:
+        if isinstance(m, ArmMember):
+            u = m.uncertainty
+            u = replace(u, corner=case.corner) if case.corner is not None else replace(u, seed=case.seed + arm)
+            m = replace(m, uncertainty=u, gains=replace(m.gains, observer_bandwidth=case.observer))
+            arm += 1
+        members.append(m)
+    return replace(team, members=tuple(members))
+
+
+def _run_team_case(data: dict, source: str, case: Case, out: dict[str, Any]) -> dict[str, Any]:
+    """A team's case: its embedded run (team_run) and team_metrics' checks against the uncertain limits."""
+    from spfp_core.metrics import verdict
+    from spfp_core.team.team_run import run_team
+    from spfp_core.team_metrics import team_checks
+    from spfp_core.team_scenario import parse_team
+
+    try:
+        team = case_team(parse_team(data, source=source), case)
+        t0 = time.perf_counter()
+        log = run_team(team, uncertain=True)
+        out["sim_s"] = time.perf_counter() - t0
+        checks = team_checks(log, team, "uncertain")
+        kinds = [mm.kind for mm in team.members]
+        out["metrics"] = {"team": list(team.names), "kinds": kinds, "checks": checks, "passed": verdict(checks)}
     except Exception as err:
         out["error"] = f"{type(err).__name__}: {err}"
     return out
@@ -125,19 +165,42 @@ def _finite_max(values: Any) -> float:
     return max(vals) if vals else math.nan
 
 
+def _team_figures(m: dict[str, Any]) -> tuple[float, ...]:
+    """A team's run_line figures from its checks (team_metrics' names): the unicycles' and the arms' largest
+    distance [mm], the largest |G| before the switch, |G| / r^2 late, |e_v| [mm/s]."""
+    kinds = dict(zip(m["team"], m["kinds"], strict=True))
+
+    def largest(pick: Any) -> float:
+        return _finite_max(c["value"] for c in m["checks"] if c["value"] is not None and pick(c["name"]))
+
+    def distance(kind: str) -> float:
+        return largest(lambda n: " distance on " in n and kinds.get(n.split(" ", 1)[0]) == kind)
+
+    return (
+        distance("unicycle") * 1e3,
+        distance("manipulator") * 1e3,
+        largest(lambda n: n.startswith("|G| of") and "/ r^2" not in n and n.endswith(")")),  # the window before
+        largest(lambda n: "/ r^2" in n),
+        largest(lambda n: n.startswith("|e_v|")) * 1e3,
+    )
+
+
 def run_line(r: dict[str, Any]) -> str:
     """A run's verdict and its figures, each the largest over the windows (units as in metrics.json)."""
     if "error" in r:
         return f"  ERROR {r['label']}: {r['error']}"
     m = r["metrics"]
-    d = m["distance_to_path_max_m"]
-    figs = (
-        _finite_max(d["unicycle"].values()) * 1e3,
-        _finite_max(d["manipulator"].values()) * 1e3,
-        _finite_max(list(m["g_max"].values())[:1]),
-        float(m["g_late_over_r2"]),
-        _finite_max(m["e_v_max_mps"].values()) * 1e3,
-    )
+    if "team" in m:  # a team's: the largest of its members' and edges' checks of each kind
+        figs = _team_figures(m)
+    else:
+        d = m["distance_to_path_max_m"]
+        figs = (
+            _finite_max(d["unicycle"].values()) * 1e3,
+            _finite_max(d["manipulator"].values()) * 1e3,
+            _finite_max(list(m["g_max"].values())[:1]),
+            float(m["g_late_over_r2"]),
+            _finite_max(m["e_v_max_mps"].values()) * 1e3,
+        )
     failed = sum(c["pass"] is False for c in m["checks"])
     verdict = f"FAIL ({failed} checks)" if failed else "PASS" if m["passed"] else "n/a (no check applies)"
     return (

@@ -93,7 +93,7 @@ def max_in_window(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bo
     return float(np.max(np.abs(x[m])))
 
 
-def _why_not(lo: float, hi: float, end: float, settle: float) -> str:
+def why_not(lo: float, hi: float, end: float, settle: float) -> str:
     """Why the window [lo, hi] of a run that ends at `end` has no check ("" if it has one)."""
     if lo < -1e-9 or hi > end + 1e-9 or not lo < hi:
         if end <= settle + 1e-9:
@@ -122,9 +122,9 @@ def compute_metrics(
         "after": (ts + 10.0, end, True),
         "late": (tail, end, True),
     }
-    why_not = {key: _why_not(lo, hi, end, settle) for key, (lo, hi, _) in windows.items()}
+    skip = {key: why_not(lo, hi, end, settle) for key, (lo, hi, _) in windows.items()}
     if not switches:
-        why_not.update(through="no switch recorded", after="no switch recorded")
+        skip.update(through="no switch recorded", after="no switch recorded")
 
     def wname(key: str) -> str:
         if not switches and key in ("through", "after"):
@@ -133,7 +133,7 @@ def compute_metrics(
         return f"[{lo:g}, {hi:g}{']' if closed else ')'}"
 
     def window_max(t: np.ndarray, x: np.ndarray, key: str) -> float:  # NaN where the window does not apply
-        return math.nan if why_not[key] else max_in_window(t, x, *windows[key])
+        return math.nan if skip[key] else max_in_window(t, x, *windows[key])
 
     dist = {
         robot: {wname(k): window_max(t, d, k) for k in ("before", "through", "after")}
@@ -161,7 +161,7 @@ def compute_metrics(
     checks = []
 
     def check(name: str, value: float, limit: float, window: str) -> None:
-        why = why_not[window] or ("" if math.isfinite(value) else "no sample in the window")
+        why = skip[window] or ("" if math.isfinite(value) else "no sample in the window")
         if why:  # does not apply: say why, neither pass nor fail
             checks.append({"name": name, "value": None, "limit": limit, "pass": None, "why": why})
             return

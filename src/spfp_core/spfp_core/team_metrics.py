@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from .metrics import LIMITS
+from .metrics import LIMITS, why_not
 from .metrics import max_in_window as _max
 from .team.team_run import TeamLog
 from .team_scenario import TeamScenario
@@ -14,8 +14,8 @@ from .team_scenario import TeamScenario
 
 def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[dict]:
     """Every check as {"name", "value", "limit", "pass", "why"} (metrics.py's form): `pass` None, with
-    `why`, where the run has no sample in the check's window (a short run); `plant`: "nominal" or
-    "uncertain" (the limits)."""
+    `why`, where the check's window is not all in the run, starts before the settling time, or has no sample
+    (metrics.why_not); `plant`: "nominal" or "uncertain" (the limits)."""
     lim = LIMITS[plant]
     end = float(log.t[-1])
     switches = sorted({t for t, _, _ in team.schedule if t > 0.0})
@@ -35,28 +35,32 @@ def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[dict]:
         return f"[{lo:g}, {hi:g}{']' if closed else ')'}"
 
     out: list[dict] = []
+    skip = {key: why_not(lo, hi, end, team.settling_time) for key, (lo, hi, _) in windows.items()}
 
-    def check(what: str, value: float, limit: float) -> None:
-        if math.isfinite(value):
-            out.append({"name": what, "value": value, "limit": limit, "pass": value <= limit, "why": ""})
+    def check(what: str, value: float, limit: float, key: str) -> None:
+        why = skip[key] or ("" if math.isfinite(value) else "no sample in the window")
+        if why:  # does not apply: why, neither pass nor fail (metrics.py's rule)
+            out.append({"name": what, "value": None, "limit": limit, "pass": None, "why": why})
         else:
-            out.append({"name": what, "value": None, "limit": limit, "pass": None, "why": "no sample in the window"})
+            out.append({"name": what, "value": value, "limit": limit, "pass": value <= limit, "why": ""})
 
     for i, m in enumerate(team.members):
         for key in ("before", "through", "after"):
             if key in windows:
                 value = _max(log.t, log.distance[:, i], *windows[key])
-                check(f"{m.name} distance on {name(key)} [m]", value, lim["distance"])
+                check(f"{m.name} distance on {name(key)} [m]", value, lim["distance"], key)
     late = team.presets_at(windows["late"][0])
     for j, e in enumerate(team.edges):
-        check(f"|G| of {e.name} on {name('before')}", _max(log.t, log.g[:, j], *windows["before"]), lim["g_before"])
+        g_before = _max(log.t, log.g[:, j], *windows["before"])
+        check(f"|G| of {e.name} on {name('before')}", g_before, lim["g_before"], "before")
         spec = e.constraints[late[e.name]]
         if spec.kind == "circle":
             r2 = float(spec.params["radius"]) ** 2
             value = _max(log.t, log.g[:, j], *windows["late"]) / r2
-            check(f"|G| of {e.name} / r^2 on {name('late')}", value, lim["g_late_r2"])
+            check(f"|G| of {e.name} / r^2 on {name('late')}", value, lim["g_late_r2"], "late")
         else:
-            check(f"|G| of {e.name} on {name('late')}", _max(log.t, log.g[:, j], *windows["late"]), lim["g_before"])
+            g_late = _max(log.t, log.g[:, j], *windows["late"])
+            check(f"|G| of {e.name} on {name('late')}", g_late, lim["g_before"], "late")
     for key in ("before", "late"):
-        check(f"|e_v| on {name(key)} [m/s]", _max(log.t, log.e_v, *windows[key]), lim["e_v"])
+        check(f"|e_v| on {name(key)} [m/s]", _max(log.t, log.e_v, *windows[key]), lim["e_v"], key)
     return out

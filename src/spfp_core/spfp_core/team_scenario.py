@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -72,6 +72,10 @@ class BasePose:
     def to_base(self, world: tuple[float, ...] | np.ndarray) -> np.ndarray:
         """A world point [m] in the base's frame."""
         return self.rotation().T @ (np.asarray(world, dtype=float) - np.asarray(self.xyz))
+
+    def to_world(self, base: tuple[float, ...] | list[float] | np.ndarray) -> np.ndarray:
+        """A point of the base's frame [m] in the world."""
+        return self.rotation() @ np.asarray(base, dtype=float) + np.asarray(self.xyz)
 
 
 _IDENTITY = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
@@ -460,6 +464,45 @@ def team_of_pair(sc: Scenario) -> TeamScenario:
         sc.profile, sc.sync_gains, (uni, arm), (edge,), tuple((t, "sync", name) for t, name in sc.schedule), None,
         "rotation", sc.source,
     )  # fmt: skip
+
+
+def with_seed(team: TeamScenario, seed: int) -> TeamScenario:
+    """The team with each arm's plant errors drawn from `seed` plus the arm's ordinal (as a file's one seed
+    is; a corner of the box is dropped); Uncertainty's ConfigError if `seed` is not an integer >= 0."""
+    members: list[Member] = []
+    arm = 0
+    for m in team.members:
+        if isinstance(m, ArmMember):
+            u = m.uncertainty
+            m = replace(m, uncertainty=Uncertainty(u.armature, u.damping, u.mass, seed + arm))
+            arm += 1
+        members.append(m)
+    return replace(team, members=tuple(members))
+
+
+def nominal_team(team: TeamScenario) -> TeamScenario:
+    """The team with every arm's plant the controllers' model (no plant errors; the seeds kept)."""
+    members = tuple(
+        replace(m, uncertainty=Uncertainty(seed=m.uncertainty.seed)) if isinstance(m, ArmMember) else m
+        for m in team.members
+    )
+    return replace(team, members=members)
+
+
+def team_text(team: TeamScenario, raw: str) -> str:
+    """The team file's text `raw` with the values a run overrides (rates, duration, discretization, the
+    plant errors: the first arm's, the others drawing seed + their ordinal) put in: what a member's node
+    publishes on /spfp/scenario, and what a bag of the run stores."""
+    data = yaml.safe_load(raw)
+    data["control_rate"] = team.control_rate
+    data["record_rate"] = team.record_rate
+    data["duration"] = team.duration
+    data["discretization"] = team.discretization
+    arms = [m for m in team.members if isinstance(m, ArmMember)]
+    if arms:
+        u = arms[0].uncertainty
+        data["uncertainty"] = {"armature": u.armature, "damping": u.damping, "mass": u.mass, "seed": u.seed}
+    return yaml.safe_dump(data, sort_keys=False)
 
 
 def is_team_file(data: Any) -> bool:

@@ -23,6 +23,7 @@ def declare_member_parameters(node: Any, publish_status: bool, degraded_speed: f
     """Declare them on `node`; returns the names of those that are session settings (session_settings)."""
     p = node.declare_parameter
     p("scenario", str(default_scenario_path()), read_only("scenario YAML (curves, gains, initial constraint)"))
+    p("member", "", read_only("the member of a team scenario this node controls (empty: the pair's unicycle or arm)"))
     p("mode", "lockstep", read_only("lockstep: wait for the peer's path state of each step; realtime: the latest"))
     p("control_rate", 0.0, read_only("[Hz] (0: the scenario's)", ranged=True))
     p("discretization", "", read_only(

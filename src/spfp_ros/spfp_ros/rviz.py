@@ -10,6 +10,8 @@ after its command, and only every 1 / marker_rate seconds of simulated time.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 from geometry_msgs.msg import Point, PoseStamped, Quaternion
 from nav_msgs.msg import Path
 from std_msgs.msg import ColorRGBA
@@ -26,8 +28,12 @@ ROBOT = ColorRGBA(r=0.1, g=0.4, b=0.9, a=1.0)
 FOOT = ColorRGBA(r=0.9, g=0.2, b=0.1, a=1.0)
 
 
-def path_message(curve: ClosedCurve, frame: str, stamp_ns: int = 0, n: int = PATH_POINTS) -> Path:
-    """The closed curve as a Path of n + 1 poses (first = last), each oriented along the tangent in 2-D."""
+def path_message(
+    curve: ClosedCurve, frame: str, stamp_ns: int = 0, n: int = PATH_POINTS,
+    moved: Callable[[list[float]], list[float]] | None = None,
+) -> Path:  # fmt: skip
+    """The closed curve as a Path of n + 1 poses (first = last), each oriented along the tangent in 2-D;
+    `moved`: a 3-D curve's points into `frame` (None: they are in it)."""
     import math
 
     msg = Path()
@@ -38,6 +44,8 @@ def path_message(curve: ClosedCurve, frame: str, stamp_ns: int = 0, n: int = PAT
         ps = PoseStamped()
         ps.header = msg.header
         p = jet[0]
+        if moved is not None and len(p) > 2:
+            p = moved(list(p))
         ps.pose.position = Point(x=p[0], y=p[1], z=p[2] if len(p) > 2 else 0.0)
         yaw = math.atan2(jet[1][1], jet[1][0])
         ps.pose.orientation = _quat(yaw) if len(p) == 2 else Quaternion(w=1.0)
@@ -86,11 +94,15 @@ def robot_markers(
 class RvizPublisher:
     """Owned by a controller node: the Path once, the markers at most every `period_ns` of simulated time."""
 
-    def __init__(self, node, prefix: str, frame: str, curve: ClosedCurve, rate_hz: float) -> None:  # noqa: ANN001
-        self.frame, self.curve = frame, curve
+    def __init__(
+        self, node, prefix: str, frame: str, curve: ClosedCurve, rate_hz: float,  # noqa: ANN001
+        moved: Callable[[list[float]], list[float]] | None = None,
+    ) -> None:  # fmt: skip
+        """`moved`: the curve's and the robot's 3-D points into `frame` (None: they are in it)."""
+        self.frame, self.curve, self.moved = frame, curve, moved
         self.ns = prefix.strip("/")
         self.path_pub = node.create_publisher(Path, f"{prefix}/path", LATCHED_QOS)
-        self.path_pub.publish(path_message(curve, frame))
+        self.path_pub.publish(path_message(curve, frame, moved=moved))
         self.marker_pub = node.create_publisher(MarkerArray, f"{prefix}/markers", MARKER_QOS_DEPTH) if rate_hz else None
         self.period_ns = int(1e9 / rate_hz) if rate_hz else 0
         self._next_ns = 0
@@ -105,4 +117,6 @@ class RvizPublisher:
 
     def publish(self, stamp_ns: int, position: list[float], eta1: float, yaw: float | None) -> None:
         foot = self.curve.point(eta1 % self.curve.length)
+        if self.moved is not None and len(foot) > 2:
+            foot, position = self.moved(foot), self.moved(list(position))
         self.marker_pub.publish(robot_markers(self.frame, stamp_ns, self.ns, position, foot, yaw))

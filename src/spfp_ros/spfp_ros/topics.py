@@ -17,6 +17,8 @@ QoS choices:
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 from nav_msgs.msg import Odometry
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
@@ -37,6 +39,25 @@ SYNC_STATUS = "/sync/status"
 ROBOT_DESCRIPTION = "/manipulator/robot_description"
 # the scenario each controller runs (std_msgs/String, its YAML as run), latched: any recorder stores it
 SCENARIO = "/spfp/scenario"
+
+
+class MemberTopics(NamedTuple):
+    """A member's topics, relative to its node's namespace: its plant state (nav_msgs/Odometry for a unicycle,
+    sensor_msgs/JointState for a manipulator), its command, its path state; its robot's frame."""
+
+    kind: str
+    state: str
+    cmd: str
+    path: str
+    frame: str
+
+
+def member_topics(member: str, kind: str) -> MemberTopics:
+    """The topics of member `member` of kind "unicycle" or "manipulator": for the pair's members, in the root
+    namespace, /unicycle/odom, /manipulator/joint_states, ... (the constants above)."""
+    state = f"{member}/odom" if kind == "unicycle" else f"{member}/joint_states"
+    return MemberTopics(kind, state, f"{member}/cmd", f"{member}/path_state", f"{member}/base_link")
+
 
 TYPES = {
     CLOCK: Clock,

@@ -1,10 +1,13 @@
-"""/plant_sim: the unicycle (1) and the manipulator (2) (with the scenario's uncertainty), owning the clock.
+"""/plant_sim: every member's robot of a scenario, owning the clock: the paper's unicycle (1) and manipulator
+(2) (with the scenario's uncertainty), or each member of a team scenario.
 
-An adapter of spfp_core.team.plant.PlantSession. Publishes /clock, /unicycle/odom, /manipulator/joint_states
-stamped in simulated time; subscribes /unicycle/cmd and /manipulator/cmd (held over the period: zero-order
-hold). lockstep (default): the plants advance one control period once both commands of the step are in,
-so the run is deterministic and equals the embedded run; realtime: a wall-clock loop at the control rate.
-It waits for the contract topics to have subscribers before step 0, and exits after `duration`.
+An adapter of spfp_core.team.plant.PlantSession. For each member m it publishes `m/odom` (a unicycle) or
+`m/joint_states` (an arm), stamped in simulated time, and subscribes `m/cmd` (held over the period:
+zero-order hold); it publishes /clock. The names are relative to the node's namespace: for the pair, in the
+root namespace, /unicycle/odom, /manipulator/joint_states, /unicycle/cmd, /manipulator/cmd. lockstep
+(default): the plants advance one control period once every command of the step is in, so the run is
+deterministic and equals the embedded run; realtime: a wall-clock loop at the control rate. It waits for
+the contract topics to have subscribers before step 0, and exits after `duration`.
 
 Replaying a recorded robot into the loop (docs/bags.md, "Replay in the loop"): `robots:=manipulator` simulates
 the arm alone, and `follow_clock:=true` (realtime only) paces the plant by the /clock a bag player publishes.
@@ -26,28 +29,17 @@ from spfp_ros.convert import MalformedMessageError, stamp_ns, yaw_to_quaternion
 from spfp_ros.diagnostics import ERROR, OK, WARN, DiagnosticsPublisher
 from spfp_ros.node_main import run_node, running
 from spfp_ros.stoppable_node import StoppableNode, log_line
-from spfp_ros.topics import (
-    ARM_CMD,
-    ARM_JOINTS,
-    ARM_PATH,
-    CLOCK,
-    PROGRESS_QOS,
-    STREAM_QOS,
-    TYPES,
-    UNICYCLE_CMD,
-    UNICYCLE_ODOM,
-    UNICYCLE_PATH,
-    loop_qos,
-)
+from spfp_ros.topics import CLOCK, PROGRESS_QOS, STREAM_QOS, SYNC_STATUS, loop_qos, member_topics
 
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
-from spfp_core.team.plant import ROBOT_NAMES, PlantSession, PlantStates
+from spfp_core.scenario import default_scenario_path
+from spfp_core.team.bodies import UnicycleBody
+from spfp_core.team.plant import PlantSession, PlantStates
+from spfp_core.team.plant_setup import plant_run
+from spfp_core.team_scenario import TeamScenario
 from spfp_msgs.msg import UnicycleCommand
 from spfp_ros import cdr, cdr_write, param_service
 
-UNICYCLE_FRAME = "unicycle/base_link"
-ARM_FRAME = "manipulator/base_link"
 LEVELS = {0: OK, 1: WARN, 2: ERROR}
 PARAMETERS: dict[str, tuple[Any, str]] = {
     "scenario": (str(default_scenario_path()), "scenario YAML"),
@@ -58,7 +50,7 @@ PARAMETERS: dict[str, tuple[Any, str]] = {
     "seed": (-1, "seed of the uncertainty draw (-1: the scenario's)"),
     "wait_for_subscribers": (1, "subscribers each contract topic needs before step 0"),
     "republish_period": (0.2, "[s, wall] lockstep: republish the state while waiting for commands"),
-    "robots": ("unicycle,manipulator", "which plants to simulate (comma separated)"),
+    "robots": ("", "the members whose robots to simulate, comma separated (empty: every member's)"),
     "follow_clock": (False, "realtime: pace by an external /clock (a bag player)"),
     "command_timeout": (0.0, "[s] a command older than this is replaced by the safe input (docs/faults.md); 0: "
                         "0.05 s of simulated time in realtime, 6 s of wall time waited for in lockstep"),
@@ -80,38 +72,40 @@ class PlantSimNode(StoppableNode):
         for name, (default, text) in PARAMETERS.items():
             self.declare_parameter(name, default, ParameterDescriptor(read_only=True, description=text))
         g = self.get_parameter
-        robots = {r.strip() for r in g("robots").value.split(",") if r.strip()}
-        if not robots or not robots <= {"unicycle", "manipulator"}:
-            raise ConfigError("robots", f"must name unicycle and/or manipulator, got {g('robots').value!r}")
-        sc = load_scenario(g("scenario").value)
-        if g("duration").value > 0:
-            sc = sc.with_options(duration=g("duration").value)
-        if g("control_rate").value > 0:
-            sc = sc.with_options(control_rate=g("control_rate").value)
-        u = sc.uncertainty
-        if g("nominal").value:
-            sc = sc.with_options(uncertainty=Uncertainty())
-        elif g("seed").value >= 0:
-            sc = sc.with_options(uncertainty=Uncertainty(u.armature, u.damping, u.mass, g("seed").value))
-        self.sc, self.mode = sc, g("mode").value
+        run = plant_run(g("scenario").value, g("duration").value, g("control_rate").value, bool(g("nominal").value),
+                        g("seed").value)  # fmt: skip
+        names = [b.name for b in run.bodies]
+        robots = {r.strip() for r in g("robots").value.split(",") if r.strip()} or set(names)
+        if not robots <= set(names):
+            raise ConfigError("robots", f"must name members of the scenario ({', '.join(names)}), got "
+                              f"{g('robots').value!r}")  # fmt: skip
+        self.sc, self.mode = run.scenario, g("mode").value
         progress = g("recorder_progress").value
         window = g("recorder_window").value if progress else 0
         if progress and not 0 < window < STREAM_QOS.depth:
             raise ConfigError("recorder_window", f"must be in 1..{STREAM_QOS.depth - 1} steps, got {window}")
         self.plant = PlantSession(
-            sc, self.mode, ("unicycle" in robots, "manipulator" in robots), g("command_timeout").value,
-            g("republish_period").value, bool(g("follow_clock").value), recorder_window=window,
+            self.sc, self.mode, [n in robots for n in names], g("command_timeout").value,
+            g("republish_period").value, bool(g("follow_clock").value), recorder_window=window, bodies=run.bodies,
         )  # fmt: skip
-        self.names = self.plant.names
+        self.topics = [member_topics(b.name, b.kind) for b in run.bodies]
+        self.joint_names = [getattr(b, "joint_names", []) for b in run.bodies]
+        self._order = sorted(range(len(names)), key=lambda r: self.topics[r].kind == "unicycle")  # arms first
         self.clock_every = max(1, g("clock_every").value)
         self.dropped = 0
         self._t_start = 0.0
         self.clock_pub = self.create_publisher(Clock, CLOCK, STREAM_QOS)
-        self.odom_pub = self.create_publisher(Odometry, UNICYCLE_ODOM, STREAM_QOS)
-        self.js_pub = self.create_publisher(JointState, ARM_JOINTS, STREAM_QOS)
-        # raw: decoded by spfp_ros.cdr, which checks every field (and is much faster than rclpy's objects)
-        self.create_subscription(UnicycleCommand, UNICYCLE_CMD, self.on_unicycle_command, loop_qos(self.mode), raw=True)
-        self.create_subscription(JointState, ARM_CMD, self.on_arm_command, loop_qos(self.mode), raw=True)
+        self.state_pubs: list[Any] = []
+        for r, (b, t) in enumerate(zip(run.bodies, self.topics, strict=True)):
+            kind = Odometry if isinstance(b, UnicycleBody) else JointState
+            self.state_pubs.append(self.create_publisher(kind, t.state, STREAM_QOS))
+            # raw: decoded by spfp_ros.cdr, which checks every field (and is much faster than rclpy's objects)
+            if isinstance(b, UnicycleBody):
+                self.create_subscription(
+                    UnicycleCommand, t.cmd, self._command_of(r, True), loop_qos(self.mode), raw=True
+                )
+            else:
+                self.create_subscription(JointState, t.cmd, self._command_of(r, False), loop_qos(self.mode), raw=True)
         if progress:  # the recorder's credit: a step begins only within the window of what it holds
             self.create_subscription(Time, progress, self.on_recorder_progress, PROGRESS_QOS)
         if self.plant.follow_clock:
@@ -168,7 +162,8 @@ class PlantSimNode(StoppableNode):
         summary = self.get_parameter("summary_file").value
         if summary:
             latency = {}
-            for name, lat in zip(("unicycle", "manipulator"), plant.latency, strict=True):
+            names = [b.name for b in plant.bodies]
+            for name, lat in zip(names, plant.latency, strict=True):
                 if lat:
                     a = np.array(lat) * 1e6
                     latency[name] = {"p50_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)), "n": len(a)}
@@ -176,7 +171,7 @@ class PlantSimNode(StoppableNode):
                 json.dump({
                     "steps": steps, "wall_s": wall, "sim_s": sim, "mode": self.mode, "republished": plant.republished,
                     "safe_steps": plant.safe_steps, "state_to_command_latency": latency,
-                    "command_age_s": {n: plant.command_age_values(r) for r, n in enumerate(ROBOT_NAMES)},
+                    "command_age_s": {n: plant.command_age_values(r) for r, n in enumerate(names)},
                     "recorder_waits": plant.recorder_waits,
                 }, f)  # fmt: skip
 
@@ -184,11 +179,11 @@ class PlantSimNode(StoppableNode):
         """Everyone the run needs has subscribed (and, following a clock, the clock has a time)."""
         plant = self.plant
         robots = [r for r, on in enumerate(plant.robots) if on]
-        both = all(plant.robots)
+        everyone = all(plant.robots)
         need = self.get_parameter("wait_for_subscribers").value
-        counts = [self.count_subscribers((UNICYCLE_ODOM, ARM_JOINTS)[r]) for r in robots]
-        peers = [self.count_subscribers((UNICYCLE_PATH, ARM_PATH)[r]) for r in robots] if both else []
-        cmd_pubs = [self.count_publishers((UNICYCLE_CMD, ARM_CMD)[r]) for r in robots]
+        counts = [self.count_subscribers(self.topics[r].state) for r in robots]
+        peers = [self.count_subscribers(self.topics[r].path) for r in robots] if everyone else []
+        cmd_pubs = [self.count_publishers(self.topics[r].cmd) for r in robots]
         if min(counts) < need or min(peers, default=need) < need or min(cmd_pubs) < 1:
             return False
         g = self.get_parameter
@@ -198,7 +193,7 @@ class PlantSimNode(StoppableNode):
             g("wait_for_service").value,
             g("wait_for_clock_subscriber").value,
         )
-        if node and not all(self._subscribes(node, topic) for topic in TYPES):
+        if node and not all(self._subscribes(node, topic) for topic in self._streams()):
             return False
         if client and self.count_clients(client) < 1:
             return False
@@ -208,25 +203,39 @@ class PlantSimNode(StoppableNode):
             return False
         return not plant.follow_clock or plant.clock_ns is not None
 
+    def _streams(self) -> list[str]:
+        """Every stream topic of the run, resolved: /clock, each member's state, command and path state, and
+        the pair's /sync/status."""
+        names = [n for t in self.topics for n in (t.state, t.cmd, t.path)]
+        if not isinstance(self.sc, TeamScenario):
+            names.append(SYNC_STATUS)
+        return [CLOCK] + [self.resolve_topic_name(n) for n in names]
+
     def _subscribes(self, node: str, topic: str) -> bool:
         return any(i.node_name == node for i in self.get_subscriptions_info_by_topic(topic))
 
     # --- commands -----------------------------------------------------------------------------------
-    def on_unicycle_command(self, buf: bytes) -> None:
+    def _command_of(self, r: int, unicycle: bool) -> Any:  # noqa: ANN401
+        """The subscription callback of member r's command."""
+        if unicycle:
+            return lambda buf: self.on_unicycle_command(r, buf)
+        return lambda buf: self.on_arm_command(r, buf)
+
+    def on_unicycle_command(self, r: int, buf: bytes) -> None:
         try:
             ns, u1, u2 = cdr.unicycle_command(buf)
         except MalformedMessageError:
             self.plant.dropped += 1
             return
-        self.publish_states(self.plant.on_unicycle_command(ns, u1, u2, time.monotonic()))
+        self.publish_states(self.plant.on_unicycle_command(ns, u1, u2, time.monotonic(), r))
 
-    def on_arm_command(self, buf: bytes) -> None:
+    def on_arm_command(self, r: int, buf: bytes) -> None:
         try:
-            ns, tau = cdr.joint_efforts(buf, self.names)
+            ns, tau = cdr.joint_efforts(buf, self.joint_names[r])
         except MalformedMessageError:
             self.plant.dropped += 1
             return
-        self.publish_states(self.plant.on_arm_command(ns, tau, time.monotonic()))
+        self.publish_states(self.plant.on_command(r, ns, tau, time.monotonic()))
 
     def on_recorder_progress(self, msg: Time) -> None:
         self.publish_states(self.plant.on_recorder_progress(stamp_ns(msg), time.monotonic()))
@@ -241,16 +250,21 @@ class PlantSimNode(StoppableNode):
         if st is None:
             return
         ns, plant = st.stamp_ns, self.plant
-        x1, x2, x3, x4 = st.unicycle
-        js = cdr_write.joint_state(ns, ARM_FRAME, self.names, st.q.tolist(), st.v.tolist(), st.applied)
-        odom = cdr_write.odometry(
-            ns, "odom", UNICYCLE_FRAME, (float(x1), float(x2), 0.0), yaw_to_quaternion(float(x3)), float(x4), st.u2
-        )  # fmt: skip
         # the states first: they are on the control loop's critical path, /clock is not
-        if plant.robots[1]:
-            self.js_pub.publish(js)
-        if plant.robots[0]:
-            self.odom_pub.publish(odom)
+        for r in self._order:
+            if not plant.robots[r]:
+                continue
+            s, frame = st.members[r], self.topics[r].frame
+            if self.topics[r].kind == "unicycle":  # nav_msgs/Odometry in the world frame "odom"
+                x1, x2, x3, x4 = s
+                msg = cdr_write.odometry(
+                    ns, "odom", frame, (float(x1), float(x2), 0.0), yaw_to_quaternion(float(x3)), float(x4),
+                    st.turn_rates[r],
+                )  # fmt: skip
+            else:
+                applied = [] if s.applied is None else s.applied.tolist()
+                msg = cdr_write.joint_state(ns, frame, self.joint_names[r], s.q.tolist(), s.v.tolist(), applied)
+            self.state_pubs[r].publish(msg)
         if not plant.follow_clock and (plant.k % self.clock_every == 0 or plant.k >= plant.k_end):
             self.clock_pub.publish(cdr_write.clock(ns))
 

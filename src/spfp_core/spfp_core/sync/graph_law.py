@@ -3,8 +3,9 @@ pseudo-inverse, the velocity-profile loop (23)-(26) along the unit vector n of k
 the edges for velocity constraints. For N = 2 it is the paper's (19)/(26) and (27) (sync_control).
 
 Every member evaluates the same law on the same (eta1, eta2) of all members and applies its own component.
-The law keeps no state: the caller passes the previous step's n (`n_ref`), along which the new n is
-oriented, and keeps the n of the output for the next step.
+The law keeps no state but where its iteration for dG's smallest singular value starts (which changes that
+value by at most its tolerance): the caller passes the previous step's n (`n_ref`), along which the new n
+is oriented, and keeps the n of the output for the next step.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ from .graph import TeamGraph
 from .tree_solve import TreeSystem
 
 TEAMOUTPUT_FIELDS = ("commands", "g", "e2", "e_v", "v_ref", "sigma_min", "scale", "n")
+SIGMA_ITERATIONS = 4  # inverse iterations for dG's smallest singular value before numpy's eigenvalues
+SIGMA_TOL = 1e-10  # ... stopped once two give M's smallest eigenvalue to this, relative
 
 
 class TeamOutput:
@@ -113,6 +116,7 @@ class GraphLaw:
         self._wl = self.w.tolist()
         self._wl_inv = self.w_inv.tolist()
         self._system = TreeSystem(list(self.ends), self._wl_inv) if graph.domain == "position" else None
+        self._eig: list[float] | None = None  # M's last eigenvector of its smallest eigenvalue (_sigma)
 
     def jets(self, eta: tuple[float, ...] | np.ndarray) -> list[Jet2]:
         """Each edge's G and its derivatives at the members' eta (eta1 for position edges, eta2 for velocity)."""
@@ -197,14 +201,40 @@ class GraphLaw:
         return [o * wi for o, wi in zip(out, self._wl_inv)]
 
     def _sigma(self, jets: list[Jet2]) -> float:
-        """dG's smallest singular value in the metric, M factored: for one edge |dG|, else from M's
-        eigenvalues."""
+        """dG's smallest singular value in the metric, M factored: for one edge |dG|; else the square root
+        of M's smallest eigenvalue by inverse iteration with the tree's solve, started from the last
+        evaluation's eigenvector (M moves little in a step), to SIGMA_TOL relative between two iterations,
+        or, where it does not get there in SIGMA_ITERATIONS, from numpy's eigenvalues."""
         system = self._system
         assert system is not None
         if len(jets) == 1:
             return math.sqrt(system.d[0])
+        n = len(jets)
+        x = self._eig if self._eig is not None else [1.0 + k / n for k in range(n)]  # (no symmetry of a team)
+        before = -1.0
+        pivot = min(system.d)  # >= M's smallest eigenvalue (each pivot is a Schur complement's, interlaced)
+        for _ in range(SIGMA_ITERATIONS):
+            y = system.solve(x)
+            norm = math.sqrt(sum(v * v for v in y))
+            if not (norm > 0.0 and math.isfinite(norm)):
+                break
+            x = [v / norm for v in y]
+            lam = self._rayleigh(jets, x)
+            if abs(lam - before) <= SIGMA_TOL * lam and lam <= pivot * (1.0 + SIGMA_TOL):
+                self._eig = x
+                return math.sqrt(lam)
+            before = lam
+        self._eig = None
         jac = self.jacobian(jets)
         return math.sqrt(max(float(np.linalg.eigvalsh((jac * self.w_inv) @ jac.T)[0]), 0.0))
+
+    def _rayleigh(self, jets: list[Jet2], x: list[float]) -> float:
+        """x^T M x = |dG^T x|^2 in W^-1, for a unit x (edge order)."""
+        u = [0.0] * self.size
+        for j, (a, b), xe in zip(jets, self.ends, x):
+            u[a] += j.ga * xe
+            u[b] += j.gb * xe
+        return sum(wi * ui * ui for wi, ui in zip(self._wl_inv, u))
 
     def _kernel(self, jets: list[Jet2], n_ref: tuple[float, ...] | np.ndarray | None) -> list[float]:
         """`kernel`'s n with M factored: the projection of `n_ref` on ker dG in the metric, u - W^-1 dG^T

@@ -1,4 +1,5 @@
-"""The plant simulator's side of the loop, ROS-free: the unicycle (1) and the arm (2) of a scenario.
+"""The plant simulator's side of the loop, ROS-free: one simulated robot per member (team.bodies), the
+paper's unicycle (1) and arm (2) of a scenario, or every member of a team.
 
 - lockstep: step k's states are sent; the plants advance one control period only when every simulated
   robot's command stamped with step k has arrived, so a run is deterministic. Until then the states are sent
@@ -18,23 +19,25 @@ Commands are saturated to the robots' limits (safety.py). Times `now` are passed
 
 from __future__ import annotations
 
-import math
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from ..arm_model import ArmKinematics, ArmModel, inverse_kinematics
 from ..errors import ConfigError
 from ..plants import ArmPlant
-from ..safety import ArmHold, brake_unicycle, saturate_efforts, saturate_unicycle
 from ..scenario import Scenario, Uncertainty
-from ..unicycle import UnicycleInput, UnicycleState, unicycle_step
+from ..team_scenario import ArmMember, TeamScenario
+from ..unicycle import UnicycleState
+from .bodies import ArmBody, Body, UnicycleBody
 
 LOCKSTEP_COMMAND_WAIT = 6.0  # [s] default lockstep command_timeout: longer than the controllers' peer_wait
 REALTIME_COMMAND_AGE = 0.05  # [s, simulated] default realtime command_timeout
 MAX_CATCH_UP = 10  # follow_clock: steps taken at once when the clock moved on by several
 LATENCY_RING = 64  # steps whose sending time is kept for the latency figures
 LATENCY_MAX = 1_000_000  # latencies kept per robot (about 17 minutes at 1 kHz)
-ROBOT_NAMES = ("unicycle", "manipulator")
+ROBOT_NAMES = ("unicycle", "manipulator")  # the pair's robots, members 0 and 1
 
 
 def build_plants(sc: Scenario) -> tuple[UnicycleState, ArmPlant, ArmModel]:
@@ -59,50 +62,103 @@ def uncertain_model(nominal: ArmModel, u: Uncertainty) -> ArmModel:
     return nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
 
 
+def pair_bodies(plants: tuple[UnicycleState, ArmPlant, ArmModel]) -> list[Body]:
+    """The pair's robots from build_plants' (unicycle state, arm plant, nominal arm model)."""
+    x, arm, nominal = plants
+    return [UnicycleBody(ROBOT_NAMES[0], x), ArmBody(ROBOT_NAMES[1], arm, nominal)]
+
+
+def team_bodies(team: TeamScenario, uncertain: bool = True) -> list[Body]:
+    """Every member's robot at its initial state, in member order; `uncertain`: the arms' plants carry their
+    members' errors (False: the nominal models)."""
+    bodies: list[Body] = []
+    models: dict[Any, ArmModel] = {}
+    for m in team.members:
+        if not isinstance(m, ArmMember):
+            bodies.append(UnicycleBody(m.name, m.initial))
+            continue
+        if m.urdf not in models:
+            models[m.urdf] = ArmModel.from_urdf(m.urdf)
+        nominal = models[m.urdf]
+        model = uncertain_model(nominal, m.uncertainty) if uncertain else nominal
+        q0 = inverse_kinematics(ArmKinematics(nominal), np.asarray(m.wrist_in_base()), np.asarray(m.q_guess))
+        bodies.append(ArmBody(m.name, ArmPlant(model, q0, np.asarray(m.qdot)), nominal))
+    return bodies
+
+
 class PlantStates:
-    """Step k's states: the unicycle (and its turn rate u2 [rad/s] held, for the odometry's twist), the
-    arm's joints and the torque it held over the last period [N m] (empty before the first step)."""
+    """Step k's states, one per member in member order (`members`: a unicycle's UnicycleState, an arm's
+    ArmState with the torque it held over the last period, None before the first step) and each member's
+    commanded turn rate [rad/s] (a unicycle's, for its odometry's twist; 0 for an arm)."""
 
-    __slots__ = ("applied", "q", "republished", "stamp_ns", "u2", "unicycle", "v")
+    __slots__ = ("members", "republished", "stamp_ns", "turn_rates")
 
-    def __init__(
-        self, stamp_ns: int, unicycle: UnicycleState, u2: float, q: np.ndarray, v: np.ndarray, applied: list[float],
-        republished: bool,
-    ) -> None:  # fmt: skip
-        self.stamp_ns, self.unicycle, self.u2, self.q, self.v = stamp_ns, unicycle, u2, q, v
-        self.applied, self.republished = applied, republished
+    def __init__(self, stamp_ns: int, members: list[Any], turn_rates: list[float], republished: bool) -> None:
+        self.stamp_ns, self.members, self.turn_rates, self.republished = stamp_ns, members, turn_rates, republished
+
+    # the pair's layout: member 0 the unicycle, member 1 the arm
+    @property
+    def unicycle(self) -> UnicycleState:
+        return self.members[0]
+
+    @property
+    def u2(self) -> float:
+        return self.turn_rates[0]
+
+    @property
+    def q(self) -> np.ndarray:
+        return self.members[1].q
+
+    @property
+    def v(self) -> np.ndarray:
+        return self.members[1].v
+
+    @property
+    def applied(self) -> list[float]:
+        a = self.members[1].applied
+        return [] if a is None else a.tolist()
 
 
 class PlantSession:
     def __init__(
         self,
-        sc: Scenario,
+        sc: Scenario | TeamScenario,
         mode: str = "lockstep",
-        robots: tuple[bool, bool] = (True, True),
+        robots: Sequence[bool] | None = None,
         command_timeout: float = 0.0,
         republish_period: float = 0.2,
         follow_clock: bool = False,
         plants: tuple[UnicycleState, ArmPlant, ArmModel] | None = None,
         recorder_window: int = 0,
+        bodies: Sequence[Body] | None = None,
     ) -> None:
-        """plants: (unicycle state, arm plant, nominal arm model) to start from (None: the scenario's);
-        recorder_window: lockstep, the steps a recorder may lag behind (0: no recorder waited for)."""
+        """sc: the pair's scenario, or a team's (its robots team_bodies'); robots: which members' robots are
+        simulated, one flag per member (None: all); plants: the pair's (unicycle state, arm plant, nominal arm
+        model) to start from (None: the scenario's); bodies: the robots to start from, in member order (None:
+        the scenario's); recorder_window: lockstep, the steps a recorder may lag behind (0: none waited for)."""
         if mode not in ("lockstep", "realtime"):
             raise ConfigError("mode", f"must be lockstep or realtime, got {mode!r}")
-        if not any(robots):
-            raise ConfigError("robots", "must name unicycle and/or manipulator")
+        if bodies is None:
+            if isinstance(sc, TeamScenario):
+                bodies = team_bodies(sc)
+            else:
+                bodies = pair_bodies(plants if plants is not None else build_plants(sc))
+        self.bodies: list[Body] = list(bodies)
+        n = len(self.bodies)
+        flags = [True] * n if robots is None else [bool(r) for r in robots]
+        if len(flags) != n:
+            raise ConfigError("robots", f"must give one flag per member ({n}), got {len(flags)}")
+        if not any(flags):
+            raise ConfigError("robots", "must name at least one of " + ", ".join(b.name for b in self.bodies))
         if follow_clock and mode != "realtime":
             raise ConfigError("follow_clock", "needs mode realtime (in lockstep the plant owns the clock)")
         if not command_timeout >= 0:
             raise ConfigError("command_timeout", f"must be >= 0 s, got {command_timeout}")
         if recorder_window < 0 or (recorder_window and mode != "lockstep"):
             raise ConfigError("recorder_window", f"must be 0, or > 0 steps in lockstep; got {recorder_window}")
-        self.sc, self.mode, self.robots, self.follow_clock = sc, mode, robots, follow_clock
-        self.x, self.arm, nominal = plants if plants is not None else build_plants(sc)
-        self.names = nominal.joint_names
-        self.hold = ArmHold(nominal)
-        self.effort_limit = nominal.effort_limit
-        self._limits: list[float] = nominal.effort_limit.tolist()
+        self.sc, self.mode, self.robots, self.follow_clock = sc, mode, tuple(flags), follow_clock
+        arms = [b for b in self.bodies if isinstance(b, ArmBody)]
+        self.names: list[str] = list(arms[0].joint_names) if arms else []  # the (pair's) arm's joints
         default = LOCKSTEP_COMMAND_WAIT if mode == "lockstep" else REALTIME_COMMAND_AGE
         self.command_timeout = command_timeout or default
         self.republish_period = republish_period
@@ -113,27 +169,37 @@ class PlantSession:
         self.k_end = self.steps
         self.clock_ns: int | None = None
         self.started = self.finished = self.failed = False
-        self.safe = [False, False]  # robot driven by its safe input (no recent command)
-        self.safe_steps = [0, 0]
-        self._safe_from = [0, 0]  # lockstep: the step whose command a robot in its safe input missed [ns]
+        self.safe = [False] * n  # robot driven by its safe input (no recent command)
+        self.safe_steps = [0] * n
+        self._safe_from = [0] * n  # lockstep: the step whose command a robot in its safe input missed [ns]
         self.clipped = self.republished = self.dropped = 0
-        self.cmd_a: UnicycleInput | None = None
-        self.cmd_b: np.ndarray | None = None
-        self.cmd_stamp = [-1, -1]
-        self.applied_b: list[float] = []
+        self.cmd_stamp = [-1] * n
         self._waiting_since = self._last_publish = 0.0
         self._published_k = -1
         self._sent_at: list[tuple[int, float]] = [(-1, 0.0)] * LATENCY_RING
-        self.latency: tuple[list[float], list[float]] = ([], [])  # state-to-command [s of `now`] per robot
+        self.latency: list[list[float]] = [[] for _ in range(n)]  # state-to-command [s of `now`] per robot
         # per robot, the age [ns, simulated] of the command applied from each step's state: the command
         # latency d a controller's command_latency covers (0 in lockstep); its sum, count and largest
-        self.command_age = [[0, 0, 0], [0, 0, 0]]
+        self.command_age = [[0, 0, 0] for _ in range(n)]
         self.logs: list[tuple[int, str]] = []  # (level 0 info / 1 warning / 2 error, text), drained by the adapter
         self.recorder_window = recorder_window
         self.recorded_ns = -1  # the recorder's progress: every stream's messages up to this stamp are in
         self._recorder_heard = 0.0  # `now` of its last progress (or of the wait's start)
         self.recorder_held = False  # a step waits for the recorder
         self.recorder_waits = 0  # steps that waited for it
+
+    # the pair's robots (member 0 the unicycle, member 1 the arm)
+    @property
+    def x(self) -> UnicycleState:
+        b = self.bodies[0]
+        assert isinstance(b, UnicycleBody)
+        return b.x
+
+    @property
+    def arm(self) -> ArmPlant:
+        b = self.bodies[1]
+        assert isinstance(b, ArmBody)
+        return b.plant
 
     # --- inputs -------------------------------------------------------------------------------------
     def start(self, now: float) -> PlantStates | None:
@@ -146,20 +212,23 @@ class PlantSession:
         self.started = True
         return self._states(now)
 
-    def on_unicycle_command(self, ns: int, u1: float, u2: float, now: float) -> PlantStates | None:
-        u1, u2, clipped = saturate_unicycle(u1, u2)
-        self.clipped += clipped
-        self.cmd_a = UnicycleInput(u1, u2)
-        return self._commanded(0, ns, now)
+    def on_command(self, r: int, ns: int, value: Any, now: float) -> PlantStates | None:
+        """Member r's command stamped `ns` (a unicycle's UnicycleInput, an arm's torques [N m]), held within
+        its robot's limits; the next step's states once every command of the step is in (lockstep)."""
+        self.clipped += self.bodies[r].command(value)
+        return self._commanded(r, ns, now)
+
+    def on_unicycle_command(self, ns: int, u1: float, u2: float, now: float, r: int = 0) -> PlantStates | None:
+        """on_command of the unicycle of member r (the pair's: 0) with (u1 [m/s^2], u2 [rad/s])."""
+        b = self.bodies[r]
+        if not isinstance(b, UnicycleBody):
+            raise ConfigError("member", f"{b.name} is not a unicycle")
+        self.clipped += b.command_u(u1, u2)
+        return self._commanded(r, ns, now)
 
     def on_arm_command(self, ns: int, tau: np.ndarray, now: float) -> PlantStates | None:
-        values = tau.tolist()
-        if all(-m <= t <= m for t, m in zip(values, self._limits)):
-            self.cmd_b = tau
-        else:
-            self.cmd_b, _ = saturate_efforts(tau, self.effort_limit)
-            self.clipped += 1
-        return self._commanded(1, ns, now)
+        """The pair's arm (member 1): on_command with its torques [N m]."""
+        return self.on_command(1, ns, tau, now)
 
     def on_recorder_progress(self, ns: int, now: float) -> PlantStates | None:
         """The recorder holds every stream's messages up to stamp `ns`; a step held for it may begin."""
@@ -290,17 +359,15 @@ class PlantSession:
     def _set_safe(self, r: int, on: bool) -> None:
         self.safe[r] = on
         t = self.k * self.dt_ns * 1e-9
+        b = self.bodies[r]
         if on:
-            what = "braking to rest" if r == 0 else "holding its pose (gravity compensation and damping)"
-            self.logs.append((1, f"no command for the {ROBOT_NAMES[r]} at t = {t:.3f} s: {what}"))
+            self.logs.append((1, f"no command for the {b.name} at t = {t:.3f} s: {b.safe_action}"))
         else:
-            if r == 1:
-                self.hold.release()
-            self.logs.append((0, f"commands for the {ROBOT_NAMES[r]} are back at t = {t:.3f} s"))
+            b.release()
+            self.logs.append((0, f"commands for the {b.name} are back at t = {t:.3f} s"))
 
     def _have_commands(self) -> bool:
-        a, b = self.robots
-        return (not a or self.cmd_a is not None) and (not b or self.cmd_b is not None)
+        return all(not on or b.has_command() for b, on in zip(self.bodies, self.robots))
 
     def _advance(self) -> None:
         dt, sub = self.dt, self.substeps
@@ -314,30 +381,16 @@ class PlantSession:
             if on and not self.safe[r] and self.cmd_stamp[r] >= 0:
                 age, rec = stamp - self.cmd_stamp[r], self.command_age[r]
                 rec[0], rec[1], rec[2] = rec[0] + age, rec[1] + 1, max(rec[2], age)
-        if self.robots[0]:
-            u = self.cmd_a
-            if self.safe[0] or u is None:
-                self.safe_steps[0] += 1
-                u = UnicycleInput(*brake_unicycle(float(self.x[3])))
-            self.x = unicycle_step(self.x, u, dt, sub)
-        if self.robots[1]:
-            tau = self.cmd_b
-            if self.safe[1] or tau is None:
-                self.safe_steps[1] += 1
-                tau = self.hold.torque(self.arm.q, self.arm.v)
-            self.arm.step(tau, dt, sub)
-            self.applied_b = tau.tolist()
+        for r, on in enumerate(self.robots):
+            if on and self.bodies[r].advance(self.safe[r], dt, sub):
+                self.safe_steps[r] += 1
         self.k += 1
         if self.k >= self.k_end and self.mode != "lockstep":  # lockstep ends once the last step is answered
             self.finished = True
 
     def _states(self, now: float) -> PlantStates | None:
         """Step k's states to send; None (and the run failed) if the integration blew up."""
-        finite = True
-        for part in (self.x, self.arm.q.tolist(), self.arm.v.tolist(), self.applied_b):
-            for x in part:
-                finite = finite and math.isfinite(x)
-        if not finite:
+        if not all(b.finite() for b in self.bodies):
             self.logs.append((2, f"plant state not finite at t = {self.k * self.dt_ns * 1e-9:.3f} s: stopping"))
             self.finished = self.failed = True
             return None
@@ -348,8 +401,8 @@ class PlantSession:
             self._published_k, self._waiting_since = self.k, now
         elif self.mode == "lockstep":
             self.republished += 1
-        u2 = float(self.cmd_a.u2) if self.cmd_a is not None else 0.0
-        return PlantStates(self.k * self.dt_ns, self.x, u2, self.arm.q, self.arm.v, self.applied_b, republished)
+        members = [b.sensed() for b in self.bodies]
+        return PlantStates(self.k * self.dt_ns, members, [b.turn_rate() for b in self.bodies], republished)
 
     def report(self) -> list[tuple[str, int, str, dict]]:
         """/diagnostics: one status per simulated robot (name, level 0/1/2, message, values)."""
@@ -360,7 +413,7 @@ class PlantSession:
             if not self.started:
                 level, msg = 0, "waiting for subscribers"
             elif self.safe[r]:
-                level, msg = 1, "no recent command: " + ("braking to rest" if r == 0 else "holding its pose")
+                level, msg = 1, "no recent command: " + self.bodies[r].safe_status
             else:
                 level, msg = 0, "commanded"
             values = {
@@ -370,7 +423,7 @@ class PlantSession:
                 "republished_states": self.republished,
                 **self.command_age_values(r),
             }  # fmt: skip
-            out.append((ROBOT_NAMES[r], level, msg, values))
+            out.append((self.bodies[r].name, level, msg, values))
         return out
 
     def command_age_values(self, r: int) -> dict[str, float]:

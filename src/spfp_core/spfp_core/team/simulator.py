@@ -16,13 +16,10 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
 from ..errors import ConfigError
 from ..subclassable import mypyc_attr
 from .messages import Outbox, PathOut
 from .plant import PlantSession, PlantStates
-from .robots import ArmState
 from .session import MemberSession
 from .transport import Transport
 
@@ -100,7 +97,7 @@ def _name(index: int) -> str | int:
 
 class TeamSimulator:
     """plant_factory() -> PlantSession; member_factories[i]() -> the MemberSession of member i (called again
-    for a restart). The plant's robot r is member r's (0 the unicycle, 1 the arm)."""
+    for a restart). The plant's robot r is member r's."""
 
     def __init__(
         self,
@@ -203,12 +200,7 @@ class TeamSimulator:
     def _command(self, t: float, ev: _Event) -> None:
         if self._deferred(t, ev):
             return
-        plant = self.plant
-        value = ev.value
-        if ev.src == 0:
-            states = plant.on_unicycle_command(ev.stamp, float(value.u1), float(value.u2), t)
-        else:
-            states = plant.on_arm_command(ev.stamp, value, t)
+        states = self.plant.on_command(ev.src, ev.stamp, ev.value, t)
         self._drain_logs()
         if states is not None:
             self._send_states(states, t + self.step_time)
@@ -222,11 +214,7 @@ class TeamSimulator:
         if ev.kind == _STATE:
             st = ev.states
             assert st is not None
-            if dst == 0:
-                out = session.on_plant_state(st.stamp_ns, st.unicycle, t)
-            else:
-                applied = np.array(st.applied) if len(st.applied) == len(st.q) else None
-                out = session.on_plant_state(st.stamp_ns, ArmState(st.q, st.v, applied), t)
+            out = session.on_plant_state(st.stamp_ns, st.members[dst], t)
         else:
             path = ev.path
             assert path is not None

@@ -78,6 +78,8 @@ class TeamLaw(Law):
         self._n: tuple[float, ...] | None = None  # n of the last evaluation: the next one is oriented along it
         self._full_n: tuple[float, ...] | None = None  # the whole team's last n (its share sets a sub-team's speed)
         self._subs: dict[tuple[TeamBuilt, tuple[int, ...]], tuple[GraphLaw, float]] = {}  # (config, members) -> ...
+        # each edge the last evaluation ran on (the whole team's, or a sub-team's): name -> (G, dG/dt)
+        self.edge_values: dict[str, tuple[float, float]] = {}
         line = Line(1.0, 1.0, 1.0, 1.0)  # the graph's shape: its edges' ends, whatever their constraints
         self._shape = TeamGraph(members, tuple(Edge(e.name, members[e.a], members[e.b], line) for e in edges))
 
@@ -148,6 +150,7 @@ class TeamLaw(Law):
             self._n = self._full_n = out.n
             if self._subs:  # the team is whole again: a next loss keeps the shares of that moment
                 self._subs = {}
+            self.edge_values = {e.name: (g, e2) for e, g, e2 in zip(self.edges, out.g, out.e2)}
             return out
         team = tuple(sorted([index, *teammates]))
         law, speed = self._sub(built, team)
@@ -160,14 +163,15 @@ class TeamLaw(Law):
         for k, i in enumerate(team):
             commands[i], nfull[i] = sub.commands[k], sub.n[k]
         self._n = tuple(nfull)
+        self.edge_values = {e.name: (g, e2) for e, g, e2 in zip(law.graph.edges, sub.g, sub.e2)}
         return TeamOutput(tuple(commands), sub.g, sub.e2, sub.e_v, sub.v_ref, sub.sigma_min, sub.scale, self._n)
 
     def predict(self, *args: Any) -> TeamOutput:  # (Law.predict's arguments)
-        kept = self._n, self._full_n
+        kept = self._n, self._full_n, self.edge_values
         try:
             return self.evaluate(*args)
         finally:
-            self._n, self._full_n = kept
+            self._n, self._full_n, self.edge_values = kept
 
     def _sub(self, built: TeamBuilt, team: tuple[int, ...]) -> tuple[GraphLaw, float]:
         """The law of the sub-team `team` (its members, the edges among them) and the share of v(t) it
@@ -203,3 +207,4 @@ class TeamLaw(Law):
     def reset(self) -> None:
         self._n = self._full_n = None
         self._subs = {}
+        self.edge_values = {}

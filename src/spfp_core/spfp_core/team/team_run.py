@@ -1,30 +1,31 @@
-"""A team scenario run in one process, in lockstep (the embedded run of a team, docs/team-law.md): every
-member its own session on the team law, exchanging path states as the nodes do; every plant stepped with
-its member's command; the schedule's switches asked of one member ahead of their time, as the launcher
-does. The log holds each member's path coordinates and distance from its path and each edge's G, every
-step."""
+"""A team scenario in one process: the plant session of every member's robot and one session per member on
+the team law, their messages through TeamSimulator's transport (the embedded run of a team, docs/team-law.md,
+when the transport is ideal and nothing fails). The schedule's switches are asked of one member ahead of
+their time, as the launcher does. The log holds each member's path coordinates and distance from its path
+and each edge's G, every step."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
 
 from ..arm_control import ArmController
-from ..arm_model import ArmKinematics, ArmModel, inverse_kinematics
+from ..arm_model import ArmModel
 from ..errors import ControlError
-from ..plants import ArmPlant
-from ..safety import saturate_efforts, saturate_unicycle
 from ..sync.graph_law import TeamGains
 from ..sync_config import SyncConfig
-from ..team_scenario import ArmMember, TeamScenario, UnicycleMember
-from ..unicycle import UnicycleInput, unicycle_step
+from ..team_scenario import ArmMember, TeamScenario
 from ..unicycle_control import UnicycleController
-from .plant import uncertain_model
-from .robots import ARM_DEGRADED_SPEED, UNICYCLE_DEGRADED_SPEED, ArmRobot, ArmState, UnicycleRobot
-from .session import MemberSession, session_settings
+from .messages import Outbox, PeerState, StatusOut
+from .plant import PlantSession, PlantStates, team_bodies
+from .robots import ARM_DEGRADED_SPEED, UNICYCLE_DEGRADED_SPEED, ArmRobot, UnicycleRobot
+from .session import MemberSession, SessionSettings, session_settings
+from .simulator import Fault, Listener, TeamSimulator
 from .team_law import EdgeKinds, TeamLaw, team_config
+from .transport import Transport
 
 SWITCH_LEAD_S = 1.0  # [s] a scheduled switch is asked this long before it takes effect (the pair's lead)
 
@@ -32,8 +33,11 @@ SWITCH_LEAD_S = 1.0  # [s] a scheduled switch is asked this long before it takes
 @dataclass
 class TeamLog:
     """Every step k (time t[k] [s]): each member's eta1 [m], eta2 [m/s] and distance from its path [m]
-    (columns in member order), each edge's G (columns in edge order), e_v [m/s] and v(t) [m/s] of the team
-    law, the index in the schedule's states of the config member 0 ran, and whether every member ran it."""
+    (columns in member order; NaN where the member sent no path state of the step), each edge's G (columns
+    in edge order; NaN where one of its members sent none), e_v [m/s] and v(t) [m/s] of the team law as the
+    first member that commanded the step ran it (each member's e_v in `member_e_v`, NaN where it did not
+    command), the index in the schedule's states of the config the first member ran, and whether every
+    member that commanded ran it."""
 
     t: np.ndarray
     eta1: np.ndarray
@@ -44,35 +48,7 @@ class TeamLog:
     v_ref: np.ndarray
     active: np.ndarray
     agree: np.ndarray
-
-
-class _UnicyclePlant:
-    def __init__(self, m: UnicycleMember) -> None:
-        self.x = m.initial
-
-    def state(self) -> Any:
-        return self.x
-
-    def step(self, command: Any, dt: float, substeps: int) -> None:
-        u1, u2, _ = saturate_unicycle(command.u1, command.u2)
-        self.x = unicycle_step(self.x, UnicycleInput(u1, u2), dt, substeps)
-
-
-class _ArmPlant:
-    def __init__(self, m: ArmMember, nominal: ArmModel, uncertain: bool) -> None:
-        model = uncertain_model(nominal, m.uncertainty) if uncertain else nominal
-        q0 = inverse_kinematics(ArmKinematics(nominal), np.asarray(m.wrist_in_base()), np.asarray(m.q_guess))
-        self.plant = ArmPlant(model, q0, np.asarray(m.qdot))
-        self.limit = nominal.effort_limit
-        self.applied: np.ndarray | None = None
-
-    def state(self) -> Any:
-        return ArmState(self.plant.q, self.plant.v, self.applied)
-
-    def step(self, command: Any, dt: float, substeps: int) -> None:
-        tau, _ = saturate_efforts(command, self.limit)
-        self.plant.step(tau, dt, substeps)
-        self.applied = tau
+    member_e_v: np.ndarray
 
 
 def _config(team: TeamScenario, edges: tuple[EdgeKinds, ...], presets: dict[str, str]) -> SyncConfig:
@@ -81,75 +57,228 @@ def _config(team: TeamScenario, edges: tuple[EdgeKinds, ...], presets: dict[str,
     return team_config(edges, chosen, (p.mean, p.amplitude, p.period))
 
 
-def run_team(team: TeamScenario, uncertain: bool = True, duration: float | None = None) -> TeamLog:
-    """Run `team` for `duration` [s] (None: its own); `uncertain`: the arms' plants carry their errors
-    (False: the nominal plants). ControlError if a member could not control a step."""
-    lengths = team.lengths()
+def team_edges(team: TeamScenario) -> tuple[EdgeKinds, ...]:
+    """The team's edges as the team law takes them: each edge's members by index and its constraints' kinds."""
     index = {n: i for i, n in enumerate(team.names)}
-    edges = tuple(
+    return tuple(
         EdgeKinds(e.name, index[e.a], index[e.b], {n: s.kind for n, s in e.constraints.items()}) for e in team.edges
     )
+
+
+def initial_team_config(team: TeamScenario) -> SyncConfig:
+    """The config every member starts from: the schedule's constraints at t = 0, version 0."""
+    return _config(team, team_edges(team), team.presets_at(0.0))
+
+
+def team_member_session(
+    team: TeamScenario,
+    i: int,
+    settings: SessionSettings,
+    initial: SyncConfig | None = None,
+    ctrl: Any = None,
+    model: ArmModel | None = None,
+    lengths: tuple[float, ...] | None = None,
+) -> MemberSession:
+    """Member i's session: its robot's controller (an arm's: `ctrl`, else one on `model`, else on its URDF's
+    nominal model), the team law, `initial` (None: initial_team_config); `lengths`: the members' path
+    lengths [m] (None: team.lengths())."""
+    m = team.members[i]
+    lengths = lengths or team.lengths()
     g = team.sync_gains
-    gains = TeamGains(g.ke, g.kv, tuple(m.kvel for m in team.members), g.max_accel)
-    initial = _config(team, edges, team.presets_at(0.0))
-    sessions, plants = [], []
-    for i, m in enumerate(team.members):
-        if isinstance(m, UnicycleMember):
-            path = m.path()
-            robot: Any = UnicycleRobot(path, m.gains, UnicycleController(path, m.gains), index=i)
-            plants.append(_UnicyclePlant(m))
-            degraded = UNICYCLE_DEGRADED_SPEED
-        else:
-            nominal = ArmModel.from_urdf(m.urdf)
-            path = m.path()
-            robot = ArmRobot(ArmController(nominal, path, m.gains, team.dt), path.length, index=i)
-            plants.append(_ArmPlant(m, nominal, uncertain))
-            degraded = ARM_DEGRADED_SPEED
-        settings = session_settings(team.control_rate, "lockstep", degraded, discretization=team.discretization)
-        law = TeamLaw(team.names, lengths, edges, gains, team.weights, team.orientation)
-        mates = {j: lengths[j] for j in range(len(lengths)) if j != i}
-        sessions.append(MemberSession(robot, law, settings, initial, mates))
-    states = team.states()
-    requests = [(t - SWITCH_LEAD_S, t, _config(team, edges, presets)) for t, presets in states[1:]]
-    steps = int(round((duration if duration is not None else team.duration) * team.control_rate))
-    dt_ns = int(round(1e9 / team.control_rate))
-    n, e = len(sessions), len(team.edges)
-    log = TeamLog(
-        np.arange(steps + 1) * team.dt, np.zeros((steps + 1, n)), np.zeros((steps + 1, n)), np.zeros((steps + 1, n)),
-        np.zeros((steps + 1, e)), np.zeros(steps + 1), np.zeros(steps + 1), np.zeros(steps + 1, dtype=np.int8),
-        np.zeros(steps + 1, dtype=bool),
-    )  # fmt: skip
-    names = [_config(team, edges, presets).name for _, presets in states]
-    last = len(sessions) - 1
-    pending = -1.0  # [s] the time of the switch asked last: the next is asked once it has taken effect
-    for k in range(steps + 1):
-        t = k * team.dt
-        if requests and requests[0][0] <= t + 1e-12 and t >= pending:
-            _, pending, cfg = requests.pop(0)
-            sessions[last].request(cfg, switch_time=pending)
-        commands: dict[int, Any] = {}
-        status: Any = None  # member 0's, with its command
-        outs = [(i, s.on_plant_state(k * dt_ns, plants[i].state(), t)) for i, s in enumerate(sessions)]
-        for i, out in outs:
-            if out.path is None:
-                raise ControlError(f"member {team.names[i]} sent no path state at t = {t:.3f} s")
-            if out.command is not None:
-                commands[i], status = out.command, out.status if i == 0 else status
-            for j, s in enumerate(sessions):
-                if j != i:
-                    res = s.on_teammate(i, out.path.state, out.path.config, t)
-                    if res.command is not None:
-                        commands[j], status = res.command, res.status if j == 0 else status
-            log.eta1[k, i], log.eta2[k, i] = out.path.state.eta1, out.path.state.eta2
-            log.distance[k, i] = out.path.state.distance
-        if len(commands) != n:
-            missing = ", ".join(team.names[i] for i in range(n) if i not in commands)
-            raise ControlError(f"no command from {missing} at t = {t:.3f} s")
-        log.g[k] = [j.g for j in sessions[0].built.law.jets(log.eta1[k])]
-        log.e_v[k], log.v_ref[k] = status.values[3], status.values[4]
-        log.active[k] = names.index(sessions[0].active.name)
-        log.agree[k] = all(s.active == sessions[0].active for s in sessions)
-        if k < steps:
-            for i, plant in enumerate(plants):
-                plant.step(commands[i], team.dt, team.plant_substeps)
-    return log
+    gains = TeamGains(g.ke, g.kv, tuple(x.kvel for x in team.members), g.max_accel)
+    path = m.path()
+    if isinstance(m, ArmMember):
+        if ctrl is None:
+            ctrl = ArmController(model or ArmModel.from_urdf(m.urdf), path, m.gains, team.dt)
+        robot: Any = ArmRobot(ctrl, path.length, index=i)
+    else:
+        robot = UnicycleRobot(path, m.gains, ctrl or UnicycleController(path, m.gains), index=i)
+    law = TeamLaw(team.names, lengths, team_edges(team), gains, team.weights, team.orientation)
+    mates = {j: lengths[j] for j in range(len(lengths)) if j != i}
+    return MemberSession(robot, law, settings, initial or initial_team_config(team), mates)
+
+
+def member_settings(team: TeamScenario, i: int, mode: str = "lockstep", **overrides: Any) -> SessionSettings:
+    """Member i's settings with the nodes' defaults (its kind's degraded speed, the team's discretization);
+    `overrides` are session_settings' arguments."""
+    shared = {"discretization": team.discretization, **overrides}
+    degraded = ARM_DEGRADED_SPEED if isinstance(team.members[i], ArmMember) else UNICYCLE_DEGRADED_SPEED
+    degraded = shared.pop("degraded_speed", degraded)
+    return session_settings(team.control_rate, mode, degraded, **shared)
+
+
+def team_members(
+    team: TeamScenario, mode: str = "lockstep", **overrides: Any
+) -> dict[int, Callable[[], MemberSession]]:
+    """Each member's session factory (called again for a restart): member_settings' with `overrides` for
+    every member, its robot's controller on the nominal model, the team law, the schedule's first config."""
+    models: dict[Any, ArmModel] = {}
+    initial = initial_team_config(team)
+    lengths = team.lengths()
+
+    def factory(i: int) -> Callable[[], MemberSession]:
+        m = team.members[i]
+        if isinstance(m, ArmMember) and m.urdf not in models:
+            models[m.urdf] = ArmModel.from_urdf(m.urdf)
+        model = models.get(m.urdf) if isinstance(m, ArmMember) else None
+        settings = member_settings(team, i, mode, **overrides)
+        return lambda: team_member_session(team, i, settings, initial, model=model, lengths=lengths)
+
+    return {i: factory(i) for i in range(len(team.members))}
+
+
+def team_requests(team: TeamScenario, member: int | None = None) -> list[tuple[float, int, SyncConfig]]:
+    """(switch time [s], member, config) of every scheduled switch after t = 0, asked of `member` (None:
+    the last)."""
+    edges = team_edges(team)
+    asked = len(team.members) - 1 if member is None else member
+    return [(t, asked, _config(team, edges, presets)) for t, presets in team.states()[1:]]
+
+
+def team_simulator(
+    team: TeamScenario,
+    mode: str = "lockstep",
+    uncertain: bool = True,
+    transport: Transport | None = None,
+    faults: Sequence[Fault] = (),
+    step_time: float = 0.0,
+    listener: Listener | None = None,
+    plant_options: dict[str, Any] | None = None,
+    **overrides: Any,
+) -> TeamSimulator:
+    """The team on its plants in one process; `uncertain`: the arms' plants carry their errors (False: the
+    nominal plants); `overrides` apply to every member's settings, `plant_options` to the PlantSession
+    (command_timeout, republish_period)."""
+    factories = team_members(team, mode, **overrides)
+    opts = plant_options or {}
+
+    def plant() -> PlantSession:
+        return PlantSession(team, mode, bodies=team_bodies(team, uncertain), **opts)
+
+    sim = TeamSimulator(plant, factories, transport, faults, step_time, listener)
+    sim.requests = team_requests(team)
+    sim.switch_lead = SWITCH_LEAD_S
+    return sim
+
+
+class TeamRecorder(Listener):
+    """Fills a TeamLog from what the members send: their path states and statuses, step by step."""
+
+    def __init__(self, team: TeamScenario, steps: int) -> None:
+        rows, n, e = steps + 1, len(team.members), len(team.edges)
+
+        def unknown(*shape: int) -> np.ndarray:
+            return np.full(shape, np.nan)
+
+        self.log = TeamLog(
+            np.arange(rows) * team.dt, unknown(rows, n), unknown(rows, n), unknown(rows, n), unknown(rows, e),
+            unknown(rows), unknown(rows), np.full(rows, -1, dtype=np.int16), np.ones(rows, dtype=bool),
+            unknown(rows, n),
+        )  # fmt: skip
+        self.steps = steps
+        self.dt_ns = int(round(1e9 / team.control_rate))
+        self.states = {cfg_name: i for i, cfg_name in enumerate(self._names(team))}
+        self._first: dict[int, str] = {}  # step -> the config its first commanding member ran
+        self.commanded = np.zeros((steps + 1, n), dtype=bool)
+
+    @staticmethod
+    def _names(team: TeamScenario) -> list[str]:
+        edges = team_edges(team)
+        return [_config(team, edges, presets).name for _, presets in team.states()]
+
+    def on_output(self, now: float, member: int, out: Outbox) -> None:
+        if out.path is not None:
+            self.path_state(member, out.path.state)
+        if out.command is not None and out.status is not None:
+            self.status(member, out.command_stamp, out.status)
+
+    def path_state(self, member: int, p: PeerState) -> None:
+        """Member `member`'s path state of its step (the stamp's)."""
+        k = p.stamp_ns // self.dt_ns
+        if 0 <= k <= self.steps:
+            log = self.log
+            log.eta1[k, member], log.eta2[k, member], log.distance[k, member] = p.eta1, p.eta2, p.distance
+
+    def status(self, member: int, stamp_ns: int, so: StatusOut) -> None:
+        """Member `member`'s status of the step it commanded at `stamp_ns` (its first one counts)."""
+        k = stamp_ns // self.dt_ns
+        if not 0 <= k <= self.steps or self.commanded[k, member]:
+            return
+        log = self.log
+        self.commanded[k, member] = True
+        log.member_e_v[k, member] = so.values[3]
+        index = self.states.get(so.constraint, -1)
+        if k not in self._first:
+            self._first[k] = so.constraint
+            log.e_v[k], log.v_ref[k], log.active[k] = so.values[3], so.values[4], index
+        elif so.constraint != self._first[k]:
+            log.agree[k] = False
+
+    def finish(self, team: TeamScenario) -> TeamLog:
+        """The log with every edge's G from the members' eta1 (the graph of the config of each step), ending
+        at the last step a member reported (a realtime run's last states go out as it ends)."""
+        seen = np.flatnonzero(np.isfinite(self.log.eta1).any(axis=1))
+        end = int(seen[-1]) + 1 if len(seen) else 1
+        if end < len(self.log.t):
+            self.log = TeamLog(*(getattr(self.log, f.name)[:end] for f in fields(TeamLog)))
+            self.steps = end - 1
+        log = self.log
+        edges = team_edges(team)
+        states = team.states()
+        laws = [team.law(presets) for _, presets in states]
+        for k in range(self.steps + 1):
+            a = int(log.active[k])
+            law = laws[a if a >= 0 else 0]
+            row = log.eta1[k]
+            if np.all(np.isfinite(row)):
+                log.g[k] = [j.g for j in law.jets(row)]
+            else:
+                filled = np.where(np.isfinite(row), row, 0.0)
+                values = [j.g for j in law.jets(filled)]
+                for j, e in enumerate(edges):
+                    if np.isfinite(row[e.a]) and np.isfinite(row[e.b]):
+                        log.g[k, j] = values[j]
+        return log
+
+
+def run_team(
+    team: TeamScenario,
+    uncertain: bool = True,
+    duration: float | None = None,
+    faults: Sequence[Fault] = (),
+    step_time: float = 0.0,
+    transport: Transport | None = None,
+    plant_options: dict[str, Any] | None = None,
+    **overrides: Any,
+) -> TeamLog:
+    """Run `team` in lockstep for `duration` [s] (None: its own); `uncertain`: the arms' plants carry their
+    errors (False: the nominal plants); `faults` on the simulator's clock, which moves `step_time` [s] per
+    step (give the control period to put faults at their simulated time). ControlError if a step was not
+    controlled, or the run stopped early."""
+    if duration is not None:
+        team = replace(team, duration=duration)
+    steps = int(round(team.duration * team.control_rate))
+    rec = TeamRecorder(team, steps)
+    sim = team_simulator(team, "lockstep", uncertain, transport, faults, step_time, _Checked(rec), plant_options,
+                         **overrides)  # fmt: skip
+    sim.run()
+    if sim.plant.k != steps:
+        raise ControlError(f"the run stopped at step {sim.plant.k} of {steps}")
+    return rec.finish(team)
+
+
+class _Checked(Listener):
+    """The recorder, and a member's error (a step it could not control) raised as ControlError."""
+
+    def __init__(self, rec: TeamRecorder) -> None:
+        self.rec = rec
+
+    def on_states(self, now: float, states: PlantStates) -> None:
+        self.rec.on_states(now, states)
+
+    def on_output(self, now: float, member: int, out: Outbox) -> None:
+        self.rec.on_output(now, member, out)
+
+    def on_log(self, now: float, who: str | int, level: int, text: str) -> None:
+        if level == 2:
+            raise ControlError(f"{who}: {text}")
