@@ -76,7 +76,9 @@ def team_data(n: int) -> dict:
 def team_step_times(seconds: float, sizes: tuple[int, ...] = SIZES) -> dict[str, Any]:
     """Wall time per control step [us] of the embedded run of each team size over `seconds` simulated
     seconds from the start (the start-up included), nominal plants: the loop of the plant session and the
-    members' sessions (team_run.team_simulator), its setup and no log."""
+    members' sessions (team_run.team_simulator), its setup and no log; with the law's outputs shared among
+    the members (the embedded run's way: `law_evaluations` per step) and with every member evaluating its
+    own (`own_law_us`, as separate processes do, each on its own)."""
     from dataclasses import replace
 
     from spfp_core.team.team_run import team_simulator
@@ -84,14 +86,19 @@ def team_step_times(seconds: float, sizes: tuple[int, ...] = SIZES) -> dict[str,
     rows = {}
     for n in sizes:
         team = replace(team_of_size(n), duration=seconds)
-        sim = team_simulator(team, "lockstep", uncertain=False)
-        t0 = time.perf_counter()
-        sim.run()
-        wall = time.perf_counter() - t0
-        if sim.plant.k != int(round(seconds * team.control_rate)):
-            raise RuntimeError(f"the team of {n} stopped at step {sim.plant.k}")
         steps = int(round(seconds * team.control_rate)) + 1
-        rows[str(n)] = {"members": n, "steps": steps, "wall_s": wall, "per_step_us": wall / steps * 1e6}
+        walls, evaluations = [], 0.0
+        for shared in (True, False):
+            sim = team_simulator(team, "lockstep", uncertain=False, shared_law=shared)
+            t0 = time.perf_counter()
+            sim.run()
+            walls.append(time.perf_counter() - t0)
+            if sim.plant.k != steps - 1:
+                raise RuntimeError(f"the team of {n} stopped at step {sim.plant.k}")
+            if shared:
+                evaluations = sim.members[0].law.shared.evaluations / steps
+        rows[str(n)] = {"members": n, "steps": steps, "wall_s": walls[0], "per_step_us": walls[0] / steps * 1e6,
+                        "law_evaluations_per_step": evaluations, "own_law_us": walls[1] / steps * 1e6}  # fmt: skip
     return {"simulated_seconds": seconds, "control_rate_hz": team.control_rate, "sizes": rows, "targets": TEAM_TARGETS}
 
 
@@ -107,6 +114,8 @@ def print_team_times(res: dict[str, Any]) -> None:
         if key == "16" and pair:
             tail = f"   [target <= {TEAM_TARGETS['n16_step_over_pair']:g}x]"
         print(f"  N = {r['members']:2d}: {r['per_step_us']:8.0f} us per control step{ratio}{linear}{tail}")
+        print(f"          ({r['law_evaluations_per_step']:.2f} law evaluations a step; every member its own: "
+              f"{r['own_law_us']:.0f} us)")  # fmt: skip
 
 
 DDS_SIZES = (2, 4, 8)

@@ -23,7 +23,7 @@ from .graph import TeamGraph
 from .tree_solve import TreeSystem
 
 TEAMOUTPUT_FIELDS = ("commands", "g", "e2", "e_v", "v_ref", "sigma_min", "scale", "n")
-SIGMA_ITERATIONS = 4  # inverse iterations for dG's smallest singular value before numpy's eigenvalues
+SIGMA_ITERATIONS = 4  # inverse iterations for dG's smallest singular value before numpy's eigenvectors
 SIGMA_TOL = 1e-10  # ... stopped once two give M's smallest eigenvalue to this, relative
 
 
@@ -204,7 +204,8 @@ class GraphLaw:
         """dG's smallest singular value in the metric, M factored: for one edge |dG|; else the square root
         of M's smallest eigenvalue by inverse iteration with the tree's solve, started from the last
         evaluation's eigenvector (M moves little in a step), to SIGMA_TOL relative between two iterations,
-        or, where it does not get there in SIGMA_ITERATIONS, from numpy's eigenvalues."""
+        or, where it does not get there in SIGMA_ITERATIONS, from numpy's eigenvectors (whose smallest one
+        starts the next evaluation)."""
         system = self._system
         assert system is not None
         if len(jets) == 1:
@@ -224,9 +225,10 @@ class GraphLaw:
                 self._eig = x
                 return math.sqrt(lam)
             before = lam
-        self._eig = None
         jac = self.jacobian(jets)
-        return math.sqrt(max(float(np.linalg.eigvalsh((jac * self.w_inv) @ jac.T)[0]), 0.0))
+        values, vectors = np.linalg.eigh((jac * self.w_inv) @ jac.T)
+        self._eig = [float(v) for v in vectors[:, 0]]  # the next evaluation starts from it
+        return math.sqrt(max(float(values[0]), 0.0))
 
     def _rayleigh(self, jets: list[Jet2], x: list[float]) -> float:
         """x^T M x = |dG^T x|^2 in W^-1, for a unit x (edge order)."""

@@ -9,6 +9,7 @@ the same-step switch: sync_config) is the pair's, unchanged.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -49,12 +50,44 @@ def team_config(edges: tuple[EdgeKinds, ...], chosen: dict[str, tuple[str, tuple
 
 
 class TeamBuilt:
-    """A config made ready to evaluate: its law and its velocity profile."""
+    """A config made ready to evaluate: its law, its velocity profile, and what names it among the configs
+    (`key`: its constraints, coefficients and profile)."""
 
-    __slots__ = ("law", "profile")
+    __slots__ = ("law", "profile", "key")
 
-    def __init__(self, law: GraphLaw, profile: VelocityProfile) -> None:
-        self.law, self.profile = law, profile
+    def __init__(self, law: GraphLaw, profile: VelocityProfile, key: tuple[Any, ...] = ()) -> None:
+        self.law, self.profile, self.key = law, profile, key
+
+
+SHARED_LIMIT = 64  # evaluations kept for one time t at most
+
+
+class SharedEvaluations:
+    """The law's outputs of one time t, shared by the TeamLaws of the members of one process (the embedded
+    run): the law is a function of its inputs (the config, every member's (eta1, eta2), t, the previous n,
+    the members followed), so a member whose inputs equal, bit for bit, those of a teammate's evaluation
+    takes that output instead of evaluating the law again. Members whose inputs differ (a delay, a loss)
+    evaluate their own. `evaluations` and `shared` count the two."""
+
+    def __init__(self) -> None:
+        self.t = math.nan
+        self.outputs: dict[tuple[Any, ...], TeamOutput] = {}
+        self.evaluations = 0
+        self.shared = 0
+
+    def get(self, t: float, key: tuple[Any, ...]) -> TeamOutput | None:
+        if t != self.t:
+            return None
+        out = self.outputs.get(key)
+        if out is not None:
+            self.shared += 1
+        return out
+
+    def put(self, t: float, key: tuple[Any, ...], out: TeamOutput) -> None:
+        if t != self.t or len(self.outputs) >= SHARED_LIMIT:
+            self.t, self.outputs = t, {}
+        self.outputs[key] = out
+        self.evaluations += 1
 
 
 class TeamLaw(Law):
@@ -70,9 +103,11 @@ class TeamLaw(Law):
         gains: TeamGains,
         weights: tuple[float, ...] | None = None,
         orientation: str = "continuous",
+        shared: SharedEvaluations | None = None,
     ) -> None:
         self.members, self.lengths, self.edges, self.gains = members, lengths, edges, gains
         self.weights, self.orientation = weights, orientation
+        self.shared = shared  # the outputs this member's teammates in the same process computed (None: none)
         self.max_accel = gains.max_accel
         self.partial = True
         self._n: tuple[float, ...] | None = None  # n of the last evaluation: the next one is oriented along it
@@ -116,7 +151,8 @@ class TeamLaw(Law):
         if at != len(cfg.params):
             raise ConfigError("constraint", f"{len(cfg.params)} coefficients for constraints that take {at}")
         graph = TeamGraph(self.members, tuple(built))
-        return TeamBuilt(GraphLaw(graph, self.gains, self.weights, self.orientation), build_profile(cfg))
+        law = GraphLaw(graph, self.gains, self.weights, self.orientation)
+        return TeamBuilt(law, build_profile(cfg), (cfg.name, cfg.params, cfg.profile))
 
     def team_of(self, index: int, alive: list[int]) -> tuple[int, ...]:
         """The sub-team of member `index` when only `alive` are there: the members the edges among them
@@ -146,7 +182,10 @@ class TeamLaw(Law):
             eta1[i], eta2[i] = e1, e2
         follow = {i: (accel if i != index else 0.0) for i in given} if given else None
         if len(teammates) == n - 1:
-            out = built.law.evaluate(eta1, eta2, t, built.profile, self._n, follow)
+            out = self._shared_or(
+                built, ("team", tuple(eta1.tolist()), tuple(eta2.tolist()), self._n, _items(follow)), t,
+                lambda: built.law.evaluate(eta1, eta2, t, built.profile, self._n, follow),
+            )  # fmt: skip
             self._n = self._full_n = out.n
             if self._subs:  # the team is whole again: a next loss keeps the shares of that moment
                 self._subs = {}
@@ -158,13 +197,29 @@ class TeamLaw(Law):
         profile = VelocityProfile(p.mean * speed, p.amplitude * speed, p.period)
         ref = None if self._n is None else tuple(self._n[i] for i in team)
         local = {team.index(i): a for i, a in follow.items()} if follow else None
-        sub = law.evaluate(eta1[list(team)], eta2[list(team)], t, profile, ref, local)
+        x1, x2 = eta1[list(team)], eta2[list(team)]
+        sub = self._shared_or(
+            built, (team, speed, tuple(x1.tolist()), tuple(x2.tolist()), ref, _items(local)), t,
+            lambda: law.evaluate(x1, x2, t, profile, ref, local),
+        )  # fmt: skip
         commands, nfull = [0.0] * n, [0.0] * n
         for k, i in enumerate(team):
             commands[i], nfull[i] = sub.commands[k], sub.n[k]
         self._n = tuple(nfull)
         self.edge_values = {e.name: (g, e2) for e, g, e2 in zip(law.graph.edges, sub.g, sub.e2)}
         return TeamOutput(tuple(commands), sub.g, sub.e2, sub.e_v, sub.v_ref, sub.sigma_min, sub.scale, self._n)
+
+    def _shared_or(self, built: TeamBuilt, inputs: tuple[Any, ...], t: float, evaluate: Any) -> TeamOutput:
+        """The output of `evaluate()`, or, where a teammate of this process evaluated the law of the same
+        config on the same `inputs` at t, its output."""
+        if self.shared is None:
+            return evaluate()
+        key = (built.key, inputs)
+        out = self.shared.get(t, key)
+        if out is None:
+            out = evaluate()
+            self.shared.put(t, key, out)
+        return out
 
     def predict(self, *args: Any) -> TeamOutput:  # (Law.predict's arguments)
         kept = self._n, self._full_n, self.edge_values
@@ -208,3 +263,8 @@ class TeamLaw(Law):
         self._n = self._full_n = None
         self._subs = {}
         self.edge_values = {}
+
+
+
+def _items(d: dict[int, float] | None) -> tuple[tuple[int, float], ...] | None:
+    return None if d is None else tuple(sorted(d.items()))

@@ -24,7 +24,7 @@ from .plant import PlantSession, PlantStates, team_bodies
 from .robots import ARM_DEGRADED_SPEED, UNICYCLE_DEGRADED_SPEED, ArmRobot, UnicycleRobot
 from .session import MemberSession, SessionSettings, session_settings
 from .simulator import Fault, Listener, TeamSimulator
-from .team_law import EdgeKinds, TeamLaw, team_config
+from .team_law import EdgeKinds, SharedEvaluations, TeamLaw, team_config
 from .transport import Transport
 
 SWITCH_LEAD_S = 1.0  # [s] a scheduled switch is asked this long before it takes effect (the pair's lead)
@@ -78,10 +78,12 @@ def team_member_session(
     ctrl: Any = None,
     model: ArmModel | None = None,
     lengths: tuple[float, ...] | None = None,
+    shared: SharedEvaluations | None = None,
 ) -> MemberSession:
     """Member i's session: its robot's controller (an arm's: `ctrl`, else one on `model`, else on its URDF's
     nominal model), the team law, `initial` (None: initial_team_config); `lengths`: the members' path
-    lengths [m] (None: team.lengths())."""
+    lengths [m] (None: team.lengths()); `shared`: the law's outputs shared with the teammates of this
+    process (team_law.SharedEvaluations)."""
     m = team.members[i]
     lengths = lengths or team.lengths()
     g = team.sync_gains
@@ -93,7 +95,7 @@ def team_member_session(
         robot: Any = ArmRobot(ctrl, path.length, index=i)
     else:
         robot = UnicycleRobot(path, m.gains, ctrl or UnicycleController(path, m.gains), index=i)
-    law = TeamLaw(team.names, lengths, team_edges(team), gains, team.weights, team.orientation)
+    law = TeamLaw(team.names, lengths, team_edges(team), gains, team.weights, team.orientation, shared)
     mates = {j: lengths[j] for j in range(len(lengths)) if j != i}
     return MemberSession(robot, law, settings, initial or initial_team_config(team), mates)
 
@@ -108,13 +110,17 @@ def member_settings(team: TeamScenario, i: int, mode: str = "lockstep", **overri
 
 
 def team_members(
-    team: TeamScenario, mode: str = "lockstep", **overrides: Any
+    team: TeamScenario, mode: str = "lockstep", shared_law: bool = True, **overrides: Any
 ) -> dict[int, Callable[[], MemberSession]]:
     """Each member's session factory (called again for a restart): member_settings' with `overrides` for
-    every member, its robot's controller on the nominal model, the team law, the schedule's first config."""
+    every member, its robot's controller on the nominal model, the team law, the schedule's first config.
+    `shared_law`: a member whose inputs to the law equal a teammate's at the same step takes that
+    teammate's output (team_law.SharedEvaluations; False: every member evaluates its own, as separate
+    processes do)."""
     models: dict[Any, ArmModel] = {}
     initial = initial_team_config(team)
     lengths = team.lengths()
+    shared = SharedEvaluations() if shared_law else None
 
     def factory(i: int) -> Callable[[], MemberSession]:
         m = team.members[i]
@@ -122,7 +128,7 @@ def team_members(
             models[m.urdf] = ArmModel.from_urdf(m.urdf)
         model = models.get(m.urdf) if isinstance(m, ArmMember) else None
         settings = member_settings(team, i, mode, **overrides)
-        return lambda: team_member_session(team, i, settings, initial, model=model, lengths=lengths)
+        return lambda: team_member_session(team, i, settings, initial, model=model, lengths=lengths, shared=shared)
 
     return {i: factory(i) for i in range(len(team.members))}
 
@@ -144,12 +150,13 @@ def team_simulator(
     step_time: float = 0.0,
     listener: Listener | None = None,
     plant_options: dict[str, Any] | None = None,
+    shared_law: bool = True,
     **overrides: Any,
 ) -> TeamSimulator:
     """The team on its plants in one process; `uncertain`: the arms' plants carry their errors (False: the
     nominal plants); `overrides` apply to every member's settings, `plant_options` to the PlantSession
-    (command_timeout, republish_period)."""
-    factories = team_members(team, mode, **overrides)
+    (command_timeout, republish_period); `shared_law`: team_members'."""
+    factories = team_members(team, mode, shared_law, **overrides)
     opts = plant_options or {}
 
     def plant() -> PlantSession:
