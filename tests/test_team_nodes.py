@@ -96,3 +96,37 @@ def test_team4_in_lockstep_over_dds_equals_its_embedded_run_and_switches_at_one_
         "members_distance.png",
         "members_speed.png",
     ]
+
+
+def test_team8_composed_in_one_process_equals_its_embedded_run(tmp_path):
+    """`--composed`: the eight controllers and the plant in one process (sharing the law's outputs where
+    their inputs are the same), over DDS all the same: every member's every step equals the embedded run."""
+    bag, duration = tmp_path / "bag", 1.0
+    path = SCENARIOS / "team8.yaml"
+    res = subprocess.run(
+        [sys.executable, "-m", "spfp_bringup.cli", "launch", "--scenario", str(path), "--nominal", "--composed",
+         "--duration", str(duration), "--record", str(bag)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert "in one process" in res.stderr and "plant_sim (pid" in res.stderr, res.stderr[-3000:]
+    assert "_controller (pid" not in res.stderr  # (no process of its own for a member)
+    team = replace(load_team(path), duration=duration)
+    rec = TeamRecorder(team, int(round(duration * team.control_rate)))
+    team_simulator(team, "lockstep", uncertain=False, listener=rec).run()
+    log = rec.finish(team)
+    got = read_team_log(bag)
+    assert got.eta1.shape == log.eta1.shape == (int(round(duration * team.control_rate)) + 1, 8)
+    assert np.all(np.isfinite(got.eta1)) and np.all(np.isfinite(got.eta2))
+    assert np.max(np.abs(got.eta1 - log.eta1)) <= 1e-9 and np.max(np.abs(got.eta2 - log.eta2)) <= 1e-9
+    assert np.max(np.abs(got.g - log.g)) <= 1e-9 and np.max(np.abs(got.e_v - log.e_v)) <= 1e-9
+
+
+def test_composed_and_hosts_together_are_refused_before_anything_runs(tmp_path):
+    res = subprocess.run(
+        [sys.executable, "-m", "spfp_bringup.cli", "launch", "--scenario", str(SCENARIOS / "team4.yaml"),
+         "--composed", "--hosts"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert res.returncode == 2 and "--composed puts the team in one process" in res.stderr, res.stderr
+    assert "started" not in res.stderr

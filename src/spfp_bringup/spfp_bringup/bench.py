@@ -228,6 +228,8 @@ def run_bench(args: argparse.Namespace) -> int:
         print_team_times(res["team"])
         res["team_dds"] = team_dds_times(args.team)
         print_team_dds_times(res["team_dds"])
+        res["team_dds_composed"] = team_dds_times(args.team, composed=True)
+        print_team_dds_times(res["team_dds_composed"])
         res["team_realtime"] = team_realtime_latency(args.team)
         print_team_latency(res["team_realtime"])
     if args.json:

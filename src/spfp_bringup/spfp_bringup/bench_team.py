@@ -160,10 +160,10 @@ def step_traffic(team: TeamScenario, clock_every: int = 10) -> dict[str, float]:
             "bytes_written": size + clock}  # fmt: skip
 
 
-def team_dds_times(seconds: float, sizes: tuple[int, ...] = DDS_SIZES) -> dict[str, Any]:
-    """Lockstep over DDS, a process per member and the plant, no recorder: wall time per control step of
-    each team size over `seconds` simulated seconds (the plant's own figure, from its first step to its
-    last), and what a step sends."""
+def team_dds_times(seconds: float, sizes: tuple[int, ...] = DDS_SIZES, composed: bool = False) -> dict[str, Any]:
+    """Lockstep over DDS, a process per member and the plant (`composed`: all in one, `launch --composed`),
+    no recorder: wall time per control step of each team size over `seconds` simulated seconds (the plant's
+    own figure, from its first step to its last), and what a step sends."""
     import json
     import tempfile
     from pathlib import Path
@@ -179,7 +179,8 @@ def team_dds_times(seconds: float, sizes: tuple[int, ...] = DDS_SIZES) -> dict[s
         with tempfile.TemporaryDirectory() as tmp:
             path, summary = Path(tmp) / f"team{n}.yaml", Path(tmp) / "plant.json"
             path.write_text(yaml.safe_dump(data, sort_keys=False))
-            opts = LaunchOptions(scenario_path=path, duration=seconds, nominal=True, summary_file=summary)
+            opts = LaunchOptions(scenario_path=path, duration=seconds, nominal=True, summary_file=summary,
+                                 composed=composed)  # fmt: skip
             code = run_team_launch(opts, team, timeout=600.0)
             if code != 0 or not summary.is_file():
                 raise RuntimeError(f"the lockstep launch of the team of {n} failed (exit {code})")
@@ -187,7 +188,8 @@ def team_dds_times(seconds: float, sizes: tuple[int, ...] = DDS_SIZES) -> dict[s
         per_step = s["wall_s"] / max(s["steps"], 1)
         rows[str(n)] = {"members": n, "steps": s["steps"], "wall_s": s["wall_s"], "per_step_us": per_step * 1e6,
                         "real_time_factor": s["sim_s"] / s["wall_s"], **step_traffic(team)}  # fmt: skip
-    return {"simulated_seconds": seconds, "sizes": rows}
+    return {"simulated_seconds": seconds, "composed": composed, "sizes": rows,
+            "target_composed_n8_real_time_factor": 1.0}  # fmt: skip
 
 
 REALTIME_RATE = 200.0  # [Hz]
@@ -229,10 +231,14 @@ def print_team_latency(res: dict[str, Any]) -> None:
 
 
 def print_team_dds_times(res: dict[str, Any]) -> None:
-    print(f"lockstep team over DDS (a process per member and the plant), {res['simulated_seconds']:g} s, nominal:")
-    for r in res["sizes"].values():
+    where = "every node in one process (--composed)" if res["composed"] else "a process per member and the plant"
+    print(f"lockstep team over DDS ({where}), {res['simulated_seconds']:g} s, nominal:")
+    for key, r in res["sizes"].items():
+        target = (
+            f" [target >= {res['target_composed_n8_real_time_factor']:g}x]" if res["composed"] and key == "8" else ""
+        )
         print(
             f"  N = {r['members']:2d}: {r['per_step_us']:8.0f} us per control step ({r['real_time_factor']:.2f}x real "
-            f"time); a step writes {r['messages_written']:.1f} messages, {r['bytes_written']:.0f} bytes, delivered "
-            f"{r['deliveries']:.1f} times"
+            f"time{target}); a step writes {r['messages_written']:.1f} messages, {r['bytes_written']:.0f} bytes, "
+            f"delivered {r['deliveries']:.1f} times"
         )

@@ -453,6 +453,8 @@ def _launch_team(args: argparse.Namespace, path: Path) -> int:
     if args.hosts:
         from .hosts import unavailable
 
+        if args.composed:
+            raise UsageError("--composed puts the team in one process: --hosts puts each member on a host of its own")
         if args.transport is not None:
             raise UsageError("--hosts sets the transport: UDP between the hosts (give no --transport)")
         why = unavailable()
@@ -480,7 +482,7 @@ def _launch_team(args: argparse.Namespace, path: Path) -> int:
         discretization=args.discretization, nominal=bool(args.nominal), seed=args.seed, observer=observer or 0.0,
         record=record, scenario_text=team_text(team, path.read_text()), quiet=not getattr(args, "verbose", False),
         transport="shm" if args.hosts else (getattr(args, "transport", None) or DEFAULT_TRANSPORT),  # hosts: UDP
-        hosts=bool(args.hosts),
+        hosts=bool(args.hosts), composed=bool(args.composed),
     )  # fmt: skip
     code = run_team_launch(opts, team)
     if record is not None and code == 0:
@@ -589,7 +591,8 @@ def _run_extras(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--composed",
         action="store_true",
-        help="the three nodes in one process (one executor, the same topics): a lockstep step about 3x faster",
+        help="the nodes in one process (one executor, the same topics; a team's controllers and its plant): a "
+        "lockstep step about 3x faster",
     )
     p.add_argument(
         "--transport",

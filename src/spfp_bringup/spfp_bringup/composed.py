@@ -1,5 +1,6 @@
 """The three nodes composed into one process (`./spfp launch --composed`), as a ROS 2 component container
-would hold them: the same node classes, topics and parameters, one executor. Parameters come as ROS
+would hold them: the same node classes, topics and parameters, one executor; for a team scenario, every
+member's controller and the plant. Parameters come as ROS
 arguments addressed to each node (`--ros-args -p plant_sim:duration:=10.0 -p unicycle_controller:...`).
 
 Why: in lockstep a step is three hops (states, path states, commands). Between processes each hop wakes a
@@ -41,15 +42,48 @@ def _spin(executor, nodes: list) -> None:  # noqa: ANN001
     nodes[-1].run(_PollingExecutor(executor, nodes[:-1]))
 
 
+TEAM_FLAG = "--team"  # before --ros-args: <member>:<kind>,... (a team's controllers, /<member>_controller)
+
+
+def team_members(argv: list[str]) -> list[tuple[str, str]] | None:
+    """The (member, kind) pairs of `--team base1:unicycle,arm1:manipulator,...` in `argv` (None: the pair)."""
+    if TEAM_FLAG not in argv:
+        return None
+    at = argv.index(TEAM_FLAG)
+    if at + 1 >= len(argv):
+        raise SystemExit(f"composed: {TEAM_FLAG} needs <member>:<kind>,...")
+    out = []
+    for part in argv[at + 1].split(","):
+        name, _, kind = part.partition(":")
+        if not name or kind not in ("unicycle", "manipulator"):
+            raise SystemExit(f"composed: {TEAM_FLAG} {part!r}: not <member>:unicycle or <member>:manipulator")
+        out.append((name, kind))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The pair's three nodes, or with `--team` a team's controllers (each /<member>_controller, sharing
+    the law's outputs where their inputs are the same: team_law.SharedEvaluations) and the plant."""
+    from functools import partial
+
     from spfp_ros.node_main import run_nodes
     from spfp_sim.plant_sim_node import PlantSimNode
     from spfp_unicycle.controller_node import UnicycleControllerNode
 
+    from spfp_core.team.team_law import SharedEvaluations
     from spfp_manipulator.controller_node import ManipulatorControllerNode
 
-    factories = [UnicycleControllerNode, ManipulatorControllerNode, PlantSimNode]
-    run_nodes(factories, _spin, name="composed", args=sys.argv if argv is None else argv)
+    args = sys.argv if argv is None else argv
+    team = team_members(args)
+    if team is None:
+        factories = [UnicycleControllerNode, ManipulatorControllerNode, PlantSimNode]
+    else:
+        shared = SharedEvaluations()
+        kinds = {"unicycle": UnicycleControllerNode, "manipulator": ManipulatorControllerNode}
+        factories = [partial(kinds[kind], node_name=f"{name}_controller", shared_law=shared) for name, kind in team] + [
+            PlantSimNode
+        ]
+    run_nodes(factories, _spin, name="composed", args=args)
     return 0
 
 

@@ -133,14 +133,21 @@ def _params(opts: LaunchOptions, sc: Scenario, node: str) -> list[str]:
     return out + ["--log-level", "warn" if opts.quiet else "info"]
 
 
+def addressed(args: list[str], node: str) -> list[str]:
+    """The parameters (`-p name:=value`) of a node's ROS arguments, addressed to `node` (`-p node:name:=value`)
+    for a process that holds several."""
+    out = []
+    for flag, value in zip(args, args[1:]):
+        if flag == "-p":
+            out += ["-p", f"{node}:{value}"]
+    return out
+
+
 def _composed_params(opts: LaunchOptions, sc: Scenario) -> list[str]:
     """The three nodes' parameters in one argument list, each addressed to its node (`-p node:name:=value`)."""
     out = ["--ros-args"]
     for node in NODES:
-        args = _params(opts, sc, node)
-        for flag, value in zip(args, args[1:]):
-            if flag == "-p":
-                out += ["-p", f"{node}:{value}"]
+        out += addressed(_params(opts, sc, node), node)
     return out + ["--log-level", "warn" if opts.quiet else "info"]
 
 
@@ -279,6 +286,10 @@ class Launch:
         summary = self.opts.summary_file
         return summary is not None and summary.exists()
 
+    def ended_early(self) -> list[str]:
+        """The processes that ended before the run while it went on without them (none: any ends it)."""
+        return []
+
     def failed(self) -> str | None:
         for name, p in self.procs.items():
             if (name == "player" and p.poll() == 0) or name == "view":
@@ -410,6 +421,9 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
         codes = launch.stop()
     if ended and codes.get("plant_sim") != 0:
         print(f"spfp launch: plant_sim exited with code {codes.get('plant_sim')}", file=sys.stderr)
+        code = 1
+    if launch.ended_early():
+        print(f"spfp launch: ended before the run: {', '.join(launch.ended_early())}", file=sys.stderr)
         code = 1
     if applier is None:
         return code

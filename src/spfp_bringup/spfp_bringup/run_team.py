@@ -34,7 +34,7 @@ def team_as_run(args: argparse.Namespace, path: Path, launch: bool = False):  # 
     from spfp_core.scenario import Uncertainty
     from spfp_core.team_scenario import ArmMember, load_team, with_seed
 
-    refused = ("view", "composed", "replay") if launch else ("view", "composed", "observer", "transport")
+    refused = ("view", "replay") if launch else ("view", "composed", "observer", "transport")
     for option in refused:
         if getattr(args, option, None) not in (None, False):
             raise UsageError(f"--{option} is not available for a team scenario yet")

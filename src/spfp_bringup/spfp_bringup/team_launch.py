@@ -13,7 +13,16 @@ from typing import Any
 from spfp_core.team_scenario import TeamScenario
 
 from .hosts import HostNetwork, host_env
-from .launch import Launch, LaunchOptions, _die_with_parent, _die_with_parent_niced, _params, executable, run_launch
+from .launch import (
+    Launch,
+    LaunchOptions,
+    _die_with_parent,
+    _die_with_parent_niced,
+    _params,
+    addressed,
+    executable,
+    run_launch,
+)
 
 EXECUTABLES = {"unicycle": ("spfp_unicycle", "controller"), "manipulator": ("spfp_manipulator", "controller")}
 
@@ -38,13 +47,15 @@ class TeamLaunch(Launch):
     """The processes of a team's run: the plant, a controller per member, the recorder."""
 
     def __init__(self, opts: LaunchOptions, team: TeamScenario) -> None:
-        for option, on in (("--composed", opts.composed), ("--replay", opts.replay is not None),
-                           ("--view", opts.view_port is not None)):  # fmt: skip
+        for option, on in (("--replay", opts.replay is not None), ("--view", opts.view_port is not None)):
             if on:
                 raise ValueError(f"{option} is not available for a team scenario yet")
+        if opts.composed and opts.hosts:
+            raise ValueError("--composed puts the team in one process: --hosts puts each member on a host of its own")
         super().__init__(opts, team)  # type: ignore[arg-type]
         self.team = team
         self.net: HostNetwork | None = None  # --hosts: made by start, removed by stop
+        self._lost: list[str] = []  # the members' controllers that exited while the run went on
         if opts.hosts:
             self._env = host_env(dict(os.environ))
 
@@ -89,17 +100,55 @@ class TeamLaunch(Launch):
         if self.opts.record:
             niced = self.opts.mode == "lockstep"
             self._start("recorder", "rec", self.recorder_command(), _die_with_parent_niced if niced else None)
+        if self.opts.composed:  # one process for the team, supervised as the plant (its end is the run's)
+            self._start("plant_sim", "plant", self.composed_command())
+            print(f"spfp launch: a team of {len(self.team.members)} in one process: {', '.join(self.team.names)}",
+                  file=sys.stderr)  # fmt: skip
+            return
         plant = [executable("spfp_sim", "plant_sim"), *_params(self.opts, self.team, "plant_sim")]
         self._start("plant_sim", "plant", plant)
         for m in self.team.members:
             name = controller_name(m.name)
-            args = _params(self.opts, self.team, name)
-            args += ["-p", f"member:={m.name}", "-r", f"__node:={name}"]
-            if m.kind == "manipulator" and self.opts.observer:
-                args += ["-p", f"observer_bandwidth:={float(self.opts.observer)}"]
+            args = [*self.member_params(m), "-r", f"__node:={name}"]
             self._start(name, self._host(m.name), [executable(*EXECUTABLES[m.kind]), *args])
         where = f" on {len(self.net.ns) - 1} hosts of this machine ({self.net.switch})" if self.net else ""
         print(f"spfp launch: a team of {len(self.team.members)}: {', '.join(self.team.names)}{where}", file=sys.stderr)
+
+    def failed(self) -> str | None:
+        """A member's controller that exits does not end the run: the team goes on without it (its robot on
+        its safe input, docs/team-law.md), said once here and in the exit code at the end."""
+        for m in self.team.members:
+            name = controller_name(m.name)
+            p = self.procs.get(name)
+            if p is not None and p.poll() is not None and name not in self._lost:
+                self._lost.append(name)
+                print(f"spfp launch: {name} exited with code {p.returncode}: the team goes on without {m.name}",
+                      file=sys.stderr)  # fmt: skip
+        members = {controller_name(n) for n in self.team.names}
+        for name, p in self.procs.items():
+            if name not in members and name != "plant_sim" and p.poll() is not None:
+                return f"{name} exited with code {p.returncode}"
+        return None
+
+    def ended_early(self) -> list[str]:
+        return list(self._lost)
+
+    def member_params(self, m: Any) -> list[str]:  # noqa: ANN401
+        """Member `m`'s controller's ROS arguments: the launch's parameters and its `member`."""
+        args = _params(self.opts, self.team, controller_name(m.name)) + ["-p", f"member:={m.name}"]
+        if m.kind == "manipulator" and self.opts.observer:
+            args += ["-p", f"observer_bandwidth:={float(self.opts.observer)}"]
+        return args
+
+    def composed_command(self) -> list[str]:
+        """spfp_bringup.composed with every member's controller and the plant, each node's parameters
+        addressed to it."""
+        team = ",".join(f"{m.name}:{m.kind}" for m in self.team.members)
+        out = [sys.executable, "-m", "spfp_bringup.composed", "--team", team, "--ros-args"]
+        for m in self.team.members:
+            out += addressed(self.member_params(m), controller_name(m.name))
+        out += addressed(_params(self.opts, self.team, "plant_sim"), "plant_sim")
+        return out + ["--log-level", "warn" if self.opts.quiet else "info"]
 
     @staticmethod
     def _host(member: str) -> str:

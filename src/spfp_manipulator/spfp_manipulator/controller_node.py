@@ -72,7 +72,7 @@ class ManipulatorControllerNode(SyncedControllerNode):
         assert run is not None
         ctrl = ArmController(self.arm, self.role.path, gains, run.dt)  # ConfigError above 1 / period
         if self.team is not None:
-            return team_member_session(self.team, self.role.index, settings, initial, ctrl)
+            return team_member_session(self.team, self.role.index, settings, initial, ctrl, shared=self.shared_law)
         return arm_member(self.sc, settings, ctrl, initial=initial)
 
     def decode_state(self, buf: bytes) -> tuple[int, ArmState]:

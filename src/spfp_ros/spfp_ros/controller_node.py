@@ -45,8 +45,12 @@ class SyncedControllerNode(StoppableNode):
     KIND = ""  # "unicycle" | "manipulator"
     PUBLISH_STATUS = False
 
-    def __init__(self, name: str, **kwargs: Any) -> None:
-        super().__init__(name, start_parameter_services=False, **kwargs)
+    def __init__(self, name: str, node_name: str | None = None, shared_law: Any = None, **kwargs: Any) -> None:
+        """`node_name`: the node's own name instead of `name` (a team's members composed in one process);
+        `shared_law`: the team law's outputs shared with the members of the same process
+        (team_law.SharedEvaluations)."""
+        super().__init__(node_name or name, start_parameter_services=False, **kwargs)
+        self.shared_law = shared_law
         param_service.start(self)  # the standard services, answering malformed requests with a reason
         settings_names = declare_member_parameters(self, self.PUBLISH_STATUS, self.degraded_speed())
         g = self.get_parameter

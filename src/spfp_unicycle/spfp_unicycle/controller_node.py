@@ -36,7 +36,7 @@ class UnicycleControllerNode(SyncedControllerNode):
 
     def make_session(self, settings: Any, initial: Any) -> MemberSession:
         if self.team is not None:
-            return team_member_session(self.team, self.role.index, settings, initial)
+            return team_member_session(self.team, self.role.index, settings, initial, shared=self.shared_law)
         return unicycle_member(self.sc, settings, initial=initial)
 
     def degraded_speed(self) -> float:

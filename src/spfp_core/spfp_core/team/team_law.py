@@ -265,6 +265,5 @@ class TeamLaw(Law):
         self.edge_values = {}
 
 
-
 def _items(d: dict[int, float] | None) -> tuple[tuple[int, float], ...] | None:
     return None if d is None else tuple(sorted(d.items()))
