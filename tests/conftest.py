@@ -37,22 +37,6 @@ def check_normal_frame(curve: ClosedCurve, points: int, atol1: float, second: bo
     assert np.allclose(start, end, atol=1e-7)
 
 
-# The ROS tier: tests that import rclpy, talk over DDS or start the nodes' processes. The rest, the ROS-free
-# tier, runs in simulated time in this process (`./spfp test --fast` runs it alone).
-ROS_TIER = {
-    "test_bags", "test_cdr", "test_cdr_write", "test_demo_cli", "test_distributed", "test_distributed_acceptance",
-    "test_faults", "test_fuzz", "test_lossy_network",
-    "test_graph_cli", "test_observer", "test_recording_under_load", "test_rviz", "test_schedule", "test_terminal",
-    "test_transport", "test_view",
-}  # fmt: skip
-
-
-def pytest_collection_modifyitems(config, items) -> None:  # noqa: ANN001
-    for item in items:
-        if item.module.__name__.rsplit(".", 1)[-1] in ROS_TIER:
-            item.add_marker(pytest.mark.ros)
-
-
 def paper_scenario_path() -> Path:
     return default_scenario_path()
 

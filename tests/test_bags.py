@@ -31,6 +31,8 @@ from spfp_bags.bag_compare import compare, header_stamps, messages, missing_step
 from spfp_bags.bag_read import bag_recording, read_trace
 from spfp_bags.msgdefs import typestore
 
+pytestmark = pytest.mark.ros
+
 STEPS = 10_000  # 10 s at 1 kHz
 STREAMS = [
     "/manipulator/cmd",

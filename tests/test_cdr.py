@@ -16,6 +16,8 @@ from spfp_core.sync_config import SyncConfig
 from spfp_msgs.msg import PathState, UnicycleCommand
 from spfp_ros import cdr
 
+pytestmark = pytest.mark.ros
+
 NAMES = ["joint1", "joint2", "joint3", "joint4"]
 rng = np.random.default_rng(7)
 

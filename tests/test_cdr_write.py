@@ -16,6 +16,8 @@ from spfp_core.sync_config import SyncConfig
 from spfp_msgs.msg import PathState, SyncStatus, UnicycleCommand
 from spfp_ros import cdr, cdr_write
 
+pytestmark = pytest.mark.ros
+
 rng = np.random.default_rng(11)
 FRAMES = ["", "o", "odom", "a_frame_of_odd_length"]
 

@@ -11,6 +11,8 @@ import pytest
 from rosbags.highlevel import AnyReader
 from spfp_bags.topics import TOPICS
 
+pytestmark = pytest.mark.ros
+
 
 def spfp(*args, cwd=None):
     return subprocess.run([sys.executable, "-m", "spfp_bringup.cli", *args], capture_output=True, text=True, cwd=cwd)

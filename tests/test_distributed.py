@@ -25,6 +25,8 @@ from spfp_bags.bag_read import read_trace
 
 from spfp_core.scenario import Uncertainty, load_scenario
 
+pytestmark = pytest.mark.ros
+
 
 def spfp(*args, timeout=240):
     return subprocess.run(

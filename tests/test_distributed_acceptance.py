@@ -15,7 +15,10 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from spfp_bags.bag_read import read_trace
+
+pytestmark = pytest.mark.ros
 
 
 def test_the_realtime_distributed_demo_meets_the_figures_of_the_uncertain_plant(tmp_path):

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 import yaml
 from clock_wait import ClockWaiter
 from conftest import paper_scenario_path
@@ -22,6 +23,8 @@ from spfp_bringup.launch import Launch, LaunchOptions, _die_with_parent
 from spfp_core.embedded import EmbeddedRun
 from spfp_core.metrics import distances
 from spfp_core.scenario import Uncertainty, load_scenario
+
+pytestmark = pytest.mark.ros
 
 RATE = 200.0
 

@@ -30,6 +30,8 @@ from spfp_core.scenario import default_scenario_path, load_scenario
 from spfp_manipulator.controller_node import ManipulatorControllerNode
 from spfp_msgs.msg import PathState, UnicycleCommand
 
+pytestmark = pytest.mark.ros
+
 FUZZ = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 LA, LB = (c.length for c in load_scenario(default_scenario_path()).curves())
 NAMES = ["base_yaw", "shoulder_pitch", "elbow_pitch", "wrist_pitch"]

@@ -21,6 +21,8 @@ from spfp_bringup.param_tool import get_parameter, parameter_value, set_paramete
 from spfp_bringup.ros_graph import FIND_TIMEOUT, NOT_FOUND_AFTER
 from spfp_core.scenario import load_scenario
 
+pytestmark = pytest.mark.ros
+
 LAUNCH = ["launch", "--composed", "--mode", "realtime", "--nominal", "--duration", "300"]
 LAUNCH += ["--discretization", "midpoint"]  # passed on to the controllers as their read-only parameter
 

@@ -24,7 +24,7 @@ from spfp_core.metrics import distances
 from spfp_core.scenario import Uncertainty, load_scenario
 
 WHY = unavailable()
-pytestmark = pytest.mark.skipif(WHY is not None, reason=f"no test network: {WHY}")
+pytestmark = [pytest.mark.ros, pytest.mark.skipif(WHY is not None, reason=f"no test network: {WHY}")]
 
 # DDS over the namespaces' own network: UDP only (shared memory would bypass the network), discovery on
 # the subnet (multicast)

@@ -26,6 +26,8 @@ from spfp_core.metrics import compute_metrics
 from spfp_core.plants import ArmPlant
 from spfp_core.scenario import Uncertainty, load_scenario
 
+pytestmark = pytest.mark.ros
+
 DT = 1e-3
 DT_NS = 1_000_000
 

@@ -15,6 +15,8 @@ import yaml
 from spfp_bags.bag_compare import ANSWER_TOPICS, STATE_TOPICS, missing_steps, stamp_gaps
 from spfp_bags.bag_read import bag_recording
 
+pytestmark = pytest.mark.ros
+
 DURATION = 5.0  # [s] 5000 steps at 1 kHz (without the wait for the recorder, such a run lost about 12 %)
 DT_NS = 1_000_000
 BUSY_S = 600  # [s] the busy loop ends by itself at the latest after this (the test stops it first)

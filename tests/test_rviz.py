@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 import yaml
 from conftest import paper_scenario_path
 from rosbags.highlevel import AnyReader
@@ -13,6 +14,8 @@ from spfp_bags.msgdefs import typestore
 
 from spfp_bringup.launch import LaunchOptions, run_launch
 from spfp_core.scenario import load_scenario
+
+pytestmark = pytest.mark.ros
 
 EXTRA = ("/unicycle/path", "/manipulator/path", "/unicycle/markers", "/manipulator/markers")
 

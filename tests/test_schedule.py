@@ -8,6 +8,10 @@ import json
 import subprocess
 import sys
 
+import pytest
+
+pytestmark = pytest.mark.ros
+
 _PROBE = """
 import json, time
 import spfp_bringup.schedule as s

@@ -1,6 +1,7 @@
-"""A member's process killed (SIGKILL) in a realtime run of team4 over DDS: the launch says so and goes on,
-and the three members left stay on their paths, synchronized among themselves (the bag's figures against
-the issue's uncertain limits), each saying "teammate lost"; the launch exits 1 at the end."""
+"""A member's process killed (SIGKILL) in a realtime run of team4 over DDS, a process per member: the
+launch says so and goes on, and the three members left stay on their paths, synchronized among themselves
+(the bag's figures against the issue's uncertain limits, over the steps the realtime recorder took: at
+least 90 % of each window's), arm1 saying "teammate lost"; the launch exits 1 at the end."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ import re
 import signal
 import subprocess
 import sys
-import time
+import threading
 
 import numpy as np
 import pytest
@@ -36,23 +37,30 @@ def _launch(tmp_path):  # noqa: ANN001, ANN202
     bag = tmp_path / "bag"
     cmd = [sys.executable, "-m", "spfp_bringup.cli", "launch", "--scenario", str(path), "--mode", "realtime",
            "--control-rate", str(RATE), "--duration", str(DURATION), "--record", str(bag)]  # fmt: skip
+    return _kill_member(cmd, "arm2", lambda line: (now := re.search(r"t = ([0-9.]+) of", line)) is not None
+                        and float(now.group(1)) >= KILL_AT) + (bag,)  # fmt: skip
+
+
+def _kill_member(cmd: list[str], member: str, when) -> tuple[int, str, bool]:  # noqa: ANN001
+    """Run the launch `cmd`, SIGKILL `member`'s controller at the first line of the launch's stderr for
+    which `when(line)` holds; (exit code, stderr, whether it was killed). The launch is killed after 240 s."""
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    pid, killed_at, lines = None, None, []
-    deadline = time.monotonic() + 240.0
+    watchdog = threading.Timer(240.0, proc.kill)
+    watchdog.start()
+    pid, killed, lines = None, False, []
     assert proc.stderr is not None
-    for line in proc.stderr:  # (ends when the launch does)
-        lines.append(line)
-        found = re.search(r"arm2_controller \(pid (\d+)\)", line)
-        pid = int(found.group(1)) if found else pid
-        now = re.search(r"t = ([0-9.]+) of", line)
-        if killed_at is None and pid is not None and now and float(now.group(1)) >= KILL_AT:
-            os.kill(pid, signal.SIGKILL)
-            killed_at = float(now.group(1))
-        if time.monotonic() > deadline:
-            proc.kill()
-            break
-    proc.wait(timeout=60)
-    return proc.returncode, "".join(lines), bag, killed_at
+    try:
+        for line in proc.stderr:  # (ends when the launch does)
+            lines.append(line)
+            found = re.search(rf"{member}_controller \(pid (\d+)\)", line)
+            pid = int(found.group(1)) if found else pid
+            if not killed and pid is not None and when(line):
+                os.kill(pid, signal.SIGKILL)
+                killed = True
+        proc.wait(timeout=60)
+    finally:
+        watchdog.cancel()
+    return proc.returncode, "".join(lines), killed
 
 
 @pytest.fixture(scope="module")
@@ -60,9 +68,21 @@ def killed(tmp_path_factory):
     return _launch(tmp_path_factory.mktemp("killed"))
 
 
+def _largest(x: np.ndarray) -> float:
+    """The largest |x| over the steps recorded, once at least 90 % of them were (team_metrics' rule)."""
+    have = np.isfinite(x)
+    assert have.mean() >= 0.9, f"only {have.mean():.0%} of the window's steps recorded"
+    return float(np.max(np.abs(x[have])))
+
+
+def _last_seen(log, member: int) -> float:  # noqa: ANN001
+    """The time [s] of the member's last recorded path state."""
+    return float(log.t[np.flatnonzero(np.isfinite(log.eta1[:, member]))[-1]])
+
+
 def test_a_killed_member_is_said_and_the_run_goes_on_to_its_end(killed):
-    code, err, bag, killed_at = killed
-    assert killed_at is not None and killed_at < CHECK[0] - 3.0, err[-3000:]
+    code, err, killed_ok, bag = killed
+    assert killed_ok, err[-3000:]
     assert code == 1, err[-3000:]
     assert "arm2_controller exited with code -9: the team goes on without arm2" in err
     assert "ended before the run: arm2_controller" in err
@@ -70,21 +90,20 @@ def test_a_killed_member_is_said_and_the_run_goes_on_to_its_end(killed):
 
 
 def test_the_three_left_stay_on_their_paths_synchronized_among_themselves(killed):
-    code, err, bag, killed_at = killed
+    code, err, killed_ok, bag = killed
     log = read_team_log(bag)
     names = ("base1", "base2", "arm1", "arm2")
     i = {n: names.index(n) for n in names}
-    after = log.t > killed_at + 0.5
-    assert np.isnan(log.eta1[after, i["arm2"]]).all()  # nothing of arm2 after it was killed
+    gone = _last_seen(log, i["arm2"])  # (the bag's own account of when arm2 was killed)
+    assert KILL_AT <= gone < CHECK[0] - 2.0, gone
+    assert np.isfinite(log.eta1[(log.t > 1.0) & (log.t < KILL_AT - 1.0), i["arm2"]]).mean() >= 0.9  # there till then
     w = (log.t >= CHECK[0]) & (log.t <= CHECK[1])
     for n in ("base1", "base2", "arm1"):
-        d = log.distance[w, i[n]]
-        assert np.all(np.isfinite(d)) and np.max(np.abs(d)) < 1e-3, n  # within 1 mm of its path
+        assert _largest(log.distance[w, i[n]]) < 1e-3, n  # within 1 mm of its path
     for j, edge in enumerate(("base1_arm1", "bases")):  # team4's edges among the three: a line, a periodic
-        g = log.g[w, j]
-        assert np.all(np.isfinite(g)) and np.max(np.abs(g)) <= 1.5e-2, edge
-    e_v = log.e_v[w]
-    assert np.all(np.isfinite(e_v)) and np.max(np.abs(e_v)) <= 2e-3
+        assert _largest(log.g[w, j]) <= 1.5e-2, edge
+    assert np.isnan(log.g[w, 2]).all()  # base2_arm2: gone with arm2
+    assert _largest(log.e_v[w]) <= 2e-3
     flags = []
     with AnyReader([bag], default_typestore=typestore()) as reader:
         conns = [c for c in reader.connections if c.topic == "/arm1/sync_status"]
@@ -93,3 +112,13 @@ def test_the_three_left_stay_on_their_paths_synchronized_among_themselves(killed
             flags.append((m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec, m.team))
     late = [team for t, team in flags if CHECK[0] <= t <= CHECK[1]]
     assert late and all(team == TEAM_PEER_LOST for team in late)  # arm1 says its team lost a member
+
+
+def test_a_member_that_exits_before_the_run_begins_ends_the_launch_at_once(tmp_path):
+    """The plant waits for every member before step 0: a member gone then cannot be gone on without."""
+    cmd = [sys.executable, "-m", "spfp_bringup.cli", "launch", "--scenario", str(TEAM4), "--nominal",
+           "--duration", "5"]  # fmt: skip
+    code, err, killed_ok = _kill_member(cmd, "base1", lambda line: "started" in line)
+    assert killed_ok, err[-3000:]
+    assert code == 1 and "base1_controller exited with code -9" in err, err[-3000:]
+    assert "goes on without" not in err and "simulated 5 s" not in err

@@ -99,3 +99,33 @@ def test_case_team_gives_each_arm_the_cases_corner_or_seed_plus_its_ordinal(team
     cornered = case_team(team4, Case(None, (1, -1, 1), 100.0))
     arms = [m for m in cornered.members if m.kind == "manipulator"]
     assert all(m.uncertainty.corner == (1, -1, 1) and m.gains.observer_bandwidth == 100.0 for m in arms)
+
+
+def test_a_check_takes_the_steps_recorded_and_is_na_where_too_few_were(team4, logs):
+    """A realtime bag misses some steps (counted by its recorder): a check is the largest over the steps
+    that have a value if at least 90 % of its window's do, else n/a, saying how many."""
+    from dataclasses import replace
+
+    import numpy as np
+
+    from spfp_core.team_metrics import MIN_COVERAGE
+
+    log = logs["uncertain"]
+    window = np.flatnonzero((log.t >= 15.0) & (log.t < 25.0))
+    arm1 = team4.names.index("arm1")
+    name = "arm1 distance on [15, 25) [m]"
+
+    def with_gaps(share: float):  # noqa: ANN202
+        distance = log.distance.copy()
+        rng = np.random.default_rng(3)
+        gone = rng.choice(window, size=int(share * len(window)), replace=False)
+        distance[gone, arm1] = np.nan
+        return replace(log, distance=distance), distance[window, arm1]
+
+    few, kept = with_gaps(0.05)
+    check = next(c for c in team_checks(few, team4, "uncertain") if c["name"] == name)
+    assert check["value"] == float(np.nanmax(np.abs(kept))) and check["pass"] is True
+    many, _ = with_gaps(1.0 - MIN_COVERAGE + 0.05)
+    check = next(c for c in team_checks(many, team4, "uncertain") if c["name"] == name)
+    assert check["pass"] is None and check["value"] is None
+    assert "only 85% of the window's steps recorded (at least 90% needed)" in check["why"]

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.ros
+
 RUNNING_S = 8.0  # [s] from the command's first line to ^C: the nodes are up and stepping (start-up ~2.5 s)
 
 

@@ -12,6 +12,8 @@ import pytest
 from spfp_bringup.cli import build_parser
 from spfp_bringup.transport import profile_path, transport_env
 
+pytestmark = pytest.mark.ros
+
 # a node that publishes a string and counts those of the other nodes, then prints its Fast DDS thread names
 NODE = """
 import os, sys, time, rclpy

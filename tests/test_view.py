@@ -18,9 +18,12 @@ import yaml
 from conftest import paper_scenario_path
 
 CHROMIUM = shutil.which("chromium")
-pytestmark = pytest.mark.skipif(
-    CHROMIUM is None, reason="Debian's chromium is not installed (./spfp test installs it when run as root)"
-)
+pytestmark = [
+    pytest.mark.ros,
+    pytest.mark.skipif(
+        CHROMIUM is None, reason="Debian's chromium is not installed (./spfp test installs it when run as root)"
+    ),
+]
 FLAGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
     "--disable-background-networking", "--disable-component-update", "--disable-sync", "--window-size=1000,700",

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Called by `./spfp test` inside the activated venv: lint, format check, then every test
-# (`./spfp test --fast`: the ROS-free tier only, tests/conftest.py's ROS_TIER left out).
+# (`./spfp test --fast`: the ROS-free tier only, the modules marked `ros` left out).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"

@@ -591,8 +591,8 @@ def _run_extras(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--composed",
         action="store_true",
-        help="the nodes in one process (one executor, the same topics; a team's controllers and its plant): a "
-        "lockstep step about 3x faster",
+        help="the nodes in one process (one executor, the same topics; a team's controllers and its plant): the "
+        "pair's lockstep step about 3x faster",
     )
     p.add_argument(
         "--transport",

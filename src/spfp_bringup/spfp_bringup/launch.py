@@ -157,6 +157,7 @@ class Launch:
     def __init__(self, opts: LaunchOptions, sc: Scenario) -> None:
         self.opts, self.sc = opts, sc
         self.procs: dict[str, subprocess.Popen] = {}
+        self.notes: list[str] = []  # lines for the user, shown by the supervising loop
         self._env = transport_env(opts.transport, dict(os.environ))  # once, before anything starts
 
     def env(self) -> dict[str, str]:
@@ -290,7 +291,9 @@ class Launch:
         """The processes that ended before the run while it went on without them (none: any ends it)."""
         return []
 
-    def failed(self) -> str | None:
+    def failed(self, now: float = 0.0) -> str | None:
+        """Why the run must end (a process other than the plant exited), or None; `now` [s]: the simulated
+        time the launch has seen. Lines to show meanwhile go to `notes`."""
         for name, p in self.procs.items():
             if (name == "player" and p.poll() == 0) or name == "view":
                 continue  # the bag ended: run_launch stops the run; a viewer that exits does not end it
@@ -400,7 +403,10 @@ def _supervise(launch: Launch, schedule: tuple[tuple[float, str], ...], stop: li
             if player is not None and player.poll() == 0:
                 print("spfp launch: the replayed bag ended", file=sys.stderr)
                 break
-            why = launch.failed()
+            why = launch.failed(now)
+            for note in launch.notes:
+                bar.note(f"spfp launch: {note}")
+            launch.notes.clear()
             if why:
                 print(f"spfp launch: {why}", file=sys.stderr)
                 code = 1

@@ -114,17 +114,20 @@ class TeamLaunch(Launch):
         where = f" on {len(self.net.ns) - 1} hosts of this machine ({self.net.switch})" if self.net else ""
         print(f"spfp launch: a team of {len(self.team.members)}: {', '.join(self.team.names)}{where}", file=sys.stderr)
 
-    def failed(self) -> str | None:
-        """A member's controller that exits does not end the run: the team goes on without it (its robot on
-        its safe input, docs/team-law.md), said once here and in the exit code at the end."""
+    def failed(self, now: float = 0.0) -> str | None:
+        """A member's controller that exits once the run has begun (`now` > 0: the launch has seen the
+        plant's clock) does not end it: the team goes on without it (its robot on its safe input,
+        docs/team-law.md), said once and in the exit code at the end. Before that (the plant waits for every
+        member to start), any exit ends the run."""
+        members = {controller_name(n) for n in self.team.names}
+        if not now > 0.0:
+            return super().failed(now)
         for m in self.team.members:
             name = controller_name(m.name)
             p = self.procs.get(name)
             if p is not None and p.poll() is not None and name not in self._lost:
                 self._lost.append(name)
-                print(f"spfp launch: {name} exited with code {p.returncode}: the team goes on without {m.name}",
-                      file=sys.stderr)  # fmt: skip
-        members = {controller_name(n) for n in self.team.names}
+                self.notes.append(f"{name} exited with code {p.returncode}: the team goes on without {m.name}")
         for name, p in self.procs.items():
             if name not in members and name != "plant_sim" and p.poll() is not None:
                 return f"{name} exited with code {p.returncode}"

@@ -6,16 +6,31 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .metrics import LIMITS, why_not
-from .metrics import max_in_window as _max
 from .team.team_run import TeamLog
 from .team_scenario import TeamScenario
+
+MIN_COVERAGE = 0.9  # of a window's steps with a value (a realtime bag misses some): else the check is n/a
+
+
+def _max(t: np.ndarray, x: np.ndarray, lo: float, hi: float, closed: bool) -> tuple[float, float]:
+    """(the largest |x| of the window's steps that have a value, the share of its steps that have one)."""
+    m = (t >= lo - 1e-9) & ((t <= hi + 1e-9) if closed else (t < hi - 1e-9))
+    if not np.any(m):
+        return math.nan, 0.0
+    values = x[m]
+    have = np.isfinite(values)
+    share = float(np.mean(have))
+    return (float(np.max(np.abs(values[have]))) if have.any() else math.nan), share
 
 
 def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[dict]:
     """Every check as {"name", "value", "limit", "pass", "why"} (metrics.py's form): `pass` None, with
-    `why`, where the check's window is not all in the run, starts before the settling time, or has no sample
-    (metrics.why_not); `plant`: "nominal" or "uncertain" (the limits)."""
+    `why`, where the check's window is not all in the run, starts before the settling time (metrics.why_not),
+    or has a value at fewer than MIN_COVERAGE of its steps (a member lost, a realtime bag's gaps); else the
+    largest over the steps that have one; `plant`: "nominal" or "uncertain" (the limits)."""
     lim = LIMITS[plant]
     end = float(log.t[-1])
     switches = sorted({t for t, _, _ in team.schedule if t > 0.0})
@@ -37,8 +52,13 @@ def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[dict]:
     out: list[dict] = []
     skip = {key: why_not(lo, hi, end, team.settling_time) for key, (lo, hi, _) in windows.items()}
 
-    def check(what: str, value: float, limit: float, key: str) -> None:
-        why = skip[key] or ("" if math.isfinite(value) else "no sample in the window")
+    def check(what: str, found: tuple[float, float], limit: float, key: str, scale: float = 1.0) -> None:
+        value, share = found[0] / scale, found[1]
+        why = skip[key]
+        if not why and not share > 0.0:
+            why = "no sample in the window"
+        elif not why and share < MIN_COVERAGE:
+            why = f"only {share:.0%} of the window's steps recorded (at least {MIN_COVERAGE:.0%} needed)"
         if why:  # does not apply: why, neither pass nor fail (metrics.py's rule)
             out.append({"name": what, "value": None, "limit": limit, "pass": None, "why": why})
         else:
@@ -56,8 +76,8 @@ def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[dict]:
         spec = e.constraints[late[e.name]]
         if spec.kind == "circle":
             r2 = float(spec.params["radius"]) ** 2
-            value = _max(log.t, log.g[:, j], *windows["late"]) / r2
-            check(f"|G| of {e.name} / r^2 on {name('late')}", value, lim["g_late_r2"], "late")
+            value = _max(log.t, log.g[:, j], *windows["late"])
+            check(f"|G| of {e.name} / r^2 on {name('late')}", value, lim["g_late_r2"], "late", r2)
         else:
             g_late = _max(log.t, log.g[:, j], *windows["late"])
             check(f"|G| of {e.name} on {name('late')}", g_late, lim["g_before"], "late")

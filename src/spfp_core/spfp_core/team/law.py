@@ -31,6 +31,11 @@ class Law:
     def build(self, cfg: SyncConfig) -> Any:
         raise NotImplementedError
 
+    def check_at(self, cfg: SyncConfig, eta1: tuple[float, ...] | None) -> None:
+        """`check`, for a config asked now with the team at `eta1` [m] (member order; None: not known): a
+        law may also check what it would find from there."""
+        self.check(cfg)
+
     def evaluate(
         self, built: Any, index: int, own: tuple[float, float], teammates: dict[int, tuple[float, float]],
         t: float, given: tuple[int, ...], accel: float,

@@ -182,6 +182,7 @@ class MemberSession:
         self.built = law.build(initial)
         self.last_stamp_ns = 0
         self._first_stamp_ns: int | None = None
+        self._own_eta1: float | None = None  # the robot's eta1 [m] at its newest path state
         self._pending: tuple[int, Any, PathOut] | None = None  # (stamp, observation, our path state)
         self._answered: tuple[int, PathOut, Any] | None = None  # (stamp, path state, command)
         self._pending_since = 0.0
@@ -242,6 +243,7 @@ class MemberSession:
             return out  # nothing goes out (the plant's command timeout takes over)
         path = PathOut(PeerState(ns, v.eta1, v.eta2, self.robot.length, v.xi, v.distance, v.mode), self.latest)
         out.path, out.observation = path, obs
+        self._own_eta1 = v.eta1
         self._pending = (ns, obs, path)
         self._pending_since = now
         self._answered = None
@@ -329,8 +331,21 @@ class MemberSession:
 
     # --- parameters ---------------------------------------------------------------------------------
     def check(self, cfg: SyncConfig) -> None:
-        """ConfigError (naming the field) unless every member can build `cfg`'s constraint and profile."""
-        self.law.check(cfg)
+        """ConfigError (naming the field) unless every member can build `cfg`'s constraint and profile, and
+        the law accepts it from where the team is now (Law.check_at)."""
+        self.law.check_at(cfg, self.team_point())
+
+    def team_point(self) -> tuple[float, ...] | None:
+        """Every member's newest eta1 [m] (member order: the own and each teammate's newest path state);
+        None before each has been seen."""
+        if self._own_eta1 is None:
+            return None
+        point = {self.index: self._own_eta1}
+        for j, mate in self.mates.items():
+            if not mate.states:
+                return None
+            point[j] = mate.states[max(mate.states)][0].eta1
+        return tuple(point[i] for i in sorted(point))
 
     def request(self, cfg: SyncConfig, switch_time: float = 0.0, switch_delay: float = 0.0) -> SyncConfig:
         """A change of the shared config asked of this member (version-less `cfg`, checked first): it takes
@@ -615,6 +630,7 @@ class MemberSession:
         self._log(WARN, why)
         self.last_stamp_ns = -1
         self._first_stamp_ns = None
+        self._own_eta1 = None
         self._pending = self._answered = None
         for m in self.mates.values():
             m.forget()

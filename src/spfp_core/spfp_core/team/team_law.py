@@ -108,6 +108,9 @@ class TeamLaw(Law):
         self.members, self.lengths, self.edges, self.gains = members, lengths, edges, gains
         self.weights, self.orientation = weights, orientation
         self.shared = shared  # the outputs this member's teammates in the same process computed (None: none)
+        self._identity = (members, lengths, gains, weights, orientation)  # (what the shared outputs depend on too)
+        # (name, params) of the configs whose zero sets were checked at load: check_at does not trace them again
+        self.checked: set[tuple[str, tuple[float, ...]]] = set()
         self.max_accel = gains.max_accel
         self.partial = True
         self._n: tuple[float, ...] | None = None  # n of the last evaluation: the next one is oriented along it
@@ -153,6 +156,19 @@ class TeamLaw(Law):
         graph = TeamGraph(self.members, tuple(built))
         law = GraphLaw(graph, self.gains, self.weights, self.orientation)
         return TeamBuilt(law, build_profile(cfg), (cfg.name, cfg.params, cfg.profile))
+
+    def check_at(self, cfg: SyncConfig, eta1: tuple[float, ...] | None) -> None:
+        """`check`, and where the team is known (`eta1`) and `cfg` is not one of the configs checked at load
+        (`checked`: the schedule's), the zero set's rank along the curve the team would find from there
+        (sync.zero_set.check_zero_set: ConfigError naming the edges where dG comes close to losing it)."""
+        built = self.build(cfg)
+        if eta1 is None or len(self.edges) < 2 or (cfg.name, cfg.params) in self.checked:
+            return
+        if built.law.graph.domain != "position":
+            return
+        from ..sync.zero_set import check_zero_set
+
+        check_zero_set(built.law, [eta1], self.lengths)
 
     def team_of(self, index: int, alive: list[int]) -> tuple[int, ...]:
         """The sub-team of member `index` when only `alive` are there: the members the edges among them
@@ -214,7 +230,7 @@ class TeamLaw(Law):
         config on the same `inputs` at t, its output."""
         if self.shared is None:
             return evaluate()
-        key = (built.key, inputs)
+        key = (self._identity, built.key, inputs)
         out = self.shared.get(t, key)
         if out is None:
             out = evaluate()

@@ -96,6 +96,7 @@ def team_member_session(
     else:
         robot = UnicycleRobot(path, m.gains, ctrl or UnicycleController(path, m.gains), index=i)
     law = TeamLaw(team.names, lengths, team_edges(team), gains, team.weights, team.orientation, shared)
+    law.checked = {(c.name, c.params) for c in schedule_configs(team)}  # (validate_team checked their zero sets)
     mates = {j: lengths[j] for j in range(len(lengths)) if j != i}
     return MemberSession(robot, law, settings, initial or initial_team_config(team), mates)
 
@@ -131,6 +132,12 @@ def team_members(
         return lambda: team_member_session(team, i, settings, initial, model=model, lengths=lengths, shared=shared)
 
     return {i: factory(i) for i in range(len(team.members))}
+
+
+def schedule_configs(team: TeamScenario) -> list[SyncConfig]:
+    """The version-less config of every state of the schedule, the first at t = 0."""
+    edges = team_edges(team)
+    return [_config(team, edges, presets) for _, presets in team.states()]
 
 
 def team_requests(team: TeamScenario, member: int | None = None) -> list[tuple[float, int, SyncConfig]]:
