@@ -58,7 +58,7 @@ def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[dict]:
         if not why and not share > 0.0:
             why = "no sample in the window"
         elif not why and share < MIN_COVERAGE:
-            why = f"only {share:.0%} of the window's steps recorded (at least {MIN_COVERAGE:.0%} needed)"
+            why = f"only {math.floor(100 * share)}% of the window's steps recorded (at least {MIN_COVERAGE:.0%} needed)"
         if why:  # does not apply: why, neither pass nor fail (metrics.py's rule)
             out.append({"name": what, "value": None, "limit": limit, "pass": None, "why": why})
         else:

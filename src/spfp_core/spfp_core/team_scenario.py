@@ -408,7 +408,6 @@ def validate_team(team: TeamScenario) -> None:
     """The checks that need the paths: each member's path and start (arms: from their bases), every edge's
     constraints on its members' path lengths, the graph, and the zero set of every state of the schedule."""
     from .spline_checks import check_spline_geometry
-    from .sync.zero_set import check_zero_set
 
     lengths, starts = [], []
     for m in team.members:
@@ -436,17 +435,29 @@ def validate_team(team: TeamScenario) -> None:
                 raise ConfigError(f"edges.{e.name}.{err.field}", err.message) from None
     if len(team.edges) == 1:  # dG is one row, nonzero wherever (19) is defined
         return
-    seeds = [start]
-    for t, presets in team.states():
-        law = team.law(presets, ls)
-        try:
-            report = check_zero_set(law, seeds, ls)
-        except ConfigError as err:
-            raise ConfigError(err.field, f"{err.message} (the constraints in force from t = {t:g} s)") from None
-        # a switch finds the team somewhere on this zero set: the next state's traces start from points of it
-        # (velocity constraints have no zero set to trace: the start alone)
-        points = report.points
-        seeds = [start, *(points[k * len(points) // SWITCH_SEEDS] for k in range(SWITCH_SEEDS) if points)]
+    # a switch finds the team somewhere on the zero set it leaves: every state's traces start from the start
+    # and from points of every other state's zero set (the schedule's next one, or any, by a parameter that
+    # names a state of the schedule: the nodes do not trace those again, team_law.TeamLaw.checked)
+    states = team.states()
+    samples: list[list[tuple[float, ...]]] = []
+    for t, presets in states:
+        report = _checked(team, presets, ls, [start, *(p for ps in samples for p in ps)], t)
+        points = report.points  # (velocity constraints have no zero set to trace: none)
+        samples.append([points[k * len(points) // SWITCH_SEEDS] for k in range(SWITCH_SEEDS) if points])
+    for i, (t, presets) in enumerate(states[:-1]):  # and from the states after each
+        later = [p for ps in samples[i + 1 :] for p in ps]
+        if later:
+            _checked(team, presets, ls, later, t)
+
+
+def _checked(team: TeamScenario, presets: dict[str, str], ls: tuple[float, ...], seeds: list, t: float) -> Any:
+    """check_zero_set of the state in force from t [s], its error saying which."""
+    from .sync.zero_set import check_zero_set
+
+    try:
+        return check_zero_set(team.law(presets, ls), seeds, ls)
+    except ConfigError as err:
+        raise ConfigError(err.field, f"{err.message} (the constraints in force from t = {t:g} s)") from None
 
 
 def team_of_pair(sc: Scenario) -> TeamScenario:

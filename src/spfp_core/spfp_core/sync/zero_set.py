@@ -42,9 +42,11 @@ def _apart(x: np.ndarray, y: np.ndarray, lengths: np.ndarray, w: np.ndarray) -> 
     return float(math.sqrt(float(np.dot(w * d, d))))
 
 
-def project(law: GraphLaw, eta1: tuple[float, ...], lengths: tuple[float, ...], tol: float = 1e-13) -> np.ndarray:
-    """A point of G^-1(0) near `eta1`: where Gauss-Newton's smallest steps (in the metric) lead from it
-    (ConfigError naming the edges if they do not within 50 steps)."""
+def project(
+    law: GraphLaw, eta1: tuple[float, ...], lengths: tuple[float, ...], tol: float = 1e-13, near: str = "the start"
+) -> np.ndarray:
+    """A point of G^-1(0) near `eta1` (`near` says what it is): where Gauss-Newton's smallest steps (in the
+    metric) lead from it (ConfigError naming the edges if they do not within 50 steps)."""
     x = np.array(eta1, dtype=float)
     ls = np.array(lengths, dtype=float)
     for _ in range(50):
@@ -56,7 +58,7 @@ def project(law: GraphLaw, eta1: tuple[float, ...], lengths: tuple[float, ...], 
         step, *_ = np.linalg.lstsq(jac * law.w_inv_sqrt, g, rcond=None)
         x = _wrap(x - step * law.w_inv_sqrt, ls)
     names = ", ".join(e.name for e in law.graph.edges)
-    raise ConfigError("edges", f"no point of the team's zero set found near the start (edges {names})")
+    raise ConfigError("edges", f"no point of the team's zero set found near {near} (edges {names})")
 
 
 def _advance(law: GraphLaw, x: np.ndarray, n: np.ndarray, h: float, ls: np.ndarray) -> np.ndarray | None:
@@ -152,8 +154,9 @@ def _independence(law: GraphLaw, jac: np.ndarray) -> tuple[float, tuple[str, ...
 
 
 def check_zero_set(
-    law: GraphLaw, seeds: list[tuple[float, ...]], lengths: tuple[float, ...], margin: float = RANK_MARGIN
-) -> ZeroSetReport:
+    law: GraphLaw, seeds: list[tuple[float, ...]], lengths: tuple[float, ...], margin: float = RANK_MARGIN,
+    near: str = "the start",
+) -> ZeroSetReport:  # fmt: skip
     """The traces of the zero set from the points found near each seed (eta1 [m]; a seed that leads onto a
     curve already traced adds nothing): ConfigError naming the edges if dG comes closer than `margin` to
     losing its rank anywhere on them. The report is the worst of the traces, its points all of theirs,
@@ -164,7 +167,7 @@ def check_zero_set(
     h = float(ls.min()) / 400.0
     reports: list[ZeroSetReport] = []
     for seed in seeds:
-        start = project(law, seed, lengths)
+        start = project(law, seed, lengths, near=near)
         if any(_near_any(start, r.points, ls, law.w, 2.0 * h) for r in reports):
             continue
         reports.append(trace(law, start, lengths))

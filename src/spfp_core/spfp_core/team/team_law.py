@@ -111,6 +111,7 @@ class TeamLaw(Law):
         self._identity = (members, lengths, gains, weights, orientation)  # (what the shared outputs depend on too)
         # (name, params) of the configs whose zero sets were checked at load: check_at does not trace them again
         self.checked: set[tuple[str, tuple[float, ...]]] = set()
+        self._last_traced: tuple[Any, ...] = ()  # check_at's last config traced, and from where
         self.max_accel = gains.max_accel
         self.partial = True
         self._n: tuple[float, ...] | None = None  # n of the last evaluation: the next one is oriented along it
@@ -159,16 +160,18 @@ class TeamLaw(Law):
 
     def check_at(self, cfg: SyncConfig, eta1: tuple[float, ...] | None) -> None:
         """`check`, and where the team is known (`eta1`) and `cfg` is not one of the configs checked at load
-        (`checked`: the schedule's), the zero set's rank along the curve the team would find from there
-        (sync.zero_set.check_zero_set: ConfigError naming the edges where dG comes close to losing it)."""
+        (`checked`: the schedule's, traced from points of every state's zero set), the zero set's rank along
+        the curve the team would find from there (sync.zero_set.check_zero_set: ConfigError naming the edges
+        where dG comes close to losing it). Before every member has been seen, the build alone."""
         built = self.build(cfg)
         if eta1 is None or len(self.edges) < 2 or (cfg.name, cfg.params) in self.checked:
             return
-        if built.law.graph.domain != "position":
-            return
+        if built.law.graph.domain != "position" or (cfg.name, cfg.params, eta1) == self._last_traced:
+            return  # (a config asked twice from one point: traced once)
         from ..sync.zero_set import check_zero_set
 
-        check_zero_set(built.law, [eta1], self.lengths)
+        check_zero_set(built.law, [eta1], self.lengths, near="the team's point")
+        self._last_traced = (cfg.name, cfg.params, eta1)
 
     def team_of(self, index: int, alive: list[int]) -> tuple[int, ...]:
         """The sub-team of member `index` when only `alive` are there: the members the edges among them
