@@ -13,10 +13,10 @@ os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
 import numpy as np
 import pytest
 
-from spfp_core.arm_model import ArmModel
-from spfp_core.curve import ClosedCurve
-from spfp_core.parametric import Ellipse, Limacon
-from spfp_core.scenario import Scenario, default_scenario_path, default_urdf, load_scenario
+from spfp_core.geometry.curve import ClosedCurve
+from spfp_core.geometry.parametric import Ellipse, Limacon
+from spfp_core.robots.arm.model import ArmModel
+from spfp_core.runs.scenario import Scenario, default_scenario_path, default_urdf, load_scenario
 
 
 def check_normal_frame(curve: ClosedCurve, points: int, atol1: float, second: bool = False, h: float = 1e-5) -> None:

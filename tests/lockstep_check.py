@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 from spfp_bags.bag_read import read_trace
 
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.scenario import Uncertainty, load_scenario
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.scenario import Uncertainty, load_scenario
 
 
 def assert_lockstep_equals_embedded(bag: Path, scenario: Path, switch: tuple[int, str], why: str = "") -> None:

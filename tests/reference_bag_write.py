@@ -13,7 +13,7 @@ from spfp_bags.bag_writer import JazzyWriter
 from spfp_bags.msgdefs import typestore
 from spfp_bags.topics import ARM_BASE_FRAME, ODOM_FRAME, TOPICS, UNICYCLE_FRAME, ZERO36, stamp_ns, yaw_quaternion
 
-from spfp_core.embedded import RunLog
+from spfp_core.runs.embedded import RunLog
 
 
 def write_bag(

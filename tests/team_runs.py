@@ -9,8 +9,8 @@ import numpy as np
 import yaml
 from conftest import paper_scenario_path
 
-from spfp_core.arm_model import ArmKinematics, ArmModel
-from spfp_core.scenario import Scenario, Uncertainty, parse_scenario
+from spfp_core.robots.arm.model import ArmKinematics, ArmModel
+from spfp_core.runs.scenario import Scenario, Uncertainty, parse_scenario
 from spfp_core.team.pair import pair_simulator
 from spfp_core.team.plant import PlantStates
 from spfp_core.team.simulator import Listener

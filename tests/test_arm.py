@@ -6,9 +6,9 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from spfp_core.arm_control import ArmController, ArmGains
-from spfp_core.arm_model import ArmDynamics, ArmKinematics, inverse_kinematics
-from spfp_core.plants import ArmPlant
+from spfp_core.robots.arm.control import ArmController, ArmGains
+from spfp_core.robots.arm.model import ArmDynamics, ArmKinematics, inverse_kinematics
+from spfp_core.robots.arm.plant import ArmPlant
 
 Q0 = np.array([1.3, -0.9, 1.4, -0.5])
 

@@ -17,8 +17,8 @@ from spfp_bags.cdr_columns import ColumnError, ColumnReader
 from spfp_bags.mcap_scan import McapScanError, scan
 from trace_compare import assert_traces_equal
 
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.scenario import default_scenario_path, load_scenario
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.scenario import default_scenario_path, load_scenario
 
 
 @pytest.fixture(scope="module")

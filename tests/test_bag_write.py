@@ -16,8 +16,8 @@ from spfp_bags.bag_write import write_bag
 from spfp_bags.msgdefs import typestore
 
 from spfp_bags import cdr_columns
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.scenario import default_scenario_path, load_scenario
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.scenario import default_scenario_path, load_scenario
 
 
 @pytest.fixture(scope="module")

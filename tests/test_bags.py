@@ -473,8 +473,8 @@ def _embedded_bag(out: Path, duration: float, every: int) -> Path:
     """`duration` s of the paper scenario written by the embedded run, every `every`-th step (8 topics)."""
     from spfp_bags.bag_write import write_bag
 
-    from spfp_core.embedded import EmbeddedRun
-    from spfp_core.scenario import load_scenario
+    from spfp_core.runs.embedded import EmbeddedRun
+    from spfp_core.runs.scenario import load_scenario
 
     sc = load_scenario(paper_scenario_path()).with_options(duration=duration)
     write_bag(EmbeddedRun(sc).run(), out, paper_scenario_path().read_text(), every=every)

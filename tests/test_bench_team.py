@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from spfp_bringup.bench_team import SIZES, step_traffic, team_of_size
-from spfp_core.scenario import SCENARIOS
-from spfp_core.team.team_run import run_team
-from spfp_core.team_scenario import load_team
+from spfp_core.runs.scenario import SCENARIOS
+from spfp_core.runs.team_run import run_team
+from spfp_core.runs.team_scenario import load_team
 
 
 @pytest.mark.parametrize("n", SIZES)

@@ -1,5 +1,5 @@
 """A constraint switched on near a critical point of G (dG = 0): the bounded tangential commands
-(sync_control.bound_commands, our addition) keep both robots on their paths (docs/architecture.md, "What
+(sync.tangential.bound_commands, our addition) keep both robots on their paths (docs/architecture.md, "What
 the paper leaves open"). Found by CI: the arbitrary-switch test's switch to (16) landed at t = 12.76 s, where (19)
 asks for hundreds of m/s^2."""
 
@@ -12,11 +12,11 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
-from spfp_core.constraints import Periodic
-from spfp_core.embedded import EmbeddedRun
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import Uncertainty, load_scenario, parse_scenario
-from spfp_core.sync_control import (
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.scenario import Uncertainty, load_scenario, parse_scenario
+from spfp_core.sync.constraints import Periodic
+from spfp_core.sync.tangential import (
     SyncGains,
     SyncOutput,
     VelocityProfile,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from spfp_core.bump import bump, h, sinc
+from spfp_core.robots.unicycle.bump import bump, h, sinc
 
 
 def test_h_is_a_smooth_monotone_step():

@@ -12,7 +12,7 @@ from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from spfp_ros.convert import MalformedMessageError, fill_config, to_stamp, yaw_to_quaternion
 
-from spfp_core.sync_config import SyncConfig
+from spfp_core.sync.config import SyncConfig
 from spfp_msgs.msg import PathState, UnicycleCommand
 from spfp_ros import cdr
 

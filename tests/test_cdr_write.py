@@ -12,7 +12,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from spfp_ros.convert import stamp_ns, yaw_to_quaternion
 
-from spfp_core.sync_config import SyncConfig
+from spfp_core.sync.config import SyncConfig
 from spfp_msgs.msg import PathState, SyncStatus, UnicycleCommand
 from spfp_ros import cdr, cdr_write
 

@@ -32,9 +32,9 @@ RUN = textwrap.dedent(
     """
     import json, sys
     import numpy as np
-    import spfp_core.curve
-    from spfp_core.embedded import EmbeddedRun
-    from spfp_core.scenario import load_scenario
+    import spfp_core.geometry.curve
+    from spfp_core.runs.embedded import EmbeddedRun
+    from spfp_core.runs.scenario import load_scenario
     from dataclasses import replace
     sc = load_scenario(sys.argv[1]).with_options(duration=2.0)
     if sys.argv[3] == "all":  # every constraint of the scenario in turn, the disturbance observer on
@@ -45,7 +45,7 @@ RUN = textwrap.dedent(
         )
     log = EmbeddedRun(sc).run()
     np.save(sys.argv[2], log.data)
-    print(json.dumps({"curve": spfp_core.curve.__file__}))
+    print(json.dumps({"curve": spfp_core.geometry.curve.__file__}))
     """
 )
 
@@ -53,10 +53,12 @@ RUN = textwrap.dedent(
 @pytest.mark.skipif(os.environ.get("SPFP_COMPILE") != "1", reason="built without SPFP_COMPILE=1 (pure Python)")
 def test_the_per_step_modules_are_the_compiled_ones():
     names = compiled_modules()
-    assert len(names) >= 10 and "curve" in names and "embedded" in names
+    assert len(names) >= 10 and "geometry.curve" in names and "runs.embedded" in names
     codecs = compiled_modules("spfp_ros")
     assert codecs == ["cdr", "cdr_write"]
-    for name in [f"spfp_core.{n}" for n in names] + [f"spfp_ros.{n}" for n in codecs] + ["spfp_core._serial_aba"]:
+    for name in (
+        [f"spfp_core.{n}" for n in names] + [f"spfp_ros.{n}" for n in codecs] + ["spfp_core.robots.arm._serial_aba"]
+    ):
         mod = importlib.import_module(name)
         assert mod.__file__.endswith(tuple(EXTENSION_SUFFIXES)), f"{name} is {mod.__file__}"
 

@@ -23,7 +23,7 @@ from conftest import paper_scenario_path
 from lockstep_check import assert_lockstep_equals_embedded
 from spfp_bags.bag_read import read_trace
 
-from spfp_core.scenario import Uncertainty, load_scenario
+from spfp_core.runs.scenario import Uncertainty, load_scenario
 
 pytestmark = pytest.mark.ros
 
@@ -244,7 +244,7 @@ def test_rejected_parameters_change_nothing_on_either_node_and_an_arbitrary_swit
     assert tr.status_t[-1] - t_switch > 3.0, t_switch
     assert g_end < 0.1 * g_after and g_end < 3e-3, (t_switch, g_after, g_end)
     sc = load_scenario(paper_scenario_path()).with_options(uncertainty=Uncertainty())
-    from spfp_core.metrics import distances
+    from spfp_core.runs.metrics import distances
 
     da, db = distances(tr, sc)
     after = tr.odom_t > t_switch

@@ -10,11 +10,11 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.metrics import LIMITS, Trace, compute_metrics, trace_from_log
-from spfp_core.plants import ArmPlant
-from spfp_core.scenario import Uncertainty, load_scenario
-from spfp_core.unicycle_control import MODE_STARTUP
+from spfp_core.robots.arm.plant import ArmPlant
+from spfp_core.robots.unicycle.control import MODE_STARTUP
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.metrics import LIMITS, Trace, compute_metrics, trace_from_log
+from spfp_core.runs.scenario import Uncertainty, load_scenario
 
 
 def _trace(log) -> Trace:

@@ -20,9 +20,9 @@ from rosbags.highlevel import AnyReader
 from spfp_bags.bag_read import read_trace
 
 from spfp_bringup.launch import Launch, LaunchOptions, _die_with_parent
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.metrics import distances
-from spfp_core.scenario import Uncertainty, load_scenario
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.metrics import distances
+from spfp_core.runs.scenario import Uncertainty, load_scenario
 
 pytestmark = pytest.mark.ros
 

@@ -29,8 +29,8 @@ from spfp_viz.figures import (
 )
 
 from spfp_bringup.sweep import corner_cases, draw, summarize, sweep_figure
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.metrics import recorded_switches, trace_from_log
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.metrics import recorded_switches, trace_from_log
 
 SCHEDULE_A = ((0.0, "line"), (1.0, "circle"), (2.0, "periodic"), (3.0, "circle"))
 SCHEDULE_B = ((0.0, "periodic"), (1.0, "line"), (2.0, "circle"))

@@ -26,7 +26,7 @@ from spfp_sim.plant_sim_node import PlantSimNode
 from spfp_unicycle.controller_node import UnicycleControllerNode
 
 from spfp_bringup.launch import executable
-from spfp_core.scenario import default_scenario_path, load_scenario
+from spfp_core.runs.scenario import default_scenario_path, load_scenario
 from spfp_manipulator.controller_node import ManipulatorControllerNode
 from spfp_msgs.msg import PathState, UnicycleCommand
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spfp_core.embedded import EmbeddedRun
+from spfp_core.runs.embedded import EmbeddedRun
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tools"))
 from record_golden_logs import DATA, STRIDE, golden_cases  # noqa: E402

@@ -19,7 +19,7 @@ from rcl_interfaces.msg import ParameterType
 
 from spfp_bringup.param_tool import get_parameter, parameter_value, set_parameter, value_for
 from spfp_bringup.ros_graph import FIND_TIMEOUT, NOT_FOUND_AFTER
-from spfp_core.scenario import load_scenario
+from spfp_core.runs.scenario import load_scenario
 
 pytestmark = pytest.mark.ros
 

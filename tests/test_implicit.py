@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from spfp_core.implicit import output_hessians, path_output
+from spfp_core.geometry.implicit import output_hessians, path_output
 
 
 def _offset_point(c, s, rng, frac=0.4):

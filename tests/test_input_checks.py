@@ -66,7 +66,7 @@ def test_an_override_that_breaks_the_scenario_is_named_by_its_option_before_the_
 
 def test_the_scenario_as_run_passes_the_file_checks(monkeypatch, tmp_path, capsys):  # noqa: ANN001
     # an override the option checks let through is still caught by the scenario's own checks
-    from spfp_core import scenario
+    from spfp_core.runs import scenario
 
     real = scenario.parse_scenario
     calls: list[str] = []

@@ -20,8 +20,8 @@ from netns import DDS_ENV, TestNetwork, unavailable
 from spfp_bags.bag_read import read_trace
 
 from spfp_bringup.launch import NODES, Launch, LaunchOptions, _die_with_parent, _params, executable
-from spfp_core.metrics import distances
-from spfp_core.scenario import Uncertainty, load_scenario
+from spfp_core.runs.metrics import distances
+from spfp_core.runs.scenario import Uncertainty, load_scenario
 
 WHY = unavailable()
 pytestmark = [pytest.mark.ros, pytest.mark.skipif(WHY is not None, reason=f"no test network: {WHY}")]

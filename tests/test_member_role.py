@@ -10,8 +10,8 @@ from spfp_ros.member_role import member_role
 from spfp_ros.topics import ARM_CMD, ARM_JOINTS, ARM_PATH, UNICYCLE_CMD, UNICYCLE_ODOM, UNICYCLE_PATH
 
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import SCENARIOS
-from spfp_core.team_scenario import load_team
+from spfp_core.runs.scenario import SCENARIOS
+from spfp_core.runs.team_scenario import load_team
 
 pytestmark = pytest.mark.ros
 

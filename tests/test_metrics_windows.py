@@ -3,8 +3,8 @@ and a check whose window the run does not reach says so instead of failing (metr
 
 from __future__ import annotations
 
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.metrics import compute_metrics, recorded_switches, trace_from_log
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.metrics import compute_metrics, recorded_switches, trace_from_log
 
 
 def _metrics(paper, duration: float, schedule, settling_time: float = 0.0):  # noqa: ANN001

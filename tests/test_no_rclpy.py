@@ -11,8 +11,8 @@ import spfp_core
 
 
 def test_importing_every_core_module_does_not_import_rclpy():
-    mods = [f"spfp_core.{m.name}" for m in pkgutil.iter_modules(spfp_core.__path__)]
-    assert len(mods) >= 10
+    mods = [m.name for m in pkgutil.walk_packages(spfp_core.__path__, "spfp_core.")]
+    assert len(mods) >= 40 and "spfp_core.robots.arm.control" in mods
     code = "import sys\n" + "".join(f"import {m}\n" for m in mods) + "print('rclpy' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True).stdout
     assert out.strip() == "False"
@@ -31,7 +31,7 @@ def test_the_paper_scenario_and_its_arm_load_without_ament():
     """ament_index_python made unimportable: the scenario, its URDF and the embedded run's models still load."""
     code = (
         "import sys\nsys.modules['ament_index_python'] = None\n"
-        "from spfp_core.scenario import default_scenario_path, load_scenario, validate_geometry\n"
+        "from spfp_core.runs.scenario import default_scenario_path, load_scenario, validate_geometry\n"
         "sc = load_scenario(default_scenario_path())\nvalidate_geometry(sc)\n"
         "print(sc.urdf.name, sc.urdf.is_file(), sys.modules['ament_index_python'])"
     )

@@ -18,13 +18,13 @@ import pytest
 import yaml
 from conftest import paper_scenario_path
 
-from spfp_core.arm_control import ArmController, ArmGains
-from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH, DisturbanceObserver
-from spfp_core.embedded import EmbeddedRun
 from spfp_core.errors import ConfigError
-from spfp_core.metrics import compute_metrics
-from spfp_core.plants import ArmPlant
-from spfp_core.scenario import Uncertainty, load_scenario
+from spfp_core.robots.arm.control import ArmController, ArmGains
+from spfp_core.robots.arm.disturbance_observer import DEFAULT_BANDWIDTH, DisturbanceObserver
+from spfp_core.robots.arm.plant import ArmPlant
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.metrics import compute_metrics
+from spfp_core.runs.scenario import Uncertainty, load_scenario
 
 pytestmark = pytest.mark.ros
 

@@ -13,7 +13,7 @@ from rosbags.highlevel import AnyReader
 from spfp_bags.msgdefs import typestore
 
 from spfp_bringup.launch import LaunchOptions, run_launch
-from spfp_core.scenario import load_scenario
+from spfp_core.runs.scenario import load_scenario
 
 pytestmark = pytest.mark.ros
 
@@ -56,7 +56,7 @@ def test_paths_and_markers_of_both_robots_are_published(tmp_path):
         assert 15 <= len(arrays) <= 21 and ms[-1] >= 1900, (len(arrays), ms)
         assert all(m % 100 == 0 for m in ms) and all(b - a == 100 for a, b in zip(ms, ms[1:])), ms  # 10 Hz
         assert all(len(a.markers) == 3 for a in arrays)
-    from spfp_core.arm_model import ArmKinematics, ArmModel
+    from spfp_core.robots.arm.model import ArmKinematics, ArmModel
 
     kin = ArmKinematics(ArmModel.from_urdf(sc.urdf))
     joints = {(m.header.stamp.sec, m.header.stamp.nanosec): m for m in got["/manipulator/joint_states"]}

@@ -1,4 +1,4 @@
-"""Actuator limits and safe inputs (spfp_core.safety), on their own; the plant's use of them is in
+"""Actuator limits and safe inputs (spfp_core.robots.safety), on their own; the plant's use of them is in
 tests/test_faults.py and tests/test_fuzz.py."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from spfp_core.safety import UNICYCLE_LIMITS, ArmHold, brake_unicycle, saturate_efforts, saturate_unicycle
+from spfp_core.robots.safety import UNICYCLE_LIMITS, ArmHold, brake_unicycle, saturate_efforts, saturate_unicycle
 
 
 def test_efforts_are_clipped_per_joint_and_reported():

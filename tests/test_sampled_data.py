@@ -11,10 +11,10 @@ from typing import Any
 import numpy as np
 import pytest
 
-from spfp_core.embedded import EmbeddedRun
 from spfp_core.errors import ConfigError
-from spfp_core.metrics import compute_metrics, trace_from_log
-from spfp_core.scenario import Uncertainty, load_scenario, parse_scenario
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.metrics import compute_metrics, trace_from_log
+from spfp_core.runs.scenario import Uncertainty, load_scenario, parse_scenario
 from spfp_core.team.robots import PathValues, Robot
 from spfp_core.team.session import MemberSession
 
@@ -92,7 +92,7 @@ def test_the_scenario_names_a_discretization_it_does_not_know(paper):
         parse_scenario(data)
     assert err.value.field == "discretization" and "hold, midpoint, extrapolate" in str(err.value)
     from spfp_bringup.cli import build_parser  # its choices are typed out (the CLI starts without numpy)
-    from spfp_core.scenario import DISCRETIZATIONS
+    from spfp_core.team.session import DISCRETIZATIONS
 
     for command in ("demo", "launch", "sweep"):
         for how in DISCRETIZATIONS:
@@ -121,7 +121,7 @@ def test_extrapolation_starts_again_after_a_gap_a_switch_and_a_restart():
     """`extrapolate`: the factor a member extrapolates its commands by is ahead (half a period plus the
     command latency) over the time since its last command; 0 (the sample's command, held) on the first step,
     after a gap of more than two periods, at a switch of the constraint and after a restarted plant."""
-    from spfp_core.scenario import default_scenario_path
+    from spfp_core.runs.scenario import default_scenario_path
     from spfp_core.team.pair import arm_member, config_of, pair_settings, unicycle_member
     from spfp_core.team.plant import build_plants
     from spfp_core.team.robots import ArmState
@@ -173,7 +173,7 @@ class Recording(Robot):
 
 
 def test_the_command_latency_is_checked_and_a_refused_one_changes_nothing():
-    from spfp_core.scenario import default_scenario_path
+    from spfp_core.runs.scenario import default_scenario_path
     from spfp_core.team.pair import pair_settings, unicycle_member
 
     sc = load_scenario(default_scenario_path())

@@ -10,7 +10,7 @@ import yaml
 from conftest import paper_scenario_path
 
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import active_constraint, parse_scenario
+from spfp_core.runs.scenario import active_constraint, parse_scenario
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +84,7 @@ def test_schedule_must_name_defined_constraints_in_increasing_time(raw):
 
 
 def test_a_file_error_names_the_file_the_line_and_the_nearest_key(tmp_path):
-    from spfp_core.scenario import load_scenario
+    from spfp_core.runs.scenario import load_scenario
 
     text = paper_scenario_path().read_text()
     cases = [

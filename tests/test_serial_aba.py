@@ -1,5 +1,5 @@
-"""The arm's C dynamics and kinematics (spfp_core/_serial_aba.c, built with SPFP_COMPILE=1) against
-Pinocchio: the same accelerations as pin.aba, the same RK4 steps as plants.py's Pinocchio path, the same
+"""The arm's C dynamics and kinematics (spfp_core/robots/arm/_serial_aba.c, built with SPFP_COMPILE=1) against
+Pinocchio: the same accelerations as pin.aba, the same RK4 steps as robots/arm/plant.py's Pinocchio path, the same
 inverse dynamics as pin.rnea, the same output point, Jacobian and dJ/dt qdot as Pinocchio's frame
 algorithms, the same embedded run."""
 
@@ -11,10 +11,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from spfp_core.arm_model import ArmDynamics, ArmKinematics, ArmModel
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.plants import ArmPlant
-from spfp_core.serial_chain import chain_params, serial_chain
+from spfp_core.robots.arm.model import ArmDynamics, ArmKinematics, ArmModel
+from spfp_core.robots.arm.plant import ArmPlant
+from spfp_core.robots.arm.serial_chain import chain_params, serial_chain
+from spfp_core.runs.embedded import EmbeddedRun
 
 built = pytest.mark.skipif(os.environ.get("SPFP_COMPILE") != "1", reason="built without SPFP_COMPILE=1 (no C plant)")
 
@@ -104,7 +104,7 @@ def test_the_output_point_and_the_inverse_dynamics_equal_pinocchio(models, monke
 
 @built
 def test_a_point_is_asked_for_only_of_a_chain_that_has_one(arm):
-    from spfp_core._serial_aba import SerialChain
+    from spfp_core.robots.arm._serial_aba import SerialChain
 
     params, g, d = chain_params(arm), [0.0, 0.0, -9.81], [0.0] * 4
     with pytest.raises(RuntimeError, match="no output point"):
@@ -156,7 +156,7 @@ def test_wrong_inputs_are_named(arm):
         chain.rk4([0.0] * 4, ["x"] * 4, [0.0] * 4, 1e-3, 2)
     with pytest.raises(ValueError, match="substeps"):
         chain.rk4([0.0] * 4, [0.0] * 4, [0.0] * 4, 1e-3, 0)
-    from spfp_core._serial_aba import SerialChain
+    from spfp_core.robots.arm._serial_aba import SerialChain
 
     with pytest.raises(ValueError, match="params: 28 values"):
         SerialChain([0.0] * 28, [0.0, 0.0, -9.81], [0.0])

@@ -9,15 +9,15 @@ from typing import Any
 import pytest
 
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import default_scenario_path, load_scenario
-from spfp_core.sync_config import SyncConfig
-from spfp_core.sync_control import SyncOutput
+from spfp_core.robots.unicycle.model import UnicycleState
+from spfp_core.runs.scenario import default_scenario_path, load_scenario
+from spfp_core.sync.config import SyncConfig
+from spfp_core.sync.tangential import SyncOutput
 from spfp_core.team.law import Law
 from spfp_core.team.messages import PeerState
 from spfp_core.team.pair import arm_member, config_of, initial_config, pair_settings, unicycle_member
 from spfp_core.team.robots import PathValues, Robot
 from spfp_core.team.session import MemberSession, session_settings
-from spfp_core.unicycle import UnicycleState
 
 SC = load_scenario(default_scenario_path())
 LA, LB = (c.length for c in SC.curves())

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 import yaml
 
-from spfp_core.scenario import SCENARIOS
+from spfp_core.runs.scenario import SCENARIOS
+from spfp_core.runs.team_run import TeamRecorder, team_simulator
+from spfp_core.runs.team_scenario import parse_team
 from spfp_core.team.simulator import Fault
 from spfp_core.team.team_law import SharedEvaluations
-from spfp_core.team.team_run import TeamRecorder, team_simulator
-from spfp_core.team_scenario import parse_team
 
 TEAM4 = SCENARIOS / "team4.yaml"
 RATE = 200.0  # [Hz]

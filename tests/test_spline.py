@@ -13,11 +13,11 @@ import pytest
 import yaml
 from conftest import check_normal_frame
 
-from spfp_core.curve import ClosedCurve
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario, parse_scenario
-from spfp_core.spline import PeriodicSpline
-from spfp_core.spline_checks import check_spline_geometry
+from spfp_core.geometry.curve import ClosedCurve
+from spfp_core.geometry.spline import PeriodicSpline
+from spfp_core.geometry.spline_checks import check_spline_geometry
+from spfp_core.runs.scenario import Uncertainty, default_scenario_path, load_scenario, parse_scenario
 
 EXAMPLE = default_scenario_path().parent / "spline_example.yaml"
 SQUARE = ((0.1, 0.0), (0.0, 0.1), (-0.1, 0.0), (0.0, -0.1), (0.05, -0.06))
@@ -122,8 +122,8 @@ def test_a_crossing_path_a_tight_turn_and_the_arm_out_of_reach_name_the_waypoint
 
 
 def _figures(nominal: bool) -> dict:
-    from spfp_core.embedded import EmbeddedRun
-    from spfp_core.metrics import compute_metrics, trace_from_log
+    from spfp_core.runs.embedded import EmbeddedRun
+    from spfp_core.runs.metrics import compute_metrics, trace_from_log
 
     sc = load_scenario(EXAMPLE)
     if nominal:

@@ -18,9 +18,9 @@ import yaml
 
 from spfp_bringup.run_embedded import run_embedded
 from spfp_bringup.sweep import Case, run_sweep
-from spfp_core.arm_model import ArmModel
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import Uncertainty, load_scenario
+from spfp_core.robots.arm.model import ArmModel
+from spfp_core.runs.scenario import Uncertainty, load_scenario
 from spfp_core.team.plant import build_plants
 
 
@@ -127,7 +127,7 @@ def test_a_corner_puts_every_joint_at_one_bound_of_its_interval(paper):
 
 
 def test_a_run_that_fails_is_reported_with_its_error_and_the_others_go_on(short):
-    from spfp_core.scenario import scenario_text
+    from spfp_core.runs.scenario import scenario_text
 
     sc = load_scenario(short).with_options(duration=0.5)
     text = scenario_text(sc, short.read_text())

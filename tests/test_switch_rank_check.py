@@ -10,10 +10,10 @@ import pytest
 import yaml
 
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import SCENARIOS
+from spfp_core.runs.scenario import SCENARIOS
+from spfp_core.runs.team_run import TeamRecorder, schedule_configs, team_edges, team_simulator
+from spfp_core.runs.team_scenario import parse_team
 from spfp_core.team.team_law import team_config
-from spfp_core.team.team_run import TeamRecorder, schedule_configs, team_edges, team_simulator
-from spfp_core.team_scenario import parse_team
 
 PERIODIC = {"type": "periodic", "c1": 0.05, "c2": 0.0}
 

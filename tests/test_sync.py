@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from spfp_core.constraints import Circle, Line, Periodic, VelocityRatio
 from spfp_core.errors import ConfigError, ControlError
-from spfp_core.sync_control import SyncGains, follower_sync, position_sync, velocity_sync
+from spfp_core.sync.constraints import Circle, Line, Periodic, VelocityRatio
+from spfp_core.sync.tangential import SyncGains, follower_sync, position_sync, velocity_sync
 
 LA, LB = 0.41386, 0.82809
 CONSTRAINTS = [

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from team_runs import run, scenario
 
-from spfp_core.embedded import EmbeddedRun
+from spfp_core.runs.embedded import EmbeddedRun
 from spfp_core.team.messages import TEAM_PEER_LOST, TEAM_SYNCHRONIZED
 from spfp_core.team.simulator import Fault
 from spfp_core.team.transport import LinkModel, Transport

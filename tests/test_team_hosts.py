@@ -14,7 +14,7 @@ import sys
 import pytest
 from netns import unavailable
 
-from spfp_core.scenario import SCENARIOS
+from spfp_core.runs.scenario import SCENARIOS
 
 WHY = unavailable()
 pytestmark = [pytest.mark.ros, pytest.mark.skipif(WHY is not None, reason=f"no test hosts: {WHY}")]

@@ -11,14 +11,14 @@ import random
 import numpy as np
 import pytest
 
-from spfp_core.constraints import Circle, Line, Periodic, VelocityRatio
-from spfp_core.embedded import EmbeddedRun
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import default_scenario_path, load_scenario
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.scenario import default_scenario_path, load_scenario
+from spfp_core.sync.constraints import Circle, Line, Periodic, VelocityRatio
 from spfp_core.sync.graph import Edge, TeamGraph
 from spfp_core.sync.graph_law import GraphLaw, TeamGains
+from spfp_core.sync.tangential import SyncGains, VelocityProfile, tangential_commands
 from spfp_core.sync.zero_set import check_zero_set, project
-from spfp_core.sync_control import SyncGains, VelocityProfile, tangential_commands
 from spfp_core.team import pair
 from spfp_core.team.law import Law
 

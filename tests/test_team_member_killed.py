@@ -21,7 +21,7 @@ from rosbags.highlevel import AnyReader
 from spfp_bags.msgdefs import typestore
 from spfp_bags.team_bag import read_team_log
 
-from spfp_core.scenario import SCENARIOS
+from spfp_core.runs.scenario import SCENARIOS
 from spfp_core.team.messages import TEAM_PEER_LOST
 
 pytestmark = pytest.mark.ros

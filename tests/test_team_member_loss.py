@@ -1,5 +1,5 @@
 """team4 with a member killed at 30 s, in simulated time: the plant session of the four robots and the four
-member sessions through TeamSimulator (team.team_run.team_simulator), realtime at 200 Hz, nominal plants.
+member sessions through TeamSimulator (runs.team_run.team_simulator), realtime at 200 Hz, nominal plants.
 The others drop the lost member's edges and go on as the team that is left, synchronized among themselves,
 at the share of v(t) they had; a member that comes back is taken back."""
 
@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 import yaml
 
-from spfp_core.scenario import SCENARIOS
+from spfp_core.runs.scenario import SCENARIOS
+from spfp_core.runs.team_run import TeamRecorder, team_simulator
+from spfp_core.runs.team_scenario import parse_team
 from spfp_core.team.messages import TEAM_PEER_LOST, TEAM_SYNCHRONIZED
 from spfp_core.team.simulator import Fault
-from spfp_core.team.team_run import TeamRecorder, team_simulator
-from spfp_core.team_scenario import parse_team
 
 TEAM4 = SCENARIOS / "team4.yaml"
 KILL_AT = 30.0

@@ -18,9 +18,9 @@ from rosbags.highlevel import AnyReader
 from spfp_bags.msgdefs import typestore
 from spfp_bags.team_bag import bag_team, read_team_log
 
-from spfp_core.scenario import SCENARIOS
-from spfp_core.team.team_run import TeamRecorder, team_simulator
-from spfp_core.team_scenario import load_team, nominal_team
+from spfp_core.runs.scenario import SCENARIOS
+from spfp_core.runs.team_run import TeamRecorder, team_simulator
+from spfp_core.runs.team_scenario import load_team, nominal_team
 
 pytestmark = pytest.mark.ros
 

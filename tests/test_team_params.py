@@ -7,10 +7,10 @@ from __future__ import annotations
 import pytest
 
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import SCENARIOS, load_scenario
+from spfp_core.runs.scenario import SCENARIOS, load_scenario
+from spfp_core.runs.team_run import initial_team_config, team_edges
+from spfp_core.runs.team_scenario import load_team
 from spfp_core.team.team_law import TEAM_KIND
-from spfp_core.team.team_run import initial_team_config, team_edges
-from spfp_core.team_scenario import load_team
 from spfp_ros import sync_params
 
 pytestmark = pytest.mark.ros

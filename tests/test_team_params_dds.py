@@ -15,7 +15,7 @@ from clock_wait import clock_now, wait_for_clock
 from rosbags.highlevel import AnyReader
 from spfp_bags.msgdefs import typestore
 
-from spfp_core.scenario import SCENARIOS
+from spfp_core.runs.scenario import SCENARIOS
 from spfp_ros import cdr
 
 pytestmark = pytest.mark.ros

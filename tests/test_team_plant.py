@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import SCENARIOS
+from spfp_core.robots.unicycle.model import UnicycleInput
+from spfp_core.runs.scenario import SCENARIOS
+from spfp_core.runs.team_scenario import load_team
 from spfp_core.team.bodies import ArmBody, UnicycleBody
 from spfp_core.team.plant import PlantSession, team_bodies
 from spfp_core.team.plant_setup import plant_run
 from spfp_core.team.robots import ArmState
-from spfp_core.team_scenario import load_team
-from spfp_core.unicycle import UnicycleInput
 
 TEAM4 = SCENARIOS / "team4.yaml"
 

@@ -1,4 +1,4 @@
-"""team4.yaml run in one process (team.team_run): four members, each its own session on the team law, on
+"""team4.yaml run in one process (runs.team_run): four members, each its own session on the team law, on
 the paper's robots and plants; its figures on the pair's windows and limits (team_metrics)."""
 
 from __future__ import annotations
@@ -10,11 +10,11 @@ from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
-from spfp_core.metrics import verdict as passed
-from spfp_core.scenario import SCENARIOS
-from spfp_core.team.team_run import run_team
-from spfp_core.team_metrics import team_checks
-from spfp_core.team_scenario import load_team
+from spfp_core.runs.metrics import verdict as passed
+from spfp_core.runs.scenario import SCENARIOS
+from spfp_core.runs.team_metrics import team_checks
+from spfp_core.runs.team_run import run_team
+from spfp_core.runs.team_scenario import load_team
 
 TEAM4 = SCENARIOS / "team4.yaml"
 
@@ -108,7 +108,7 @@ def test_a_check_takes_the_steps_recorded_and_is_na_where_too_few_were(team4, lo
 
     import numpy as np
 
-    from spfp_core.team_metrics import MIN_COVERAGE
+    from spfp_core.runs.team_metrics import MIN_COVERAGE
 
     log = logs["uncertain"]
     window = np.flatnonzero((log.t >= 15.0) & (log.t < 25.0))

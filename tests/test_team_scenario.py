@@ -1,4 +1,4 @@
-"""Team scenarios (spfp_core.team_scenario, docs/scenario.md "A team"): team4.yaml loads as a tree of four; the
+"""Team scenarios (spfp_core.runs.team_scenario, docs/scenario.md "A team"): team4.yaml loads as a tree of four; the
 paper's file loads as a two-member team whose law is the pair's; arms stand at their bases; what cannot
 run is refused before anything runs, naming the member, the edge or the field, with the file's line."""
 
@@ -14,10 +14,10 @@ import pytest
 import yaml
 
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import SCENARIOS, default_scenario_path, load_scenario
-from spfp_core.sync_control import tangential_commands
+from spfp_core.runs.scenario import SCENARIOS, default_scenario_path, load_scenario
+from spfp_core.runs.team_scenario import ArmMember, BasePose, load_team, parse_team
+from spfp_core.sync.tangential import tangential_commands
 from spfp_core.team.pair import config_of, pair_law
-from spfp_core.team_scenario import ArmMember, BasePose, load_team, parse_team
 
 TEAM4 = SCENARIOS / "team4.yaml"
 
@@ -81,7 +81,7 @@ def test_an_arm_at_its_base_follows_its_path_in_the_base_frame():
 
 
 def _moved(curve, r: np.ndarray, t: np.ndarray):  # noqa: ANN001, ANN202
-    from spfp_core.team_scenario import Moved
+    from spfp_core.runs.team_scenario import Moved
 
     return Moved(curve, tuple(tuple(x) for x in r.tolist()), tuple(t.tolist()))
 

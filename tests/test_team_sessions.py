@@ -9,15 +9,15 @@ from typing import Any
 import numpy as np
 import pytest
 
-from spfp_core.constraints import Line
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import SCENARIOS
+from spfp_core.robots.unicycle.control import MODE_NORMAL_FORM, MODE_STARTUP
+from spfp_core.runs.scenario import SCENARIOS
+from spfp_core.runs.team_scenario import load_team
+from spfp_core.sync.constraints import Line
 from spfp_core.sync.graph_law import TeamGains
 from spfp_core.team.robots import PathValues, Robot
 from spfp_core.team.session import MemberSession, session_settings
 from spfp_core.team.team_law import EdgeKinds, TeamLaw, team_config
-from spfp_core.team_scenario import load_team
-from spfp_core.unicycle_control import MODE_NORMAL_FORM, MODE_STARTUP
 
 DT_NS = 1_000_000
 DT = 1e-3
@@ -196,7 +196,7 @@ def test_for_a_pair_the_follower_is_the_papers_where_the_arm_can_correct_alone()
 
     from spfp_core.sync.graph import Edge, TeamGraph
     from spfp_core.sync.graph_law import GraphLaw
-    from spfp_core.sync_control import SyncGains, VelocityProfile, tangential_commands
+    from spfp_core.sync.tangential import SyncGains, VelocityProfile, tangential_commands
 
     c, g, prof, rng = Line(0.4, 0.6, 1.0, 1.0), SyncGains(), VelocityProfile(), random.Random(5)
     law = GraphLaw(TeamGraph(("a", "b"), (Edge("e", "a", "b", c),)), TeamGains.of_pair(g), None, "rotation")

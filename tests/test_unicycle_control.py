@@ -7,8 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from spfp_core.unicycle import UnicycleInput, UnicycleState, unicycle_rhs, unicycle_step
-from spfp_core.unicycle_control import (
+from spfp_core.robots.unicycle.control import (
     MODE_NORMAL_FORM,
     UnicycleController,
     UnicycleGains,
@@ -17,6 +16,7 @@ from spfp_core.unicycle_control import (
     singular_law,
     unicycle_path_state,
 )
+from spfp_core.robots.unicycle.model import UnicycleInput, UnicycleState, unicycle_rhs, unicycle_step
 
 
 def _state_near(curve, s, l, theta, x4):

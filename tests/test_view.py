@@ -134,8 +134,8 @@ def test_the_page_shows_a_bag_being_replayed(tmp_path):
     # a bag of the embedded run (10 s at 100 Hz, the 8 topics of a launch's recording, the scenario stored)
     from spfp_bags.bag_write import write_bag
 
-    from spfp_core.embedded import EmbeddedRun
-    from spfp_core.scenario import Uncertainty, load_scenario
+    from spfp_core.runs.embedded import EmbeddedRun
+    from spfp_core.runs.scenario import Uncertainty, load_scenario
 
     sc = _short_scenario(tmp_path, 10.0)
     bag = tmp_path / "bag"

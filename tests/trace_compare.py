@@ -1,4 +1,4 @@
-"""Equality of two spfp_core.metrics.Trace, field by field (exact)."""
+"""Equality of two spfp_core.runs.metrics.Trace, field by field (exact)."""
 
 from __future__ import annotations
 

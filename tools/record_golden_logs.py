@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.scenario import Uncertainty, default_scenario_path, load_scenario
 
 STRIDE = 40
 DATA = Path(__file__).resolve().parent.parent / "tests" / "data"

@@ -17,9 +17,9 @@ from pathlib import Path
 
 from doc_tables import rewrite
 
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.metrics import compute_metrics, trace_from_log
-from spfp_core.scenario import Uncertainty, default_scenario_path, load_scenario
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.metrics import compute_metrics, trace_from_log
+from spfp_core.runs.scenario import Uncertainty, default_scenario_path, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "sampled-data.md"

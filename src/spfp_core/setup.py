@@ -11,11 +11,16 @@ package_name = "spfp_core"
 # The modules on the per-step path, compiled to C by mypyc when SPFP_COMPILE=1 (./spfp sets it;
 # docs/performance.md). The compiled modules compute bit for bit what the Python sources do (tests/test_compiled.py);
 # without SPFP_COMPILE (a plain ROS 2 workspace) the package is pure Python.
+# the subpackages ("rooms") of spfp_core
+ROOMS = ["geometry", "robots", "robots.unicycle", "robots.arm", "sync", "runs", "team", "baselines"]
+
 COMPILED = [
-    "vec", "parametric", "arclength", "curve", "implicit", "bump", "constraints", "sync_control",
-    "unicycle", "unicycle_control", "arm_model", "arm_control", "disturbance_observer", "plants", "embedded",
-    "sync_config", "safety", "team.messages", "team.law", "team.robots", "team.session", "team.plant",
-    "team.transport", "team.simulator", "team.bodies", "sync.tree_solve", "sync.graph_law",
+    "geometry.vec", "geometry.parametric", "geometry.arclength", "geometry.curve", "geometry.implicit",
+    "robots.unicycle.bump", "robots.unicycle.model", "robots.unicycle.control", "robots.arm.model",
+    "robots.arm.control", "robots.arm.disturbance_observer", "robots.arm.plant", "robots.safety",
+    "sync.constraints", "sync.tangential", "sync.config", "sync.tree_solve", "sync.graph_law",
+    "runs.embedded", "team.messages", "team.law", "team.robots", "team.session", "team.plant",
+    "team.transport", "team.simulator", "team.bodies",
 ]  # fmt: skip
 
 
@@ -23,10 +28,8 @@ def remove_compiled() -> None:
     """Every compiled module of an earlier build, beside the sources (colcon's --symlink-install builds in
     place) and beside setup.py (mypyc's shared library): none may shadow a source it was not built from."""
     here = os.path.dirname(os.path.abspath(__file__))
-    for path in (
-        glob(os.path.join(here, package_name, "*.so"))
-        + glob(os.path.join(here, package_name, "*", "*.so"))
-        + glob(os.path.join(here, "*__mypyc*.so"))
+    for path in glob(os.path.join(here, package_name, "**", "*.so"), recursive=True) + glob(
+        os.path.join(here, "*__mypyc*.so")
     ):
         os.remove(path)
 
@@ -49,8 +52,8 @@ if building and os.environ.get("SPFP_COMPILE") == "1":
     # fused multiply-adds (GCC contracts a*b+c where the target has them)
     ext_modules.append(
         Extension(
-            f"{package_name}._serial_aba",
-            [f"{package_name}/_serial_aba.c"],
+            f"{package_name}.robots.arm._serial_aba",
+            [f"{package_name}/robots/arm/_serial_aba.c"],
             extra_compile_args=["-O2", "-ffp-contract=off"],
         )  # fmt: skip
     )
@@ -81,7 +84,7 @@ setup(
     cmdclass={"build_ext": ParallelBuildExt},
     name=package_name,
     version="0.1.0",
-    packages=[package_name, f"{package_name}.team", f"{package_name}.sync"],
+    packages=[package_name] + [f"{package_name}.{room}" for room in ROOMS],
     # the scenarios and the paper's arm are package data (the core finds them beside its modules, without
     # ament), and also installed in share/ for whoever looks for them there
     package_data={package_name: ["py.typed", "scenarios/*.yaml", "scenarios/*.urdf"]},

@@ -1,4 +1,4 @@
-"""Read a rosbag2 folder with our contract topics into a spfp_core.metrics.Trace. MCAP bags as spfp's,
+"""Read a rosbag2 folder with our contract topics into a spfp_core.runs.metrics.Trace. MCAP bags as spfp's,
 rosbags' and rosbag2's writers leave them (indexed chunks, uncompressed or compressed with zstd or lz4) are
 read a column at a time (mcap_scan, cdr_columns); any other bag (SQLite, file or message compression, cut)
 message by message with rosbags' AnyReader. Both give the same Trace (tests/test_bag_read.py)."""
@@ -13,7 +13,7 @@ import yaml
 from rosbags.highlevel import AnyReader
 
 from spfp_core.errors import SpfpError
-from spfp_core.metrics import Trace
+from spfp_core.runs.metrics import Trace
 
 from .bag_write import SCENARIO_KEY
 from .cdr_columns import ColumnError, ColumnReader

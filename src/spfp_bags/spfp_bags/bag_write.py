@@ -1,4 +1,4 @@
-"""Write a run (spfp_core.embedded.RunLog) as a rosbag2 folder (MCAP, metadata version 9): all contract
+"""Write a run (spfp_core.runs.embedded.RunLog) as a rosbag2 folder (MCAP, metadata version 9): all contract
 topics, stamped in simulated time, no DDS involved. The messages are encoded a column at a time
 (cdr_columns) and laid out a block of steps at a time (mcap_bulk): the same bytes as rosbags' serializer
 gives message by message, at numpy's speed; the chunks compressed (bag_writer: zstd by default)."""
@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from spfp_core.embedded import RunLog
+from spfp_core.runs.embedded import RunLog
 
 from . import cdr_columns as cols
 from .bag_writer import DEFAULT_COMPRESSION

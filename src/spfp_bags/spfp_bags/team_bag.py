@@ -1,5 +1,5 @@
 """A team's bag (`./spfp launch --record` of a team scenario) read into the team's log
-(spfp_core.team.team_run.TeamLog), as its embedded run fills it: each member's path states (/<member>/
+(spfp_core.runs.team_run.TeamLog), as its embedded run fills it: each member's path states (/<member>/
 path_state), the members' statuses (/<member>/sync_status: the arms publish theirs), every edge's G from
 the members' eta1 on the stored scenario's constraints."""
 
@@ -10,9 +10,9 @@ from pathlib import Path
 import yaml
 from rosbags.highlevel import AnyReader
 
+from spfp_core.runs.team_run import TeamLog, TeamRecorder
+from spfp_core.runs.team_scenario import TeamScenario, is_team_file, parse_team
 from spfp_core.team.messages import PeerState, StatusOut
-from spfp_core.team.team_run import TeamLog, TeamRecorder
-from spfp_core.team_scenario import TeamScenario, is_team_file, parse_team
 from spfp_ros import cdr
 
 from .bag_read import BagError, bag_folder, bag_scenario_text

@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.scenario import Scenario, default_scenario_path, load_scenario
+from spfp_core.robots.arm.disturbance_observer import DEFAULT_BANDWIDTH
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.scenario import Scenario, default_scenario_path, load_scenario
 from spfp_core.team.pair import arm_member, pair_settings, schedule_requests, unicycle_member
 from spfp_core.team.plant import PlantSession
 from spfp_core.team.robots import ArmState
@@ -194,11 +194,11 @@ def run_bench(args: argparse.Namespace) -> int:
         for robot, lat in rl["state_to_command_latency"].items():
             print(f"  {robot:12s} p50 {lat['p50_us']:.0f} us, p99 {lat['p99_us']:.0f} us ({lat['n']} commands)")
         print(f"  steps {rl['steps']} in {rl['wall_s']:.2f} s wall ({rl['sim_s'] / rl['wall_s']:.3f}x real time)")
-    if args.peers:
-        from .bench_peers import peer_table, print_peer_table
+    if args.baselines:
+        from .bench_baselines import baseline_table, print_baseline_table
 
-        res["peers"] = peer_table(args.duration)
-        print_peer_table(res["peers"])
+        res["baselines"] = baseline_table(args.duration)
+        print_baseline_table(res["baselines"])
     if args.bag:
         from .bench_bags import bag_bench, print_bag_bench
 

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from spfp_bags.bag_compare import compare, messages, missing_steps
 
-from spfp_core.scenario import default_scenario_path
+from spfp_core.runs.scenario import default_scenario_path
 
 
 def _cli(*args: str, stderr: int = subprocess.DEVNULL) -> subprocess.Popen:
@@ -47,7 +47,7 @@ def _stop(proc: subprocess.Popen) -> None:
 
 
 def bag_bench(seconds: float) -> dict:
-    from spfp_core.scenario import load_scenario
+    from spfp_core.runs.scenario import load_scenario
 
     sc = load_scenario(default_scenario_path()).with_options(duration=seconds)
     with tempfile.TemporaryDirectory() as tmp:

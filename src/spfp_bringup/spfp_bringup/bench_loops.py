@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.scenario import Scenario, default_scenario_path
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.scenario import Scenario, default_scenario_path
 
 
 def projection_times(sc: Scenario, calls: int = 20_000) -> dict[str, dict[str, float]]:
@@ -35,7 +35,7 @@ def projection_times(sc: Scenario, calls: int = 20_000) -> dict[str, dict[str, f
 
 def realtime_latency(rate: float, seconds: float) -> dict:
     """A realtime launch (three processes, no recorder) at `rate` Hz for `seconds`; plant_sim's figures."""
-    from spfp_core.scenario import load_scenario
+    from spfp_core.runs.scenario import load_scenario
 
     from .launch import LaunchOptions, run_launch
 

@@ -13,8 +13,8 @@ from typing import Any
 
 import yaml
 
-from spfp_core.scenario import SCENARIOS
-from spfp_core.team_scenario import TeamScenario, parse_team
+from spfp_core.runs.scenario import SCENARIOS
+from spfp_core.runs.team_scenario import TeamScenario, parse_team
 
 SIZES = (2, 4, 8, 16)
 TEAM_TARGETS = {"n16_step_over_pair": 9.0}  # issue 30: linear in N, N = 16 at most 9x the pair
@@ -81,7 +81,7 @@ def team_step_times(seconds: float, sizes: tuple[int, ...] = SIZES) -> dict[str,
     own (`own_law_us`, as separate processes do, each on its own)."""
     from dataclasses import replace
 
-    from spfp_core.team.team_run import team_simulator
+    from spfp_core.runs.team_run import team_simulator
 
     rows = {}
     for n in sizes:
@@ -128,8 +128,8 @@ def step_traffic(team: TeamScenario, clock_every: int = 10) -> dict[str, float]:
     taken as two per edge)."""
     import numpy as np
 
-    from spfp_core.arm_model import ArmModel
-    from spfp_core.sync_config import SyncConfig
+    from spfp_core.robots.arm.model import ArmModel
+    from spfp_core.sync.config import SyncConfig
     from spfp_ros import cdr_write
 
     n = len(team.members)

@@ -21,7 +21,7 @@ from .usage import UsageError
 
 
 def default_scenario() -> Path:
-    from spfp_core.scenario import default_scenario_path
+    from spfp_core.runs.scenario import default_scenario_path
 
     return default_scenario_path()
 
@@ -42,8 +42,8 @@ OBSERVER_DEFAULT = float("nan")
 
 
 def _load(args: argparse.Namespace):  # noqa: ANN202
-    from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
-    from spfp_core.scenario import Uncertainty, load_scenario
+    from spfp_core.robots.arm.disturbance_observer import DEFAULT_BANDWIDTH
+    from spfp_core.runs.scenario import Uncertainty, load_scenario
 
     path = Path(args.scenario) if args.scenario else default_scenario()
     if getattr(args, "mode", None) == "realtime" and getattr(args, "control_rate", None) is None:
@@ -110,7 +110,7 @@ def _check_as_run(sc, raw: str) -> None:  # noqa: ANN001
     import yaml
 
     from spfp_core.errors import ConfigError
-    from spfp_core.scenario import parse_scenario, scenario_text
+    from spfp_core.runs.scenario import parse_scenario, scenario_text
 
     try:
         parse_scenario(yaml.safe_load(scenario_text(sc, raw)), source=str(sc.source))
@@ -151,7 +151,7 @@ def _verdict_line(metrics: dict) -> str:
 
 
 def _launch_options(args: argparse.Namespace, sc, raw: str, record: Path | None):  # noqa: ANN001, ANN202
-    from spfp_core.scenario import scenario_text
+    from spfp_core.runs.scenario import scenario_text
 
     from .launch import LaunchOptions
 
@@ -243,7 +243,7 @@ class _TeamSubject:
         self.discretization, self.settling_time = team.discretization, team.settling_time
 
     def text(self, raw: str) -> str:
-        from spfp_core.team_scenario import team_text
+        from spfp_core.runs.team_scenario import team_text
 
         return team_text(self.team, raw)
 
@@ -252,7 +252,7 @@ def _sweep_subject(args: argparse.Namespace):  # noqa: ANN202
     """(the pair's Scenario or a _TeamSubject, the file's text) with the command line's overrides."""
     from dataclasses import replace
 
-    from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
+    from spfp_core.robots.arm.disturbance_observer import DEFAULT_BANDWIDTH
 
     from .run_team import is_team_file, team_as_run
 
@@ -275,8 +275,8 @@ def _sweep_subject(args: argparse.Namespace):  # noqa: ANN202
 def cmd_sweep(args: argparse.Namespace) -> int:
     import json
 
-    from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
-    from spfp_core.scenario import scenario_text
+    from spfp_core.robots.arm.disturbance_observer import DEFAULT_BANDWIDTH
+    from spfp_core.runs.scenario import scenario_text
 
     from .sweep import RUN_HEADER, corner_cases, draw, run_line, run_sweep, seed_cases, summarize, table
 
@@ -284,7 +284,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         raise UsageError(f"--seeds must be at least 1, got {args.seeds}")
     if args.jobs < 1:
         raise UsageError(f"--jobs must be at least 1, got {args.jobs}")
-    from spfp_core.scenario import Uncertainty
+    from spfp_core.runs.scenario import Uncertainty
 
     _option("--first-seed", lambda seed: Uncertainty(seed=seed), args.first_seed)
     sc, raw = _sweep_subject(args)
@@ -369,7 +369,7 @@ def _plot_team(args: argparse.Namespace, bag: Path) -> int:
     from spfp_bags.team_bag import bag_team, read_team_log
 
     from spfp_core.errors import ConfigError
-    from spfp_core.team_scenario import load_team
+    from spfp_core.runs.team_scenario import load_team
 
     from .run_team import report_team, team_plant
 
@@ -443,8 +443,8 @@ def cmd_launch(args: argparse.Namespace) -> int:
 
 def _launch_team(args: argparse.Namespace, path: Path) -> int:
     """`launch` of a team scenario: the plant and a controller process per member (team_launch.py)."""
-    from spfp_core.disturbance_observer import DEFAULT_BANDWIDTH
-    from spfp_core.team_scenario import nominal_team, team_text
+    from spfp_core.robots.arm.disturbance_observer import DEFAULT_BANDWIDTH
+    from spfp_core.runs.team_scenario import nominal_team, team_text
 
     from .launch import LaunchOptions
     from .run_team import team_as_run
@@ -745,7 +745,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument(
         "--realtime", type=float, default=0.0, metavar="S", help="also measure realtime latency at 200 and 500 Hz"
     )
-    b.add_argument("--peers", action="store_true", help="also compare the peers (tracking, pure pursuit)")
+    b.add_argument(
+        "--baselines", action="store_true", help="also compare the baseline controllers (tracking, pure pursuit)"
+    )
     b.add_argument(
         "--team", type=float, default=0.0, metavar="S",
         help="also time S simulated seconds of the embedded team of 2, 4, 8 and 16 members, and of 2, 4 and 8 "

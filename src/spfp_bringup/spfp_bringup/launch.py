@@ -16,8 +16,8 @@ from typing import Any
 
 from spfp_ros.stop_signals import stop_requests
 
-from spfp_core.scenario import Scenario
-from spfp_core.team_scenario import TeamScenario
+from spfp_core.runs.scenario import Scenario
+from spfp_core.runs.team_scenario import TeamScenario
 
 from .progress import Progress
 from .transport import transport_env

@@ -13,9 +13,9 @@ import yaml
 from spfp_bags.bag_read import BagError, bag_recording, bag_scenario_text, read_trace
 from spfp_bags.bag_write import write_bag
 
-from spfp_core.embedded import EmbeddedRun
-from spfp_core.metrics import compute_metrics, distances
-from spfp_core.scenario import Scenario, parse_scenario, scenario_text
+from spfp_core.runs.embedded import EmbeddedRun
+from spfp_core.runs.metrics import compute_metrics, distances
+from spfp_core.runs.scenario import Scenario, parse_scenario, scenario_text
 
 from .progress import Progress
 

@@ -1,5 +1,5 @@
 """`./spfp demo --embedded` of a team scenario (a file with `members:`): the team run in one process
-(spfp_core.team.team_run), its checks printed and written to metrics.json with its figures; the same report
+(spfp_core.runs.team_run), its checks printed and written to metrics.json with its figures; the same report
 of a team's bag for `./spfp plot`."""
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from .usage import UsageError
 def is_team_file(path: Path) -> bool:
     """The scenario file is a team's (team_scenario.is_team_file); False for the pair's, or one that does
     not read (load_scenario then says why)."""
-    from spfp_core.team_scenario import is_team_file as is_team_data
+    from spfp_core.runs.team_scenario import is_team_file as is_team_data
 
     try:
         return is_team_data(yaml.safe_load(path.read_text()))
@@ -31,8 +31,8 @@ def team_as_run(args: argparse.Namespace, path: Path, launch: bool = False):  # 
     """The team of `path` with the command line's overrides, each checked before anything runs; `launch`:
     for `./spfp launch` (the nodes), else for `demo` (the embedded run)."""
     from spfp_core.errors import ConfigError
-    from spfp_core.scenario import Uncertainty
-    from spfp_core.team_scenario import ArmMember, load_team, with_seed
+    from spfp_core.runs.scenario import Uncertainty
+    from spfp_core.runs.team_scenario import ArmMember, load_team, with_seed
 
     refused = ("view", "replay") if launch else ("view", "composed", "observer", "transport")
     for option in refused:
@@ -74,7 +74,7 @@ def team_as_run(args: argparse.Namespace, path: Path, launch: bool = False):  # 
 def demo_team(args: argparse.Namespace, team, path: Path, out: Path) -> int:  # noqa: ANN001
     """Run `team` (team_as_run's, of the file `path`), print its checks, write out/metrics.json; the exit
     code of the demo."""
-    from spfp_core.team.team_run import run_team
+    from spfp_core.runs.team_run import run_team
 
     arms = [m for m in team.members if m.kind == "manipulator"]
     uncertain = not args.nominal and any(not m.uncertainty.nominal for m in arms)
@@ -112,8 +112,8 @@ def report_team(  # noqa: ANN201
     (`figures`) its figures into out/figures; the verdict (None: no check applies)."""
     from spfp_viz.team_figures import draw_team_figures
 
-    from spfp_core.metrics import verdict as passed
-    from spfp_core.team_metrics import team_checks
+    from spfp_core.runs.metrics import verdict as passed
+    from spfp_core.runs.team_metrics import team_checks
 
     checks = team_checks(log, team, plant)
     ok = passed(checks)

@@ -52,10 +52,10 @@ def corner_cases(observer: float) -> list[Case]:
 
 def run_case(text: str, source: str, case: Case) -> dict[str, Any]:
     """The scenario (as scenario_text or team_text wrote it) for one case; an error is returned, not raised."""
-    from spfp_core.embedded import EmbeddedRun
-    from spfp_core.metrics import compute_metrics, trace_from_log
-    from spfp_core.scenario import parse_scenario
-    from spfp_core.team_scenario import is_team_file
+    from spfp_core.runs.embedded import EmbeddedRun
+    from spfp_core.runs.metrics import compute_metrics, trace_from_log
+    from spfp_core.runs.scenario import parse_scenario
+    from spfp_core.runs.team_scenario import is_team_file
 
     out: dict[str, Any] = {"case": asdict(case), "label": case.label}
     data = yaml.safe_load(text)
@@ -78,7 +78,7 @@ def run_case(text: str, source: str, case: Case) -> dict[str, Any]:
 def case_team(team: Any, case: Case) -> Any:  # noqa: ANN401
     """The team of one case: every arm at the case's corner, or drawing seed + its ordinal, with the case's
     observer."""
-    from spfp_core.team_scenario import ArmMember
+    from spfp_core.runs.team_scenario import ArmMember
 
     members, arm = [], 0
     for m in team.members:
@@ -93,10 +93,10 @@ def case_team(team: Any, case: Case) -> Any:  # noqa: ANN401
 
 def _run_team_case(data: dict, source: str, case: Case, out: dict[str, Any]) -> dict[str, Any]:
     """A team's case: its embedded run (team_run) and team_metrics' checks against the uncertain limits."""
-    from spfp_core.metrics import verdict
-    from spfp_core.team.team_run import run_team
-    from spfp_core.team_metrics import team_checks
-    from spfp_core.team_scenario import parse_team
+    from spfp_core.runs.metrics import verdict
+    from spfp_core.runs.team_metrics import team_checks
+    from spfp_core.runs.team_run import run_team
+    from spfp_core.runs.team_scenario import parse_team
 
     try:
         team = case_team(parse_team(data, source=source), case)

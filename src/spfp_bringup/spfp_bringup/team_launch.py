@@ -10,7 +10,7 @@ import subprocess
 import sys
 from typing import Any
 
-from spfp_core.team_scenario import TeamScenario
+from spfp_core.runs.team_scenario import TeamScenario
 
 from .hosts import HostNetwork, host_env
 from .launch import (

@@ -8,11 +8,11 @@ May import numpy, pinocchio, yaml and mypy_extensions; never rclpy, ament or ano
 (tests/test_no_rclpy.py).
 """
 
-from .constraints import Circle, Constraint, Line, Periodic, VelocityRatio
-from .curve import ClosedCurve, Projection
 from .errors import ConfigError, ControlError, ProjectionError, SpfpError
-from .parametric import Ellipse, Limacon, ParametricCurve
-from .sync_control import SyncGains, VelocityProfile, position_sync, tangential_commands, velocity_sync
+from .geometry.curve import ClosedCurve, Projection
+from .geometry.parametric import Ellipse, Limacon, ParametricCurve
+from .sync.constraints import Circle, Constraint, Line, Periodic, VelocityRatio
+from .sync.tangential import SyncGains, VelocityProfile, position_sync, tangential_commands, velocity_sync
 
 __all__ = [
     "Circle",

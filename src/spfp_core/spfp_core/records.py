@@ -1,4 +1,4 @@
-"""repr and == of the plain record classes built every control step (curve.Projection, sync_control.SyncOutput,
+"""repr and == of the plain record classes built every control step (curve.Projection, sync.tangential.SyncOutput,
 ...): slotted classes with a hand-written __init__, since compiled code builds them in a tenth of a
 NamedTuple's time; as dataclasses the embedded run takes 8 % more instructions (callgrind, a 2 s run)."""
 

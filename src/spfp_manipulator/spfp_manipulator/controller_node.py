@@ -20,12 +20,12 @@ from spfp_ros.node_main import run_node
 from spfp_ros.topics import LATCHED_QOS, STREAM_QOS, loop_qos
 from std_msgs.msg import String
 
-from spfp_core.arm_control import ArmController
-from spfp_core.arm_model import ArmModel
+from spfp_core.robots.arm.control import ArmController
+from spfp_core.robots.arm.model import ArmModel
+from spfp_core.runs.team_run import team_member_session
 from spfp_core.team.pair import arm_member
 from spfp_core.team.robots import ArmObservation, ArmState
 from spfp_core.team.session import MemberSession
-from spfp_core.team.team_run import team_member_session
 from spfp_ros import cdr, cdr_write
 
 

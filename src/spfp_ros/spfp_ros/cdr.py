@@ -18,9 +18,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from spfp_core.sync_config import SyncConfig
+from spfp_core.robots.unicycle.model import UnicycleState
+from spfp_core.sync.config import SyncConfig
 from spfp_core.team.messages import PeerState
-from spfp_core.unicycle import UnicycleState
 
 from .convert import MalformedMessageError
 

@@ -15,7 +15,7 @@ import math
 import struct
 from collections.abc import Sequence
 
-from spfp_core.sync_config import SyncConfig
+from spfp_core.sync.config import SyncConfig
 
 _HEADER = b"\x00\x01\x00\x00"  # CDR_LE, no options
 _ZEROS = bytes(8)

@@ -19,11 +19,11 @@ from rclpy.exceptions import ParameterException
 from rclpy.qos import QoSProfile
 
 from spfp_core.errors import SpfpError
-from spfp_core.scenario import Scenario, scenario_text
+from spfp_core.runs.scenario import Scenario, scenario_text
+from spfp_core.runs.team_run import team_edges
+from spfp_core.runs.team_scenario import team_text
 from spfp_core.team.messages import Outbox
 from spfp_core.team.session import MemberSession, check_latency, session_settings
-from spfp_core.team.team_run import team_edges
-from spfp_core.team_scenario import team_text
 from spfp_msgs.msg import PathState, SyncStatus
 
 from . import cdr, cdr_write, param_service, sync_params

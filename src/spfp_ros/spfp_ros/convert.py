@@ -8,7 +8,7 @@ import math
 
 from builtin_interfaces.msg import Time
 
-from spfp_core.sync_config import SyncConfig
+from spfp_core.sync.config import SyncConfig
 from spfp_msgs.msg import PathState
 
 

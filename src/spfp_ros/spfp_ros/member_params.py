@@ -7,7 +7,7 @@ from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 
-from spfp_core.scenario import default_scenario_path
+from spfp_core.runs.scenario import default_scenario_path
 from spfp_core.team.session import LOCKSTEP_WAIT
 
 NON_NEGATIVE = [FloatingPointRange(from_value=0.0, to_value=1e9)]

@@ -9,10 +9,10 @@ from pathlib import Path
 
 import yaml
 
-from spfp_core.curve import ClosedCurve
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import Scenario, load_scenario
-from spfp_core.team_scenario import ArmMember, BasePose, TeamScenario, is_team_file, load_team
+from spfp_core.geometry.curve import ClosedCurve
+from spfp_core.runs.scenario import Scenario, load_scenario
+from spfp_core.runs.team_scenario import ArmMember, BasePose, TeamScenario, is_team_file, load_team
 
 from .topics import MemberTopics, member_topics
 

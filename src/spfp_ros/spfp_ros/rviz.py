@@ -17,7 +17,7 @@ from nav_msgs.msg import Path
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from spfp_core.curve import ClosedCurve
+from spfp_core.geometry.curve import ClosedCurve
 
 from .convert import to_stamp, yaw_to_quaternion
 from .topics import LATCHED_QOS

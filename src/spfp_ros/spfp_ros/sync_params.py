@@ -12,13 +12,13 @@ from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from spfp_core.constraint_kinds import KINDS
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import ConstraintSpec, Scenario
-from spfp_core.sync_config import SyncConfig, build_constraint, build_profile
-from spfp_core.sync_control import VelocityProfile
+from spfp_core.runs.scenario import ConstraintSpec, Scenario
+from spfp_core.runs.team_scenario import TeamScenario
+from spfp_core.sync.config import SyncConfig, build_constraint, build_profile
+from spfp_core.sync.constraint_kinds import KINDS
+from spfp_core.sync.tangential import VelocityProfile
 from spfp_core.team.team_law import EdgeKinds, team_config
-from spfp_core.team_scenario import TeamScenario
 
 FIELDS = {name: tuple(f.name for f in k.fields) for name, k in KINDS.items()}
 UNITS = {(name, f.name): f.text for name, k in KINDS.items() for f in k.fields}

@@ -32,11 +32,11 @@ from spfp_ros.stoppable_node import StoppableNode, log_line
 from spfp_ros.topics import CLOCK, PROGRESS_QOS, STREAM_QOS, SYNC_STATUS, loop_qos, member_topics
 
 from spfp_core.errors import ConfigError
-from spfp_core.scenario import default_scenario_path
+from spfp_core.runs.scenario import default_scenario_path
+from spfp_core.runs.team_scenario import TeamScenario
 from spfp_core.team.bodies import UnicycleBody
 from spfp_core.team.plant import PlantSession, PlantStates
 from spfp_core.team.plant_setup import plant_run
-from spfp_core.team_scenario import TeamScenario
 from spfp_msgs.msg import UnicycleCommand
 from spfp_ros import cdr, cdr_write, param_service
 

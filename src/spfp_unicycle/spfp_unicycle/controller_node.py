@@ -14,12 +14,12 @@ from spfp_ros.controller_node import SyncedControllerNode
 from spfp_ros.node_main import run_node
 from spfp_ros.topics import STREAM_QOS, loop_qos
 
+from spfp_core.robots.unicycle.control import UnicyclePath
+from spfp_core.robots.unicycle.model import UnicycleInput, UnicycleState
+from spfp_core.runs.team_run import team_member_session
 from spfp_core.team.pair import unicycle_member
 from spfp_core.team.robots import UNICYCLE_DEGRADED_SPEED
 from spfp_core.team.session import MemberSession
-from spfp_core.team.team_run import team_member_session
-from spfp_core.unicycle import UnicycleInput, UnicycleState
-from spfp_core.unicycle_control import UnicyclePath
 from spfp_msgs.msg import UnicycleCommand
 from spfp_ros import cdr, cdr_write
 

@@ -15,9 +15,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.ticker import MaxNLocator  # noqa: E402
 
-from spfp_core.arm_model import ArmKinematics, ArmModel  # noqa: E402
-from spfp_core.metrics import Trace  # noqa: E402
-from spfp_core.scenario import Scenario  # noqa: E402
+from spfp_core.robots.arm.model import ArmKinematics, ArmModel  # noqa: E402
+from spfp_core.runs.metrics import Trace  # noqa: E402
+from spfp_core.runs.scenario import Scenario  # noqa: E402
 
 # the paper's constraints' colours; any other name takes one of FALLBACK_COLORS by a checksum of the name
 CONSTRAINT_COLORS = {"line": "tab:blue", "circle": "tab:red", "periodic": "tab:green", "velocity": "tab:purple"}

@@ -1,4 +1,4 @@
-"""A team's run drawn from its log (spfp_core.team.team_run.TeamLog, read from a bag or the embedded run):
+"""A team's run drawn from its log (spfp_core.runs.team_run.TeamLog, read from a bag or the embedded run):
 per member its distance from its path and its speed along it, per edge its |G|, and e_v of the team law.
 PNG, SI units (lengths in mm); a dotted line at each scheduled switch."""
 
@@ -12,8 +12,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from spfp_core.team.team_run import TeamLog  # noqa: E402
-from spfp_core.team_scenario import TeamScenario  # noqa: E402
+from spfp_core.runs.team_run import TeamLog  # noqa: E402
+from spfp_core.runs.team_scenario import TeamScenario  # noqa: E402
 
 from .figures import _MARGINS, DPI, _save, keep_inside, legend_once  # noqa: E402
 

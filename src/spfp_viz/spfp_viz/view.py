@@ -76,8 +76,8 @@ def make_node(snap: Snapshot):  # noqa: ANN201
     )  # fmt: skip
     from std_msgs.msg import String
 
-    from spfp_core.scenario import default_urdf
-    from spfp_core.sync_config import build_constraint
+    from spfp_core.runs.scenario import default_urdf
+    from spfp_core.sync.config import build_constraint
     from spfp_msgs.msg import PathState, SyncStatus
     from spfp_ros import cdr
 
@@ -196,7 +196,7 @@ def curves_of_bag(bag: str) -> dict:
     import yaml
     from spfp_bags.bag_read import bag_scenario_text
 
-    from spfp_core.scenario import parse_scenario
+    from spfp_core.runs.scenario import parse_scenario
 
     text = bag_scenario_text(Path(bag))
     if text is None:

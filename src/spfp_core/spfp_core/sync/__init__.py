@@ -1,3 +1,4 @@
-"""The synchronization of a team of any size (docs/team-law.md): its constraint graph (`graph`), the
-tangential law on that graph (`graph_law`, the paper's (19)/(26) and (27) for N members) and the checks of
-the team's zero set (`zero_set`)."""
+"""Synchronization: the constraints (16)-(18) and (27) and their registry (`constraints`,
+`constraint_kinds`), the config a team agrees on (`config`), the pair's tangential law (19)-(27)
+(`tangential`), and for a team of any size (docs/team-law.md) its constraint graph (`graph`), the law on
+that graph (`graph_law`) and the checks of its zero set (`zero_set`)."""

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..constraints import Constraint
 from ..errors import ConfigError
+from .constraints import Constraint
 
 
 @dataclass(frozen=True)

@@ -15,11 +15,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..constraints import Jet2
 from ..errors import ConfigError, ControlError
 from ..records import record_repr
-from ..sync_control import SyncGains, VelocityProfile
+from .constraints import Jet2
 from .graph import TeamGraph
+from .tangential import SyncGains, VelocityProfile
 from .tree_solve import TreeSystem
 
 TEAMOUTPUT_FIELDS = ("commands", "g", "e2", "e_v", "v_ref", "sigma_min", "scale", "n")
@@ -56,7 +56,7 @@ class TeamOutput:
 @dataclass(frozen=True)
 class TeamGains:
     """K_e = (k_e1 [1/s^2], k_e2 [1/s]) of (19) for every edge, K_v [1/s] of (26), each member's K^v [1/s]
-    of (27), and the bound on the tangential commands [m/s^2] (sync_control.bound_commands)."""
+    of (27), and the bound on the tangential commands [m/s^2] (sync.tangential.bound_commands)."""
 
     ke: tuple[float, float]
     kv: float
@@ -260,7 +260,7 @@ class GraphLaw:
         self, jac: np.ndarray, w: np.ndarray, given: dict[int, float], sigma: float, cmd: np.ndarray
     ) -> np.ndarray:
         """The commands of the members not given, solving (20) with the given members' accelerations known:
-        dG_free v_free = w - dG_given a_given, least squares in the metric (sync_control.follower_sync for a
+        dG_free v_free = w - dG_given a_given, least squares in the metric (sync.tangential.follower_sync for a
         pair: v_b = (K_e e - eta2^T Hess G eta2 - G_a a_a) / G_b), the given members' commands 0. Where the
         members not given cannot correct the team alone (dG_free's smallest singular value below a tenth of
         dG's), the whole team's commands `cmd` instead (the pair falls back to (19) too, but with v'(t) = 0)."""
@@ -298,7 +298,7 @@ class GraphLaw:
         self, cmd: list[float], g: list[float], e2: list[float], e_v: float, v: float, sigma: float, n: list[float]
     ) -> TeamOutput:
         """The output with the commands scaled down, their direction kept, so that none exceeds max_accel
-        (sync_control.bound_commands: the status values are those of the law before the bound; a non-finite
+        (sync.tangential.bound_commands: the status values are those of the law before the bound; a non-finite
         command is passed on unchanged)."""
         scale = 1.0
         top = max(abs(c) for c in cmd)

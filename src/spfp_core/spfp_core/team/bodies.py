@@ -9,10 +9,10 @@ from typing import Any
 
 import numpy as np
 
-from ..arm_model import ArmModel
-from ..plants import ArmPlant
-from ..safety import ArmHold, brake_unicycle, saturate_efforts, saturate_unicycle
-from ..unicycle import UnicycleInput, UnicycleState, unicycle_step
+from ..robots.arm.model import ArmModel
+from ..robots.arm.plant import ArmPlant
+from ..robots.safety import ArmHold, brake_unicycle, saturate_efforts, saturate_unicycle
+from ..robots.unicycle.model import UnicycleInput, UnicycleState, unicycle_step
 from .robots import ArmState
 
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..constraints import Constraint
 from ..errors import ConfigError
 from ..subclassable import mypyc_attr
-from ..sync_config import SyncConfig, build_constraint, build_profile
-from ..sync_control import SyncGains, SyncOutput, VelocityProfile, tangential_commands
+from ..sync.config import SyncConfig, build_constraint, build_profile
+from ..sync.constraints import Constraint
+from ..sync.tangential import SyncGains, SyncOutput, VelocityProfile, tangential_commands
 
 
 @mypyc_attr(allow_interpreted_subclasses=True)
@@ -77,7 +77,7 @@ class Law:
 
 
 class PairLaw(Law):
-    """(19)+(26) for position constraints, (27) for velocity ones (sync_control.tangential_commands), between
+    """(19)+(26) for position constraints, (27) for velocity ones (sync.tangential.tangential_commands), between
     member 0 (robot a, path length la) and member 1 (robot b, lb). `kinds`: constraint name -> kind of the
     scenario's constraints, the only ones a config may name."""
 

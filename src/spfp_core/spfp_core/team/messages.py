@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..sync_config import SyncConfig
+from ..sync.config import SyncConfig
 
 # spfp_msgs/SyncStatus.team
 TEAM_SYNCHRONIZED, TEAM_PEER_LOST, TEAM_PLANT_LOST = 0, 1, 2
@@ -46,7 +46,7 @@ class PathOut:
 
 
 class StatusOut:
-    """spfp_msgs/SyncStatus: the law's values (sync_control.SyncOutput's g, e1, e2, e_v, v_ref, grad_norm)."""
+    """spfp_msgs/SyncStatus: the law's values (sync.tangential.SyncOutput's g, e1, e2, e_v, v_ref, grad_norm)."""
 
     __slots__ = ("constraint", "kind", "peer_age", "stamp_ns", "team", "values")
 

@@ -6,11 +6,11 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from ..arm_control import ArmController
-from ..arm_model import ArmModel
-from ..scenario import Scenario
-from ..sync_config import SyncConfig
-from ..unicycle_control import UnicycleController
+from ..robots.arm.control import ArmController
+from ..robots.arm.model import ArmModel
+from ..robots.unicycle.control import UnicycleController
+from ..runs.scenario import Scenario
+from ..sync.config import SyncConfig
 from .law import PairLaw
 from .plant import PlantSession
 from .robots import ARM_DEGRADED_SPEED, UNICYCLE_DEGRADED_SPEED, ArmRobot, UnicycleRobot

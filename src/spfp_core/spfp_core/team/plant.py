@@ -24,12 +24,12 @@ from typing import Any
 
 import numpy as np
 
-from ..arm_model import ArmKinematics, ArmModel, inverse_kinematics
 from ..errors import ConfigError
-from ..plants import ArmPlant
-from ..scenario import Scenario, Uncertainty
-from ..team_scenario import ArmMember, TeamScenario
-from ..unicycle import UnicycleState
+from ..robots.arm.model import ArmKinematics, ArmModel, inverse_kinematics
+from ..robots.arm.plant import ArmPlant
+from ..robots.unicycle.model import UnicycleState
+from ..runs.scenario import Scenario, Uncertainty
+from ..runs.team_scenario import ArmMember, TeamScenario
 from .bodies import ArmBody, Body, UnicycleBody
 
 LOCKSTEP_COMMAND_WAIT = 6.0  # [s] default lockstep command_timeout: longer than the controllers' peer_wait

@@ -9,8 +9,8 @@ from pathlib import Path
 import yaml
 
 from ..errors import ConfigError
-from ..scenario import Scenario, Uncertainty, load_scenario
-from ..team_scenario import TeamScenario, is_team_file, load_team, with_seed
+from ..runs.scenario import Scenario, Uncertainty, load_scenario
+from ..runs.team_scenario import TeamScenario, is_team_file, load_team, with_seed
 from .bodies import Body
 from .plant import build_plants, pair_bodies, team_bodies
 

@@ -8,11 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from ..arm_control import ArmController, ArmPath
-from ..curve import ClosedCurve
+from ..geometry.curve import ClosedCurve
+from ..robots.arm.control import ArmController, ArmPath
+from ..robots.unicycle.control import MODE_NORMAL_FORM, UnicycleController, UnicycleGains, UnicyclePath
+from ..robots.unicycle.model import UnicycleInput, UnicycleState
 from ..subclassable import mypyc_attr
-from ..unicycle import UnicycleInput, UnicycleState
-from ..unicycle_control import MODE_NORMAL_FORM, UnicycleController, UnicycleGains, UnicyclePath
 
 # [m/s] the motion along the path while degraded: the unicycle creeps (its transversal feedback is singular
 # at rest, M_delta of radius 3e-4; a third of the start-up speed), the arm comes to rest

@@ -3,7 +3,7 @@
 Every control step: the plant's state for step k arrives (`on_plant_state`) -> the member computes its
 path state and sends it with its latest synchronization config -> with every teammate's path state of the
 same step (lockstep) or the latest one each has sent (realtime), it evaluates the tangential law on the
-config all of them agree on (sync_config.select_active) -> it sends its command stamped with step k. A
+config all of them agree on (sync.config.select_active) -> it sends its command stamped with step k. A
 repeated state for a step already handled (the plant republishes until it gets commands) is answered with
 the same messages, so a message lost at start-up does not stall the loop and nothing is computed twice.
 
@@ -19,9 +19,8 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from ..errors import ConfigError, ControlError, SpfpError
-from ..scenario import DEFAULT_DISCRETIZATION, DISCRETIZATIONS
-from ..sync_config import SyncConfig, newest, select_active
-from ..unicycle_control import MODE_STARTUP
+from ..robots.unicycle.control import MODE_STARTUP
+from ..sync.config import SyncConfig, newest, select_active
 from .law import Law
 from .messages import (
     ERROR,
@@ -43,6 +42,11 @@ ACCEL_BASE_NS = 2_000_000  # follow_peer: the teammate's acceleration is differe
 PEER_HISTORY = 64  # teammate path states kept (the newest 32 after a prune)
 LOCKSTEP_WAIT = 5.0  # [s] default peer_wait: longer than the plant's republish period and a loaded host's stall
 THROTTLE = 1.0  # [s of `now`] a repeated warning of one kind is logged at most this often
+
+
+# how a command is made of the laws evaluated at control instants (docs/sampled-data.md)
+DISCRETIZATIONS = ("hold", "midpoint", "extrapolate")
+DEFAULT_DISCRETIZATION = "extrapolate"  # holds every figure the paper's hold does, at h^2
 
 
 @dataclass(frozen=True)

@@ -15,13 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from ..constraint_kinds import kind
-from ..constraints import Line
 from ..errors import ConfigError
+from ..sync.config import SyncConfig, build_profile
+from ..sync.constraint_kinds import kind
+from ..sync.constraints import Line
 from ..sync.graph import Edge, TeamGraph
 from ..sync.graph_law import GraphLaw, TeamGains, TeamOutput
-from ..sync_config import SyncConfig, build_profile
-from ..sync_control import VelocityProfile
+from ..sync.tangential import VelocityProfile
 from .law import Law
 
 TEAM_KIND = "team"
