@@ -61,7 +61,7 @@ def test_feedback_linearization_gives_the_commanded_output_accelerations(arm, cu
         p = ctrl.observe(q, v)
         tau = ctrl.command(p, q, v, 0.07)
         qdd = dyn.forward(q, v, tau)
-        a, b = p.decoupling()
+        a, b = ctrl.decoupling(p)
         out = a @ qdd + b  # second derivatives of (eta1, s1, s2, phi)
         k1, k2 = ctrl.gains.transversal
         z1, z2 = ctrl.gains.zeta

@@ -128,7 +128,6 @@ def step_traffic(team: TeamScenario, clock_every: int = 10) -> dict[str, float]:
     taken as two per edge)."""
     import numpy as np
 
-    from spfp_core.robots.arm.model import ArmModel
     from spfp_core.sync.config import SyncConfig
     from spfp_ros import cdr_write
 
@@ -144,7 +143,7 @@ def step_traffic(team: TeamScenario, clock_every: int = 10) -> dict[str, float]:
             cmd = len(cdr_write.unicycle_command(0, f"{m.name}/base_link", 0.0, 0.0))
             status = 0
         else:
-            names = ArmModel.from_urdf(m.urdf).joint_names
+            names = m.model().joint_names
             four = np.zeros(len(names)).tolist()
             state = len(cdr_write.joint_state(0, f"{m.name}/base_link", names, four, four, four))
             cmd = len(cdr_write.joint_state(0, f"{m.name}/base_link", names, effort=four))

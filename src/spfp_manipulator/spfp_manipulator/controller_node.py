@@ -52,7 +52,9 @@ class ManipulatorControllerNode(SyncedControllerNode):
             "the arm synchronizes alone, as during the unicycle's start-up"
         )
         self.declare_parameter("follow_peer", False, read_only(text))
-        self.arm = ArmModel.from_urdf(urdf)
+        member = self.team.members[self.role.index] if self.team is not None else None
+        self.arm = member.model() if member is not None else ArmModel.from_urdf(urdf)  # type: ignore[union-attr]
+        self.outputs = member.outputs() if member is not None else None  # type: ignore[union-attr]
         self.names = self.arm.joint_names
 
     def _member_gains_and_urdf(self) -> tuple[Any, Any]:
@@ -70,7 +72,7 @@ class ManipulatorControllerNode(SyncedControllerNode):
         gains = replace(self._member_gains_and_urdf()[0], observer_bandwidth=bw)
         run = self.team if self.team is not None else self.sc
         assert run is not None
-        ctrl = ArmController(self.arm, self.role.path, gains, run.dt)  # ConfigError above 1 / period
+        ctrl = ArmController(self.arm, self.role.path, gains, run.dt, self.outputs)  # ConfigError above 1 / period
         if self.team is not None:
             return team_member_session(self.team, self.role.index, settings, initial, ctrl, shared=self.shared_law)
         return arm_member(self.sc, settings, ctrl, initial=initial)

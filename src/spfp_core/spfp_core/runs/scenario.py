@@ -21,6 +21,8 @@ from ..geometry.curve import ClosedCurve, closed_curve
 from ..geometry.parametric import Ellipse, Limacon, ParametricCurve
 from ..geometry.spline import PeriodicSpline, check_waypoints
 from ..robots.arm.control import ArmGains
+from ..robots.arm.model import ArmModel
+from ..robots.arm.urdf_paths import resolve_urdf
 from ..robots.unicycle.control import UnicycleGains
 from ..robots.unicycle.model import UnicycleState
 from ..sync.constraint_kinds import kind
@@ -71,6 +73,18 @@ class _Fields:
         val = self.data.pop(key)
         if not isinstance(val, (list, tuple)) or len(val) != n:
             raise ConfigError(name, f"must be a list of {n} numbers, got {val!r}")
+        return tuple(_number(x, f"{name}[{i}]") for i, x in enumerate(val))
+
+    def numbers(self, key: str, at_least: int, default: tuple[float, ...] | None = None) -> tuple[float, ...]:
+        """A list of `at_least` or more numbers (an arm's joint values: their count is the arm's)."""
+        name = self._name(key)
+        if key not in self.data:
+            if default is None:
+                raise ConfigError(name, "is required")
+            return default
+        val = self.data.pop(key)
+        if not isinstance(val, (list, tuple)) or len(val) < at_least:
+            raise ConfigError(name, f"must be a list of at least {at_least} numbers, got {val!r}")
         return tuple(_number(x, f"{name}[{i}]") for i, x in enumerate(val))
 
     def string(self, key: str, default: str | None = None) -> str:
@@ -194,18 +208,22 @@ def parse_unicycle(uf: _Fields) -> tuple[ParametricCurve, UnicycleState, Unicycl
     return curve, x0, _dataclass_fields(uf.sub("gains", required=False), UnicycleGains())
 
 
-ArmStart = tuple[tuple[float, float, float], tuple[float, float, float, float], tuple[float, float, float, float]]
+ArmStart = tuple[tuple[float, float, float], tuple[float, ...], tuple[float, ...]]
 
 
 def parse_arm(mf: _Fields, rate: float) -> tuple[Path, ParametricCurve, ArmStart, ArmGains]:
     """An arm's `urdf`, `curve`, `initial` (wrist, q_guess, qdot) and `gains` (the caller checks that nothing
     else is left)."""
-    urdf = Path(mf.string("urdf")) if mf.has("urdf") else default_urdf()
+    urdf = resolve_urdf(mf.string("urdf"), mf._name("urdf")) if mf.has("urdf") else default_urdf()
     curve = parse_curve(mf.sub("curve"), 3)
     mi = mf.sub("initial")
     wrist = mi.vector("wrist", 3)
-    q_guess = mi.vector("q_guess", 4)
-    qdot = mi.vector("qdot", 4, (0.0, 0.0, 0.0, 0.0))
+    q_guess = mi.numbers("q_guess", 3)
+    qdot = mi.numbers("qdot", 3, (0.0,) * len(q_guess))
+    if len(qdot) != len(q_guess):
+        raise ConfigError(
+            mi._name("qdot"), f"must have one value per joint, as q_guess ({len(q_guess)}), got {len(qdot)}"
+        )
     mi.done()
     gains = _dataclass_fields(mf.sub("gains", required=False), ArmGains())
     bw = gains.observer_bandwidth
@@ -261,8 +279,8 @@ class Scenario:
     unicycle_gains: UnicycleGains
     urdf: Path
     arm_wrist_initial: tuple[float, float, float]
-    arm_q_guess: tuple[float, float, float, float]
-    arm_qdot_initial: tuple[float, float, float, float]
+    arm_q_guess: tuple[float, ...]
+    arm_qdot_initial: tuple[float, ...]
     arm_gains: ArmGains
     sync_gains: SyncGains
     profile: VelocityProfile
@@ -487,16 +505,19 @@ def validate_geometry(sc: Scenario) -> None:
 
 
 def check_arm_path(
-    cb: ClosedCurve, urdf: Path, wrist: tuple[float, ...], q_guess: tuple[float, ...], where: str,
+    cb: ClosedCurve, urdf: Path | ArmModel, wrist: tuple[float, ...], q_guess: tuple[float, ...], where: str,
     world: Any = None,
 ) -> None:  # fmt: skip
-    """The arm of `urdf` starts inside its path's tube, reaches every point of its path (in its base frame)
-    away from singularities, and reaches its start; ConfigError naming `where`.curve (or its waypoint) or
-    `where`.initial otherwise, a point of the path given as `world` (a map from the base frame) makes it."""
+    """The arm (of `urdf`, or the model given) starts inside its path's tube, reaches every point of its
+    path (in its base frame) away from singularities, and reaches its start; ConfigError naming
+    `where`.curve (or its waypoint) or `where`.initial otherwise, a point of the path given as `world` (a
+    map from the base frame) makes it."""
     from ..geometry.spline_checks import nearest_waypoint
-    from ..robots.arm.model import ArmKinematics, ArmModel, inverse_kinematics
+    from ..robots.arm.model import ArmKinematics, inverse_kinematics
 
-    arm = ArmModel.from_urdf(urdf)
+    arm = urdf if isinstance(urdf, ArmModel) else ArmModel.from_urdf(urdf)
+    if len(q_guess) != arm.n:
+        raise ConfigError(f"{where}.initial.q_guess", f"the arm has {arm.n} joints, got {len(q_guess)} values")
     kin = ArmKinematics(arm)
     try:
         cb.project_global(list(wrist))
@@ -527,8 +548,8 @@ def check_arm_path(
             raise ConfigError(
                 field_name, f"point {shown(pts[j])} of the path is out of the arm's reach{tail}"
             ) from None
-        _, jac, _ = kin.output(qi, np.zeros(4))
-        smin = float(np.linalg.svd(jac[:, :3], compute_uv=False)[-1])
+        _, jac, _ = kin.output(qi, np.zeros(arm.n))
+        smin = float(np.linalg.svd(jac, compute_uv=False)[-1])
         if smin < 0.02:
             tail = near(pts[j])
             raise ConfigError(

@@ -91,7 +91,7 @@ def team_member_session(
     path = m.path()
     if isinstance(m, ArmMember):
         if ctrl is None:
-            ctrl = ArmController(model or ArmModel.from_urdf(m.urdf), path, m.gains, team.dt)
+            ctrl = ArmController(model or m.model(), path, m.gains, team.dt, m.outputs())
         robot: Any = ArmRobot(ctrl, path.length, index=i)
     else:
         robot = UnicycleRobot(path, m.gains, ctrl or UnicycleController(path, m.gains), index=i)
@@ -118,16 +118,13 @@ def team_members(
     `shared_law`: a member whose inputs to the law equal a teammate's at the same step takes that
     teammate's output (team_law.SharedEvaluations; False: every member evaluates its own, as separate
     processes do)."""
-    models: dict[Any, ArmModel] = {}
     initial = initial_team_config(team)
     lengths = team.lengths()
     shared = SharedEvaluations() if shared_law else None
 
     def factory(i: int) -> Callable[[], MemberSession]:
         m = team.members[i]
-        if isinstance(m, ArmMember) and m.urdf not in models:
-            models[m.urdf] = ArmModel.from_urdf(m.urdf)
-        model = models.get(m.urdf) if isinstance(m, ArmMember) else None
+        model = m.model() if isinstance(m, ArmMember) else None
         settings = member_settings(team, i, mode, **overrides)
         return lambda: team_member_session(team, i, settings, initial, model=model, lengths=lengths, shared=shared)
 

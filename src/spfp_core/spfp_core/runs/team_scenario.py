@@ -10,6 +10,7 @@ every state of the schedule's zero set (dG of full rank along it: sync.zero_set)
 
 from __future__ import annotations
 
+import functools
 import math
 import re
 from dataclasses import dataclass, field, replace
@@ -23,7 +24,9 @@ from ..errors import ConfigError, ProjectionError
 from ..geometry.curve import ClosedCurve, closed_curve
 from ..geometry.parametric import Jet, ParametricCurve
 from ..geometry.spline import PeriodicSpline
-from ..robots.arm.control import ArmGains
+from ..robots.arm.control import PAPER_OUTPUTS, ArmGains, Redundancy
+from ..robots.arm.model import OUTPUT_FRAME, ArmKinematics, ArmModel, inverse_kinematics
+from ..robots.arm.redundancy import decoupling_margin, null_space_weights, path_configurations
 from ..robots.unicycle.control import UnicycleGains
 from ..robots.unicycle.model import UnicycleState
 from ..sync.graph import Edge, TeamGraph
@@ -134,13 +137,26 @@ class ArmMember:
     base: BasePose
     curve: ParametricCurve
     wrist: tuple[float, float, float]
-    q_guess: tuple[float, float, float, float]
-    qdot: tuple[float, float, float, float]
+    q_guess: tuple[float, ...]
+    qdot: tuple[float, ...]
     gains: ArmGains
     uncertainty: Uncertainty
     kvel: float = DEFAULT_KVEL
+    tool: str = OUTPUT_FRAME  # the URDF frame of the output point
+    locked: tuple[tuple[str, float], ...] = ()  # joints held at a value [rad or m]
+    # the artificial outputs (docs/arms.md): given, COMPUTED from the path, or None: the paper's phi for an
+    # arm of 4 joints named without a tool, else computed
+    redundancy: Redundancy | str | None = None
 
     kind = "manipulator"
+
+    def model(self) -> ArmModel:
+        """The nominal model of the member's arm (built once per URDF, tool and locked joints)."""
+        return arm_model(self.urdf, self.tool, self.locked, f"members.{self.name}")
+
+    def outputs(self) -> Redundancy:
+        """The artificial outputs its controller holds (resolved once per member)."""
+        return member_outputs(self)
 
     def curve_in_base(self) -> ParametricCurve:
         """The path in the arm's base frame (what its controller follows); the curve itself at the origin."""
@@ -162,6 +178,31 @@ class ArmMember:
 
 
 Member = UnicycleMember | ArmMember
+
+COMPUTED = "computed"
+MIN_DECOUPLING = 0.02  # the smallest singular value of [J; S] a path may take its arm to (as for J alone)
+
+
+@functools.lru_cache(maxsize=32)
+def arm_model(urdf: Path, tool: str, locked: tuple[tuple[str, float], ...], where: str) -> ArmModel:
+    """ArmModel.from_urdf, built once per arguments (a model is not changed after it is built)."""
+    return ArmModel.from_urdf(urdf, tool, dict(locked), where)
+
+
+@functools.lru_cache(maxsize=32)
+def member_outputs(m: ArmMember) -> Redundancy:
+    """An arm member's artificial outputs: its own, the paper's phi = q2 + q3 + q4 held at gains.pitch (an
+    arm of 4 joints named without a tool, as the pair's), or computed along its path from its start
+    (robots/arm/redundancy.py: S from the null spaces of J, phi_ref = S q at the start)."""
+    if isinstance(m.redundancy, Redundancy):
+        return m.redundancy
+    arm = m.model()
+    if m.redundancy is None and arm.n == 4 and m.tool == OUTPUT_FRAME:
+        return Redundancy(PAPER_OUTPUTS, (m.gains.pitch,))
+    kin = ArmKinematics(arm)
+    q0 = inverse_kinematics(kin, np.asarray(m.wrist_in_base()), np.asarray(m.q_guess))
+    weights = null_space_weights(kin, path_configurations(kin, m.path(), None, None, q0, 60, f"members.{m.name}"))
+    return Redundancy(weights, tuple(float(x) for x in np.asarray(weights) @ q0))
 
 
 @dataclass(frozen=True)
@@ -265,9 +306,45 @@ def _member(f: _Fields, rate: float, kvel: float, uncertainty: Uncertainty) -> M
     if kind == "manipulator":
         base = _base(f.sub("base", required=False))
         urdf, curve, (wrist, q_guess, qdot), agains = parse_arm(f, rate)
+        tool = f.string("tool", OUTPUT_FRAME)
+        locked = _locked(f)
+        redundancy = _redundancy(f)
         f.done()
-        return ArmMember(name, urdf, base, curve, wrist, q_guess, qdot, agains, uncertainty, kvel)
+        return ArmMember(
+            name, urdf, base, curve, wrist, q_guess, qdot, agains, uncertainty, kvel, tool, locked, redundancy
+        )
     raise ConfigError(f._name("kind"), f"must be unicycle or manipulator, got {kind!r}")
+
+
+def _locked(f: _Fields) -> tuple[tuple[str, float], ...]:
+    """`locked`: a mapping joint -> value [rad or m]."""
+    if not f.has("locked"):
+        return ()
+    raw, where = f.raw("locked"), f._name("locked")
+    if not isinstance(raw, dict):
+        raise ConfigError(where, f"must be a mapping joint -> value, got {raw!r}")
+    return tuple((str(k), _number(v, f"{where}.{k}")) for k, v in raw.items())
+
+
+def _redundancy(f: _Fields) -> Redundancy | str | None:
+    """`redundancy`: computed, or {weights: [[n numbers] x (n - 3)], reference: [n - 3 numbers]}."""
+    if not f.has("redundancy"):
+        return None
+    raw, where = f.raw("redundancy"), f._name("redundancy")
+    if raw == COMPUTED:
+        return COMPUTED
+    if not isinstance(raw, dict):
+        raise ConfigError(where, f"must be {COMPUTED} or a mapping with weights and reference, got {raw!r}")
+    g = _Fields(raw, where)
+    rows = g.raw("weights")
+    if not isinstance(rows, list) or not rows or not all(isinstance(r, list) for r in rows):
+        raise ConfigError(f"{where}.weights", f"must be a list of rows of numbers, got {rows!r}")
+    weights = tuple(
+        tuple(_number(x, f"{where}.weights[{i}][{j}]") for j, x in enumerate(r)) for i, r in enumerate(rows)
+    )
+    reference = g.numbers("reference", 1)
+    g.done()
+    return Redundancy(weights, reference)
 
 
 def _list(f: _Fields, key: str) -> list[Any]:
@@ -404,6 +481,36 @@ def _speed_metric(f: _Fields, names: list[str]) -> tuple[float, ...] | None:
     raise ConfigError("speed_metric", f"must be euclidean, rms or a mapping member -> weight, got {raw!r}")
 
 
+def check_arm_outputs(m: ArmMember, arm: ArmModel, path: ClosedCurve, where: str, world: Any) -> None:
+    """Along the whole path with its outputs held (the configurations (7) keeps it in): every joint within
+    its limits and [J; S] well conditioned; ConfigError naming the joint or the margin, and the point."""
+    if len(m.qdot) != arm.n:
+        raise ConfigError(f"{where}.initial.qdot", f"the arm has {arm.n} joints, got {len(m.qdot)} values")
+    red = m.outputs()
+    red.check(arm.n, f"{where}.redundancy")
+    kin = ArmKinematics(arm)
+    q0 = inverse_kinematics(kin, np.asarray(m.wrist_in_base()), np.asarray(m.q_guess))
+    qs = path_configurations(kin, path, red.weights, red.reference, q0, 96, where)
+    for q in qs:
+        point = np.round(world(kin.position(q)), 4).tolist()
+        low, high = q < arm.lower_limit, q > arm.upper_limit
+        if np.any(low | high):
+            j = int(np.argmax(low | high))
+            side, limit = ("below", arm.lower_limit[j]) if low[j] else ("above", arm.upper_limit[j])
+            raise ConfigError(
+                f"{where}.curve",
+                f"at point {point} of the path joint {arm.joint_names[j]!r} would be at {q[j]:.4f} rad, "
+                f"{side} its limit {limit:.4f} rad (with the arm's outputs held; {where}.redundancy)",
+            )
+    margin = decoupling_margin(kin, red.weights, qs)
+    if margin < MIN_DECOUPLING:
+        raise ConfigError(
+            f"{where}.redundancy",
+            f"the decoupling matrix nearly loses its rank along the path (sigma_min of [J; S] = {margin:.3g} "
+            f"< {MIN_DECOUPLING}): choose other outputs or another path",
+        )
+
+
 def validate_team(team: TeamScenario) -> None:
     """The checks that need the paths: each member's path and start (arms: from their bases), every edge's
     constraints on its members' path lengths, the graph, and the zero set of every state of the schedule."""
@@ -422,7 +529,10 @@ def validate_team(team: TeamScenario) -> None:
                 raise ConfigError(f"{where}.initial", str(err)) from None
         else:
             rot, xyz = m.base.rotation(), np.asarray(m.base.xyz)
-            check_arm_path(path, m.urdf, m.wrist_in_base(), m.q_guess, where, lambda p, r=rot, t=xyz: r @ p + t)
+            world = lambda p, r=rot, t=xyz: r @ p + t  # noqa: E731
+            arm = m.model()
+            check_arm_path(path, arm, m.wrist_in_base(), m.q_guess, where, world)
+            check_arm_outputs(m, arm, path, where, world)
             starts.append(path.project_global(list(m.wrist_in_base())).s)
         lengths.append(path.length)
     ls, start = tuple(lengths), tuple(starts)

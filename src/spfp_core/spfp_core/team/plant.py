@@ -57,7 +57,7 @@ def uncertain_model(nominal: ArmModel, u: Uncertainty) -> ArmModel:
     if u.corner is not None:
         sa, sd, sm = u.corner
         return nominal.perturbed(
-            *(np.full(4, 1.0 + s * w) for s, w in ((sa, u.armature), (sd, u.damping), (sm, u.mass)))
+            *(np.full(nominal.n, 1.0 + s * w) for s, w in ((sa, u.armature), (sd, u.damping), (sm, u.mass)))
         )
     return nominal.with_uncertainty(np.random.default_rng(u.seed), u.armature, u.damping, u.mass)
 
@@ -72,14 +72,11 @@ def team_bodies(team: TeamScenario, uncertain: bool = True) -> list[Body]:
     """Every member's robot at its initial state, in member order; `uncertain`: the arms' plants carry their
     members' errors (False: the nominal models)."""
     bodies: list[Body] = []
-    models: dict[Any, ArmModel] = {}
     for m in team.members:
         if not isinstance(m, ArmMember):
             bodies.append(UnicycleBody(m.name, m.initial))
             continue
-        if m.urdf not in models:
-            models[m.urdf] = ArmModel.from_urdf(m.urdf)
-        nominal = models[m.urdf]
+        nominal = m.model()
         model = uncertain_model(nominal, m.uncertainty) if uncertain else nominal
         q0 = inverse_kinematics(ArmKinematics(nominal), np.asarray(m.wrist_in_base()), np.asarray(m.q_guess))
         bodies.append(ArmBody(m.name, ArmPlant(model, q0, np.asarray(m.qdot)), nominal))

@@ -1,18 +1,22 @@
 """Path following control of the manipulator: transverse feedback linearization to (7).
 
-Outputs (5) augmented with phi(q) = q2 + q3 + q4 (Section III): o = (eta1, xi1^1, xi1^2, zeta1) =
-(varpi(y), s_1(y), s_2(y), phi(q) - phi_ref), y = h_b(q). With J = dh_b/dq, C = [grad varpi; ds] (3 x 3):
+Outputs (5) of the tool point y = h_b(q) augmented with n - 3 artificial outputs phi(q) = S q (Section III:
+phi = q2 + q3 + q4 for the paper's arm; `Redundancy`): o = (eta1, xi1^1, xi1^2, zeta1) =
+(varpi(y), s_1(y), s_2(y), S q - phi_ref). With J = dh_b/dq (3 x n), C = [grad varpi; ds] (3 x 3):
 
     d^2/dt^2 (varpi, s) = C (J qddot + dJ/dt qdot) + (ydot^T Hess varpi ydot, ydot^T Hess s_i ydot),
-    d^2/dt^2 phi        = qddot2 + qddot3 + qddot4,
+    d^2/dt^2 phi        = S qddot,
 
-so A qddot + b = v with A = [C J; 0 1 1 1] and v = (v_b^par, K_b xi^1, K_b xi^2, K_zeta zeta) (11), (7).
-The torque realizing qddot is tau = M qddot + C qdot + G + D qdot (nominal model); with
-`observer_bandwidth` > 0 (beyond the paper, disturbance_observer.py) the estimated mismatch is subtracted.
+so A qddot + b = v with A = [C J; S] (n x n) and v = (v_b^par, K_b xi^1, K_b xi^2, K_zeta zeta) (11), (7),
+K_zeta acting on each artificial output and its rate. The torque realizing qddot is
+tau = M qddot + C qdot + G + D qdot (nominal model); with `observer_bandwidth` > 0 (beyond the paper,
+disturbance_observer.py) the estimated mismatch is subtracted. The paper's arm (its phi, a tool point that
+does not depend on q4) is solved as a 3 x 3 system and a row: A is block triangular there.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,13 +40,37 @@ class ArmGains:
     observer_bandwidth: float = 0.0
 
 
+PAPER_OUTPUTS = ((0.0, 1.0, 1.0, 1.0),)  # phi = q2 + q3 + q4 (Section III)
+
+
+@dataclass(frozen=True)
+class Redundancy:
+    """The n - 3 artificial outputs phi(q) = S q [rad] completing the tool point's (eta1, s1, s2) to a square
+    decoupling matrix: `weights` holds S's rows (n each), `reference` phi_ref [rad] (one per row)."""
+
+    weights: tuple[tuple[float, ...], ...]
+    reference: tuple[float, ...]
+
+    def check(self, n: int, where: str = "manipulator.redundancy") -> None:
+        """n - 3 rows of n finite weights and n - 3 finite references, else ConfigError."""
+        if len(self.weights) != n - 3 or any(len(row) != n for row in self.weights):
+            raise ConfigError(where, f"an arm of {n} joints needs {n - 3} output(s) of {n} weights each")
+        if len(self.reference) != n - 3:
+            raise ConfigError(f"{where}.reference", f"needs {n - 3} value(s), got {len(self.reference)}")
+        if not all(math.isfinite(w) for row in self.weights for w in row) or not all(
+            math.isfinite(r) for r in self.reference
+        ):
+            raise ConfigError(where, "weights and references must be finite")
+
+
 ARMPATH_FIELDS = ("eta1", "eta2", "xi", "zeta", "distance", "cj", "b", "lam", "y")
 
 
 class ArmPath:
     """The arm in the coordinates of (7): eta1 [m], eta2 [m/s], xi = (s1, s2, ds1/dt, ds2/dt) [m, m/s],
-    zeta = (phi - phi_ref, dphi/dt); distance of the wrist to the curve [m]; cj = C J[:, :3] (3 x 3 lists;
-    J[:, 3] = 0 since the wrist does not depend on q4) and b (3) of the module docstring; y: wrist [m]."""
+    zeta = (phi - phi_ref for each artificial output, then each dphi/dt); distance of the tool point to the
+    curve [m]; cj = C J (3 lists of n; of 3 for the paper's arm, whose J[:, 3] = 0) and b (3) of the module
+    docstring; y: the tool point [m]."""
 
     __slots__ = ("b", "cj", "distance", "eta1", "eta2", "lam", "xi", "y", "zeta")
 
@@ -51,7 +79,7 @@ class ArmPath:
         eta1: float,
         eta2: float,
         xi: tuple[float, float, float, float],
-        zeta: tuple[float, float],
+        zeta: tuple[float, ...],
         distance: float,
         cj: list[list[float]],
         b: list[float],
@@ -74,13 +102,6 @@ class ArmPath:
     def __eq__(self, other: object) -> bool:
         return isinstance(other, ArmPath) and record_eq(self, other, ARMPATH_FIELDS)
 
-    def decoupling(self) -> tuple[np.ndarray, np.ndarray]:
-        """(A (4, 4), b (4)) with A qddot + b = d^2/dt^2 (eta1, s1, s2, phi)."""
-        a = np.zeros((4, 4))
-        a[:3, :3] = self.cj
-        a[3, 1:] = 1.0
-        return a, np.array([*self.b, 0.0])
-
 
 def _solve3(m: list[list[float]], w: list[float]) -> list[float]:
     """x with m x = w for a 3 x 3 matrix (Cramer's rule; m is well conditioned away from singularities)."""
@@ -102,10 +123,31 @@ class ArmController:
     (command_extrapolated), and the disturbance observer's state where one is enabled (it needs the
     control period)."""
 
-    def __init__(self, arm: ArmModel, curve: ClosedCurve, gains: ArmGains, period: float | None = None) -> None:
+    def __init__(
+        self,
+        arm: ArmModel,
+        curve: ClosedCurve,
+        gains: ArmGains,
+        period: float | None = None,
+        redundancy: Redundancy | None = None,
+    ) -> None:
         self.arm = arm
         self.curve = curve
         self.gains = gains
+        n = arm.n
+        if redundancy is None:
+            if n != 4:
+                raise ConfigError(
+                    "manipulator.redundancy", f"an arm of {n} joints needs its {n - 3} artificial outputs"
+                )
+            redundancy = Redundancy(PAPER_OUTPUTS, (gains.pitch,))
+        redundancy.check(n)
+        self.redundancy = redundancy
+        self._weights = np.array(redundancy.weights, dtype=float).reshape(n - 3, n)
+        moving = int(arm.model.frames[arm.frame_id].parentJoint)
+        # the paper's arm: phi = q2 + q3 + q4 and a tool point on joint 3, the block-triangular solve
+        self.paper = n == 4 and redundancy.weights == PAPER_OUTPUTS and moving == 3
+        self._pitch = float(redundancy.reference[0]) if self.paper else 0.0
         self.observer = None
         if gains.observer_bandwidth:
             if period is None:
@@ -115,11 +157,6 @@ class ArmController:
         self.dyn = ArmDynamics(arm)
         self.warm = WarmStart()
         self.last_torque: np.ndarray | None = None  # command_extrapolated's last nominal torques
-        rng = np.random.default_rng(0)
-        for _ in range(3):
-            jac = self.kin.output(rng.uniform(-2, 2, 4), np.zeros(4))[1]
-            if np.max(np.abs(jac[:, 3])) > 1e-12:
-                raise ConfigError("manipulator.urdf", "the wrist point must not depend on the last joint q4")
 
     def observe(self, q: np.ndarray, v: np.ndarray) -> ArmPath:
         """Path coordinates of (q, qdot) (updates the projection warm start)."""
@@ -127,8 +164,18 @@ class ArmController:
         self.warm.update(p.lam)
         return p
 
+    def decoupling(self, p: ArmPath) -> tuple[np.ndarray, np.ndarray]:
+        """(A (n, n), b (n)) with A qddot + b = d^2/dt^2 (eta1, s1, s2, phi)."""
+        n = self.arm.n
+        a = np.zeros((n, n))
+        a[:3, : len(p.cj[0])] = p.cj
+        a[3:] = self._weights
+        return a, np.array([*p.b, *([0.0] * (n - 3))])
+
     def path_at(self, q: np.ndarray, v: np.ndarray, guess: float | None) -> ArmPath:
         """Path coordinates of (q, qdot), the projection started from the curve parameter `guess`."""
+        if not self.paper:
+            return self._path_at_n(q, v, guess)
         yl, rows, (ax, ay, az) = self.kin.output_lists(q.tolist(), v.tolist())
         j = [r[:3] for r in rows]
         v0, v1, v2, v3 = v.tolist()
@@ -140,9 +187,27 @@ class ArmController:
             cj.append([c0 * j00 + c1 * j10 + c2 * j20, c0 * j01 + c1 * j11 + c2 * j21, c0 * j02 + c1 * j12 + c2 * j22])
             b.append(c0 * ax + c1 * ay + c2 * az + quad)
         q1, q2, q3 = q[1], q[2], q[3]
-        zeta = (float(q1 + q2 + q3) - self.gains.pitch, v1 + v2 + v3)
+        zeta = (float(q1 + q2 + q3) - self._pitch, v1 + v2 + v3)
         xi = (po.s[0], po.s[1], po.s_dot[0], po.s_dot[1])
         return ArmPath(po.proj.s, po.pi_dot, xi, zeta, po.proj.distance, cj, b, po.proj.lam, yl)
+
+    def _path_at_n(self, q: np.ndarray, v: np.ndarray, guess: float | None) -> ArmPath:
+        """path_at for any arm: cj = C J over all n joints, zeta of every artificial output."""
+        ql, vl = q.tolist(), v.tolist()
+        yl, rows, (ax, ay, az) = self.kin.output_lists(ql, vl)
+        n = len(vl)
+        ydot = [sum(r[k] * vl[k] for k in range(n)) for r in rows]
+        po = path_output(self.curve, yl, ydot, guess)
+        r0, r1, r2 = rows
+        cj, b = [], []
+        for (c0, c1, c2), quad in zip((po.grad_pi, po.ds[0], po.ds[1]), (po.pi_quad, *po.s_quad)):
+            cj.append([c0 * r0[k] + c1 * r1[k] + c2 * r2[k] for k in range(n)])
+            b.append(c0 * ax + c1 * ay + c2 * az + quad)
+        w = self._weights
+        phi = (w @ q - np.asarray(self.redundancy.reference)).tolist()
+        rate = (w @ v).tolist()
+        xi = (po.s[0], po.s[1], po.s_dot[0], po.s_dot[1])
+        return ArmPath(po.proj.s, po.pi_dot, xi, (*phi, *rate), po.proj.distance, cj, b, po.proj.lam, yl)
 
     def command(
         self,
@@ -212,6 +277,18 @@ class ArmController:
         z1, z2 = self.gains.zeta
         s1, s2, ds1, ds2 = p.xi
         b0, b1, b2 = p.b
-        x = _solve3(p.cj, [v_par - b0, k1 * s1 + k2 * ds1 - b1, k1 * s2 + k2 * ds2 - b2])
+        w = [v_par - b0, k1 * s1 + k2 * ds1 - b1, k1 * s2 + k2 * ds2 - b2]
+        if not self.paper:
+            m = len(p.zeta) // 2
+            rhs = w + [z1 * p.zeta[k] + z2 * p.zeta[m + k] for k in range(m)]
+            a, _ = self.decoupling(p)
+            try:
+                qdd = np.linalg.solve(a, np.array(rhs))
+            except np.linalg.LinAlgError:
+                raise ControlError("(7) undefined: decoupling matrix is singular") from None
+            if not np.all(np.isfinite(qdd)):
+                raise ControlError("(7) undefined: decoupling matrix is singular")
+            return qdd
+        x = _solve3(p.cj, w)
         qdd4 = z1 * p.zeta[0] + z2 * p.zeta[1] - x[1] - x[2]
         return np.array([x[0], x[1], x[2], qdd4])

@@ -54,12 +54,12 @@ class DisturbanceObserver:
         self.bound = MAX_FRACTION * np.asarray(arm.effort_limit, dtype=float)
         self.bandwidth, self.period = bandwidth, period
         self.alpha = 1.0 - math.exp(-bandwidth * period)
-        self.d_hat = np.zeros(4)
+        self.d_hat = np.zeros(arm.n)
         self._prev: tuple[int, np.ndarray, np.ndarray, np.ndarray] | None = None
         self.restarts = 0
 
     def reset(self) -> None:
-        self.d_hat = np.zeros(4)
+        self.d_hat = np.zeros(self.d_hat.size)
         self._prev = None
 
     def update(self, stamp_ns: int, q: np.ndarray, v: np.ndarray, applied: np.ndarray | None) -> np.ndarray:
@@ -71,7 +71,7 @@ class DisturbanceObserver:
             h = (stamp_ns - t0) * 1e-9
             if h < 0.0:  # time went back: another run of the plant, another mismatch
                 self.restarts += 1
-                self.d_hat = np.zeros(4)
+                self.d_hat = np.zeros(self.d_hat.size)
             elif abs(h - self.period) > 1e-3 * self.period:
                 self.restarts += 1  # not one period apart: no measurement, start again from this state
             else:
@@ -80,7 +80,12 @@ class DisturbanceObserver:
                 meas = self.dyn.inverse(qm, vm, (v - v0) / h) - tau
                 if np.all(np.isfinite(meas)):
                     self.d_hat = np.clip(self.d_hat + self.alpha * (meas - self.d_hat), -self.bound, self.bound)
-        self._prev = (stamp_ns, q.copy(), v.copy(), self._prev[3] if self._prev is not None else np.zeros(4))
+        self._prev = (
+            stamp_ns,
+            q.copy(),
+            v.copy(),
+            self._prev[3] if self._prev is not None else np.zeros(self.d_hat.size),
+        )
         return self.d_hat
 
     def commanded(self, tau: np.ndarray) -> None:

@@ -22,8 +22,8 @@ class ArmPlant:
         a3 = a(q + h/2 v2, v3),       v4 = v + h a3
         a4 = a(q + h v3, v4)
         q+ = q + h/6 (v + 2 v2 + 2 v3 + v4),  v+ = v + h/6 (a1 + 2 a2 + 2 a3 + a4).
-    The 4-vectors are unrolled into floats: numpy's per-operation cost on 4 elements would triple the
-    time of a step (Pinocchio's aba itself is about 1.5 us).
+    For 4 joints the vectors are unrolled into floats: numpy's per-operation cost on 4 elements would triple
+    the time of a step (Pinocchio's aba itself is about 1.5 us); other arms run on numpy vectors.
     """
 
     def __init__(self, arm: ArmModel, q: np.ndarray, v: np.ndarray) -> None:
@@ -44,6 +44,9 @@ class ArmPlant:
             n = len(x) // 2
             self.q = np.array(x[:n])
             self.v = np.array(x[n:])
+            return
+        if self.q.size != 4:
+            self._step_n(tau, dt, substeps)
             return
         model, data, aba, arr = self.arm.model, self.data, pin.aba, np.array
         d0, d1, d2, d3 = self.arm.damping.tolist()
@@ -74,3 +77,19 @@ class ArmPlant:
             w3 += h6 * (a[3] + 2.0 * (b[3] + c[3]) + f[3])
         self.q = arr((q0, q1, q2, q3))
         self.v = arr((w0, w1, w2, w3))
+
+    def _step_n(self, tau: np.ndarray, dt: float, substeps: int) -> None:
+        """The RK4 of the class docstring for any number of joints, on numpy vectors."""
+        h = dt / substeps
+        q, v, acc = self.q.copy(), self.v.copy(), self.acceleration
+        for _ in range(substeps):
+            a1 = acc(q, v, tau)
+            v2 = v + 0.5 * h * a1
+            a2 = acc(q + 0.5 * h * v, v2, tau)
+            v3 = v + 0.5 * h * a2
+            a3 = acc(q + 0.5 * h * v2, v3, tau)
+            v4 = v + h * a3
+            a4 = acc(q + h * v3, v4, tau)
+            q = q + h / 6.0 * (v + 2.0 * (v2 + v3) + v4)
+            v = v + h / 6.0 * (a1 + 2.0 * (a2 + a3) + a4)
+        self.q, self.v = q, v
