@@ -194,6 +194,11 @@ def run_bench(args: argparse.Namespace) -> int:
         for robot, lat in rl["state_to_command_latency"].items():
             print(f"  {robot:12s} p50 {lat['p50_us']:.0f} us, p99 {lat['p99_us']:.0f} us ({lat['n']} commands)")
         print(f"  steps {rl['steps']} in {rl['wall_s']:.2f} s wall ({rl['sim_s'] / rl['wall_s']:.3f}x real time)")
+    if args.arms:
+        from .bench_arms import arm_bench, print_arm_bench
+
+        res["arms"] = arm_bench()
+        print_arm_bench(res["arms"])
     if args.baselines:
         from .bench_baselines import baseline_table, print_baseline_table
 

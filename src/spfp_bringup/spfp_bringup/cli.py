@@ -749,6 +749,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--baselines", action="store_true", help="also compare the baseline controllers (tracking, pure pursuit)"
     )
     b.add_argument(
+        "--arms", action="store_true", help="also time the controller and plant of the UR5, the Panda and the SO-101"
+    )
+    b.add_argument(
         "--team", type=float, default=0.0, metavar="S",
         help="also time S simulated seconds of the embedded team of 2, 4, 8 and 16 members, and of 2, 4 and 8 "
         "over DDS in lockstep (a process per member)",

@@ -144,6 +144,14 @@ class ArmController:
         redundancy.check(n)
         self.redundancy = redundancy
         self._weights = np.array(redundancy.weights, dtype=float).reshape(n - 3, n)
+        self._rows: list[list[float]] = [[float(x) for x in row] for row in redundancy.weights]
+        # S qddot = r has the solutions qddot = P r + Z y (P = S^T (S S^T)^-1, Z an orthonormal basis of
+        # ker S, n x 3): the point's three rows then leave C J Z y = w - C J P r, a 3 x 3 system
+        s = self._weights
+        p_rows: list[list[float]] = (s.T @ np.linalg.inv(s @ s.T)).tolist() if n > 3 else [[] for _ in range(n)]
+        z_rows: list[list[float]] = np.linalg.svd(s)[2][n - 3 :].T.tolist() if n > 3 else np.eye(3).tolist()
+        self._p = [[float(x) for x in row] for row in p_rows]
+        self._z = [[float(x) for x in row] for row in z_rows]
         moving = int(arm.model.frames[arm.frame_id].parentJoint)
         # the paper's arm: phi = q2 + q3 + q4 and a tool point on joint 3, the block-triangular solve
         self.paper = n == 4 and redundancy.weights == PAPER_OUTPUTS and moving == 3
@@ -196,18 +204,59 @@ class ArmController:
         ql, vl = q.tolist(), v.tolist()
         yl, rows, (ax, ay, az) = self.kin.output_lists(ql, vl)
         n = len(vl)
-        ydot = [sum(r[k] * vl[k] for k in range(n)) for r in rows]
-        po = path_output(self.curve, yl, ydot, guess)
         r0, r1, r2 = rows
+        ydot = [0.0, 0.0, 0.0]
+        for k in range(n):
+            vk = vl[k]
+            ydot[0] += r0[k] * vk
+            ydot[1] += r1[k] * vk
+            ydot[2] += r2[k] * vk
+        po = path_output(self.curve, yl, ydot, guess)
         cj, b = [], []
         for (c0, c1, c2), quad in zip((po.grad_pi, po.ds[0], po.ds[1]), (po.pi_quad, *po.s_quad)):
             cj.append([c0 * r0[k] + c1 * r1[k] + c2 * r2[k] for k in range(n)])
             b.append(c0 * ax + c1 * ay + c2 * az + quad)
-        w = self._weights
-        phi = (w @ q - np.asarray(self.redundancy.reference)).tolist()
-        rate = (w @ v).tolist()
+        phi, rate = [], []
+        for i, row in enumerate(self._rows):
+            x = -self.redundancy.reference[i]
+            dx = 0.0
+            for k in range(n):
+                x += row[k] * ql[k]
+                dx += row[k] * vl[k]
+            phi.append(x)
+            rate.append(dx)
         xi = (po.s[0], po.s[1], po.s_dot[0], po.s_dot[1])
         return ArmPath(po.proj.s, po.pi_dot, xi, (*phi, *rate), po.proj.distance, cj, b, po.proj.lam, yl)
+
+    def _accel_n(self, p: ArmPath, w: list[float]) -> list[float]:
+        """The joint accelerations of `accel` for any arm: A qddot = (w, K_zeta zeta) through P and Z."""
+        z1, z2 = self.gains.zeta
+        zeta, pm, zb = p.zeta, self._p, self._z
+        m = len(zeta) // 2
+        n = len(pm)
+        r = [z1 * zeta[k] + z2 * zeta[m + k] for k in range(m)]
+        qp = []
+        for i in range(n):
+            row = pm[i]
+            x = 0.0
+            for k in range(m):
+                x += row[k] * r[k]
+            qp.append(x)
+        mat, rhs = [], []
+        for a in range(3):
+            cj = p.cj[a]
+            c0 = c1 = c2 = 0.0
+            d = w[a]
+            for i in range(n):
+                ci, zi = cj[i], zb[i]
+                c0 += ci * zi[0]
+                c1 += ci * zi[1]
+                c2 += ci * zi[2]
+                d -= ci * qp[i]
+            mat.append([c0, c1, c2])
+            rhs.append(d)
+        y0, y1, y2 = _solve3(mat, rhs)
+        return [qp[i] + zb[i][0] * y0 + zb[i][1] * y1 + zb[i][2] * y2 for i in range(n)]
 
     def command(
         self,
@@ -279,16 +328,7 @@ class ArmController:
         b0, b1, b2 = p.b
         w = [v_par - b0, k1 * s1 + k2 * ds1 - b1, k1 * s2 + k2 * ds2 - b2]
         if not self.paper:
-            m = len(p.zeta) // 2
-            rhs = w + [z1 * p.zeta[k] + z2 * p.zeta[m + k] for k in range(m)]
-            a, _ = self.decoupling(p)
-            try:
-                qdd = np.linalg.solve(a, np.array(rhs))
-            except np.linalg.LinAlgError:
-                raise ControlError("(7) undefined: decoupling matrix is singular") from None
-            if not np.all(np.isfinite(qdd)):
-                raise ControlError("(7) undefined: decoupling matrix is singular")
-            return qdd
+            return np.array(self._accel_n(p, w))
         x = _solve3(p.cj, w)
         qdd4 = z1 * p.zeta[0] + z2 * p.zeta[1] - x[1] - x[2]
         return np.array([x[0], x[1], x[2], qdd4])
