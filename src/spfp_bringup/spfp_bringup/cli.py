@@ -561,6 +561,29 @@ def cmd_view(args: argparse.Namespace) -> int:
     return main(["--port", str(args.port), *(["--bag", args.bag] if args.bag else [])])
 
 
+def cmd_scenario_new(args: argparse.Namespace) -> int:
+    from spfp_core.runs.arm_scenario import new_arm_scenario, write_scenario
+
+    out = Path(args.out)
+    if out.exists():
+        raise UsageError(f"--out {out} exists (a new file is written, nothing overwritten)")
+    locked = {}
+    for item in args.lock:
+        name, sep, value = item.partition("=")
+        try:
+            locked[name] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not name:
+            raise UsageError(f"--lock wants JOINT=VALUE (rad or m), got {item!r}")
+    data = new_arm_scenario(args.urdf, args.tool, locked, args.seed)
+    write_scenario(data, out, f"The arm of {args.urdf} (tool {args.tool}) beside the paper's unicycle.")
+    arm = data["members"][1]
+    print(f"spfp scenario new: wrote {out}: the path the paper's limacon at {arm['curve']['b1'] / 0.1:.2g}x, "
+          f"from q = {arm['initial']['q_guess']}; run it: ./spfp demo --embedded --scenario {out}")  # fmt: skip
+    return 0
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import run_bench
 
@@ -732,6 +755,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     vw.add_argument("--bag", help="take the curves from this bag's stored scenario (to watch it played)")
     vw.set_defaults(func=cmd_view)
+
+    sc = sub.add_parser("scenario", help="make a scenario file (docs/arms.md)")
+    scsub = sc.add_subparsers(dest="scenario_command", required=True, metavar="COMMAND")
+    sn = scsub.add_parser("new", help="a team scenario for an arm from its URDF: a closed path fitted in its workspace")
+    sn.add_argument("--urdf", required=True, help="the arm's URDF: a path or package://<package>/<path>")
+    sn.add_argument("--tool", required=True, metavar="FRAME", help="the URDF frame that follows the path")
+    sn.add_argument(
+        "--lock", action="append", default=[], metavar="JOINT=VALUE", help="hold a joint at a value (repeatable)"
+    )
+    sn.add_argument("--seed", type=int, default=0, help="the draw of start configurations (default 0)")
+    sn.add_argument("--out", required=True, metavar="FILE", help="the scenario file to write (new)")
+    sn.set_defaults(func=cmd_scenario_new)
 
     b = sub.add_parser("bench", help="speeds and latencies against their targets (docs/performance.md)")
     b.add_argument("--duration", type=float, default=50.0, metavar="S", help="simulated seconds (default 50)")

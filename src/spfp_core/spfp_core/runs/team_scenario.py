@@ -180,6 +180,7 @@ class ArmMember:
 Member = UnicycleMember | ArmMember
 
 COMPUTED = "computed"
+RK4_STABLE = 2.5  # h lambda for a damped mode: RK4 is stable to 2.785 on the negative real axis
 MIN_DECOUPLING = 0.02  # the smallest singular value of [J; S] a path may take its arm to (as for J alone)
 
 
@@ -511,6 +512,28 @@ def check_arm_outputs(m: ArmMember, arm: ArmModel, path: ClosedCurve, where: str
         )
 
 
+def check_plant_step(m: ArmMember, arm: ArmModel, h: float, substeps: int) -> None:
+    """The plant's RK4 step h [s] resolves the arm's fastest damped mode: h lambda <= RK4_STABLE for the
+    largest eigenvalue lambda of M(q)^-1 D at the arm's start (a light link behind a damped joint and no
+    rotor inertia make it stiff); ConfigError naming the joint and the substeps it needs otherwise."""
+    import pinocchio as pin
+
+    q0 = inverse_kinematics(ArmKinematics(arm), np.asarray(m.wrist_in_base()), np.asarray(m.q_guess))
+    mass = pin.crba(arm.model, arm.model.createData(), q0)
+    mass = np.triu(mass) + np.triu(mass, 1).T
+    vals, vecs = np.linalg.eig(np.linalg.solve(mass, np.diag(arm.damping)))
+    k = int(np.argmax(vals.real))
+    lam = float(vals.real[k])
+    if h * lam > RK4_STABLE:
+        joint = arm.joint_names[int(np.argmax(np.abs(vecs[:, k])))]
+        need = math.ceil(substeps * h * lam / RK4_STABLE)
+        raise ConfigError(
+            "plant_substeps",
+            f"{substeps} RK4 steps a period cannot integrate members.{m.name}'s joint {joint!r} (damping over "
+            f"inertia {lam:.3g} 1/s): it needs at least {need}",
+        )
+
+
 def validate_team(team: TeamScenario) -> None:
     """The checks that need the paths: each member's path and start (arms: from their bases), every edge's
     constraints on its members' path lengths, the graph, and the zero set of every state of the schedule."""
@@ -533,6 +556,7 @@ def validate_team(team: TeamScenario) -> None:
             arm = m.model()
             check_arm_path(path, arm, m.wrist_in_base(), m.q_guess, where, world)
             check_arm_outputs(m, arm, path, where, world)
+            check_plant_step(m, arm, team.dt / team.plant_substeps, team.plant_substeps)
             starts.append(path.project_global(list(m.wrist_in_base())).s)
         lengths.append(path.length)
     ls, start = tuple(lengths), tuple(starts)

@@ -107,6 +107,13 @@ def _lock(model: pin.Model, locked: dict[str, float], where: str) -> pin.Model:
     return pin.buildReducedModel(model, sorted(ids), q_ref) if ids else model
 
 
+def frame_id(model: pin.Model, name: str) -> int:
+    """The frame named `name`: its body's where a link and a joint share the name, else the first."""
+    found = [i for i, f in enumerate(model.frames) if f.name == name]
+    bodies = [i for i in found if model.frames[i].type == pin.FrameType.BODY]
+    return (bodies or found)[0]
+
+
 def _check_chain(model: pin.Model, tool: str, where: str) -> None:
     """One serial chain of revolute joints with at least 3 of them from the root to the tool frame."""
     names = [str(n) for n in model.names[1:]]
@@ -124,7 +131,7 @@ def _check_chain(model: pin.Model, tool: str, where: str) -> None:
                 f"joint {name!r} branches off the chain at {parent!r}: an arm is one serial chain; lock the "
                 f"joints of one branch ({where}.locked)",
             )
-    on_chain = int(model.frames[model.getFrameId(tool)].parentJoint)
+    on_chain = int(model.frames[frame_id(model, tool)].parentJoint)
     if on_chain < 3:
         raise ConfigError(
             f"{where}.tool",
@@ -189,7 +196,7 @@ class ArmModel:
         lower = np.where(free, -np.inf, np.array(model.lowerPositionLimit, dtype=float))
         upper = np.where(free, np.inf, np.array(model.upperPositionLimit, dtype=float))
         effort = np.where([n in unlimited for n in names], np.inf, np.array(model.effortLimit, dtype=float))
-        return cls(model, damping, names, effort, model.getFrameId(tool), text, lower, upper)
+        return cls(model, damping, names, effort, frame_id(model, tool), text, lower, upper)
 
     def with_uncertainty(self, rng: np.random.Generator, armature: float, damping: float, mass: float) -> ArmModel:
         """A copy with each armature and damping scaled by 1 + U(-armature, armature) (resp. damping) and
