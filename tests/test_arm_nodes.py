@@ -4,6 +4,7 @@ joint states carry its n joints, and `./spfp plot` reads the bag into its checks
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from dataclasses import replace
@@ -51,4 +52,7 @@ def test_an_arm_of_n_joints_in_lockstep_over_dds_equals_its_embedded_run(tmp_pat
         capture_output=True, text=True, timeout=300,
     )  # fmt: skip
     assert plot.returncode in (0, 1), plot.stderr[-3000:]  # 1 s: the windows are n/a, none may crash
-    assert (tmp_path / "plot" / "metrics.json").is_file()
+    report = json.loads((tmp_path / "plot" / "metrics.json").read_text())["arms"]["arm"]
+    assert len(report["closest_to_limit_rad"]) == len(report["effort_peak_fraction"]) == JOINTS[arm]
+    assert min(report["closest_to_limit_rad"]) > 0 and 0 < max(report["effort_peak_fraction"]) < 1
+    assert report["clipped_steps"] == 0 and "closest to a joint limit" in plot.stdout

@@ -6,13 +6,14 @@ from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor
 
+import numpy as np
 import pytest
 import yaml
 
 from spfp_core.errors import ConfigError
 from spfp_core.runs.metrics import verdict as passed
 from spfp_core.runs.scenario import SCENARIOS
-from spfp_core.runs.team_metrics import team_checks
+from spfp_core.runs.team_metrics import arm_report, team_checks
 from spfp_core.runs.team_run import run_team
 from spfp_core.runs.team_scenario import load_team, parse_team
 
@@ -23,7 +24,8 @@ RUNS = [(arm, plant) for arm in sorted(ARMS) for plant in ("nominal", "uncertain
 def _run(job: tuple[str, str]):  # noqa: ANN202
     arm, plant = job
     team = load_team(SCENARIOS / f"{arm}.yaml")
-    return team_checks(run_team(team, uncertain=plant == "uncertain"), team, plant)
+    log = run_team(team, uncertain=plant == "uncertain")
+    return team_checks(log, team, plant), arm_report(log, team)
 
 
 @pytest.fixture(scope="module")
@@ -35,7 +37,11 @@ def checks() -> dict:
 
 @pytest.mark.parametrize("arm, plant", RUNS)
 def test_a_real_arm_beside_the_papers_unicycle_meets_the_papers_figures(checks, arm, plant):
-    got = checks[(arm, plant)]
+    got, report = checks[(arm, plant)]
+    # the arm's joints stay inside their limits and its efforts under theirs, none clipped
+    a = report["arm"]
+    assert len(a["joints"]) == ARMS[arm] and min(a["closest_to_limit_rad"]) > 0.05
+    assert 0 < max(a["effort_peak_fraction"]) < 1 and a["clipped_steps"] == 0
     assert len(got) == 2 * 3 + 2 + 2 and passed(got) is True, [c for c in got if not c["pass"]]
     arm_distance = [c for c in got if c["name"].startswith("arm distance")]
     assert len(arm_distance) == 3 and all(c["limit"] == (5e-5 if plant == "nominal" else 1e-3) for c in arm_distance)
@@ -91,3 +97,23 @@ def test_the_pairs_format_keeps_the_papers_arm_and_refuses_an_arms_new_fields():
 
     with pytest.raises(ConfigError, match="manipulator.tool: unknown key"):
         parse_scenario(data)
+
+
+def test_the_arm_report_counts_clipped_steps_and_a_joint_beyond_its_limit():
+    """Fed by hand: a step whose effort sits at a joint's limit counts as clipped; a position beyond a limit
+    is a negative closest approach."""
+    from spfp_core.runs.team_run import TeamRecorder
+
+    team = load_team(SCENARIOS / "ur5.yaml")
+    model = team.members[1].model()
+    rec = TeamRecorder(team, 3)
+    q = (model.lower_limit + model.upper_limit) / 2
+    at_limit = np.zeros(model.n)
+    at_limit[2] = -model.effort_limit[2]
+    beyond = q.copy()
+    beyond[1] = model.upper_limit[1] + 0.1
+    rec.arm_state(1, 1_000_000, q, np.zeros(model.n))  # step 1: the efforts of step 0
+    rec.arm_state(1, 2_000_000, beyond, at_limit)  # step 2: step 1's efforts at joint 2's limit
+    a = arm_report(rec.log, team)["arm"]
+    assert a["clipped_steps"] == 1 and a["effort_peak_fraction"][2] == 1.0
+    assert a["closest_to_limit_rad"][1] == pytest.approx(-0.1) and a["closest_to_limit_rad"][0] > 0

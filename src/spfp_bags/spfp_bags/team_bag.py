@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import yaml
 from rosbags.highlevel import AnyReader
 
@@ -42,12 +43,21 @@ def read_team_log(bag: Path, team: TeamScenario | None = None) -> TeamLog:
     index = {name: i for i, name in enumerate(team.names)}
     paths: list[tuple[int, PeerState]] = []
     statuses: list[tuple[int, StatusOut]] = []
+    joints: list[tuple[int, int, np.ndarray, np.ndarray | None]] = []
+    names = {i: m.model().joint_names for i, m in enumerate(team.members) if m.kind == "manipulator"}
     with AnyReader([folder], default_typestore=typestore()) as reader:
         conns = [c for c in reader.connections if _member_topic(c.topic, index) is not None]
         for c, _, raw in reader.messages(connections=conns):
             member, leaf = _member_topic(c.topic, index)  # type: ignore[misc]
             if leaf == "path_state":
                 paths.append((member, cdr.path_state(bytes(raw))[0]))
+            elif leaf == "joint_states":
+                if member in names:
+                    try:
+                        ns, q, _, applied = cdr.joint_feedback(bytes(raw), names[member])
+                    except cdr.MalformedMessageError:
+                        continue  # (a state the plant could not have sent: not part of the run's trace)
+                    joints.append((member, ns, q, applied))
             else:
                 m = reader.deserialize(raw, c.msgtype)
                 ns = m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
@@ -61,12 +71,14 @@ def read_team_log(bag: Path, team: TeamScenario | None = None) -> TeamLog:
         rec.path_state(member, p)
     for member, so in statuses:
         rec.status(member, so.stamp_ns, so)
+    for member, ns, q, applied in joints:
+        rec.arm_state(member, ns, q, applied)
     return rec.finish(team)
 
 
 def _member_topic(topic: str, index: dict[str, int]) -> tuple[int, str] | None:
-    """(member, "path_state" or "sync_status") of a member's topic, else None."""
+    """(member, "path_state", "sync_status" or "joint_states") of a member's topic, else None."""
     parts = topic.strip("/").split("/")
-    if len(parts) == 2 and parts[0] in index and parts[1] in ("path_state", "sync_status"):
+    if len(parts) == 2 and parts[0] in index and parts[1] in ("path_state", "sync_status", "joint_states"):
         return index[parts[0]], parts[1]
     return None

@@ -11,6 +11,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import yaml
 
 from .usage import UsageError
@@ -113,7 +114,7 @@ def report_team(  # noqa: ANN201
     from spfp_viz.team_figures import draw_team_figures
 
     from spfp_core.runs.metrics import verdict as passed
-    from spfp_core.runs.team_metrics import team_checks
+    from spfp_core.runs.team_metrics import arm_report, team_checks
 
     checks = team_checks(log, team, plant)
     ok = passed(checks)
@@ -122,9 +123,17 @@ def report_team(  # noqa: ANN201
             print(f"  n/a   {c['name']}: {c['why']}")
         else:
             print(f"  {'PASS' if c['pass'] else 'FAIL'}  {c['name']}: {c['value']:.4g} (limit {c['limit']:.4g})")
+    arms = arm_report(log, team)
+    for name, a in arms.items():
+        j = int(np.argmin(a["closest_to_limit_rad"]))
+        line = f"  {name}: closest to a joint limit {a['closest_to_limit_rad'][j]:.3f} rad ({a['joints'][j]})"
+        if a["effort_peak_fraction"] is not None:
+            e = int(np.argmax(a["effort_peak_fraction"]))
+            line += f", peak effort {100 * a['effort_peak_fraction'][e]:.0f} % of its limit ({a['joints'][e]})"
+        print(line + f", {a['clipped_steps']} steps clipped")
     out.mkdir(parents=True, exist_ok=True)
     metrics = {"members": list(team.names), "edges": [e.name for e in team.edges], "end_s": float(log.t[-1]),
-               "plant": plant, "checks": checks, "passed": ok, **(extra or {})}  # fmt: skip
+               "plant": plant, "checks": checks, "passed": ok, "arms": arms, **(extra or {})}  # fmt: skip
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     if figures:
         draw_team_figures(log, team, out / "figures")

@@ -84,3 +84,25 @@ def team_checks(log: TeamLog, team: TeamScenario, plant: str) -> list[dict]:
     for key in ("before", "late"):
         check(f"|e_v| on {name(key)} [m/s]", _max(log.t, log.e_v, *windows[key]), lim["e_v"], key)
     return out
+
+
+def arm_report(log: TeamLog, team: TeamScenario) -> dict[str, dict]:
+    """Per arm member with a joint trace in `log`: each joint's closest approach [rad] to its URDF position
+    limits over the run (negative: beyond), its peak |effort| as a fraction of its effort limit, and the
+    steps at which some joint's effort was at its limit (clipped by the plant)."""
+    out = {}
+    for i, (q, tau) in sorted(log.arms.items()):
+        model = team.members[i].model()  # type: ignore[union-attr]
+        if not np.isfinite(q).any():
+            continue
+        with np.errstate(invalid="ignore"):
+            gap = np.nanmin(np.minimum(q - model.lower_limit, model.upper_limit - q), axis=0)
+            frac = np.nanmax(np.abs(tau), axis=0) / model.effort_limit if np.isfinite(tau).any() else None
+            clipped = int(np.sum(np.any(np.abs(tau) >= model.effort_limit * (1.0 - 1e-12), axis=1)))
+        out[team.names[i]] = {
+            "joints": list(model.joint_names),
+            "closest_to_limit_rad": [float(g) for g in gap],
+            "effort_peak_fraction": None if frac is None else [float(f) for f in frac],
+            "clipped_steps": clipped,
+        }
+    return out

@@ -7,7 +7,7 @@ and each edge's G, every step."""
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -49,6 +49,9 @@ class TeamLog:
     active: np.ndarray
     agree: np.ndarray
     member_e_v: np.ndarray
+    # each arm member's joint positions [rad] and the efforts [N m] its plant applied over the step that
+    # follows, rows as above (NaN where not known): member index -> (positions, efforts), each (rows, n)
+    arms: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
 
 
 def _config(team: TeamScenario, edges: tuple[EdgeKinds, ...], presets: dict[str, str]) -> SyncConfig:
@@ -186,6 +189,10 @@ class TeamRecorder(Listener):
             unknown(rows), unknown(rows), np.full(rows, -1, dtype=np.int16), np.ones(rows, dtype=bool),
             unknown(rows, n),
         )  # fmt: skip
+        for i, m in enumerate(team.members):
+            if isinstance(m, ArmMember):
+                joints = m.model().n
+                self.log.arms[i] = (unknown(rows, joints), unknown(rows, joints))
         self.steps = steps
         self.dt_ns = int(round(1e9 / team.control_rate))
         self.states = {cfg_name: i for i, cfg_name in enumerate(self._names(team))}
@@ -196,6 +203,22 @@ class TeamRecorder(Listener):
     def _names(team: TeamScenario) -> list[str]:
         edges = team_edges(team)
         return [_config(team, edges, presets).name for _, presets in team.states()]
+
+    def on_states(self, now: float, states: PlantStates) -> None:
+        for member in self.log.arms:
+            s = states.members[member]
+            if s is not None:
+                self.arm_state(member, states.stamp_ns, s.q, s.applied)
+
+    def arm_state(self, member: int, stamp_ns: int, q: np.ndarray, applied: np.ndarray | None) -> None:
+        """Arm member `member`'s joint positions at the step of `stamp_ns`, and the efforts it applied over
+        the step before."""
+        k = stamp_ns // self.dt_ns
+        if 0 <= k <= self.steps:
+            positions, efforts = self.log.arms[member]
+            positions[k] = q
+            if applied is not None and k >= 1:
+                efforts[k - 1] = applied
 
     def on_output(self, now: float, member: int, out: Outbox) -> None:
         if out.path is not None:
@@ -231,7 +254,8 @@ class TeamRecorder(Listener):
         seen = np.flatnonzero(np.isfinite(self.log.eta1).any(axis=1))
         end = int(seen[-1]) + 1 if len(seen) else 1
         if end < len(self.log.t):
-            self.log = TeamLog(*(getattr(self.log, f.name)[:end] for f in fields(TeamLog)))
+            cut = {i: (q[:end], tau[:end]) for i, (q, tau) in self.log.arms.items()}
+            self.log = TeamLog(*(getattr(self.log, f.name)[:end] for f in fields(TeamLog) if f.name != "arms"), cut)
             self.steps = end - 1
         log = self.log
         edges = team_edges(team)
