@@ -103,6 +103,25 @@ def test_the_general_law_on_the_papers_arm_is_the_papers(arm, curve_b):
     assert np.linalg.norm(plants[0].v) > 0.05
 
 
+def test_an_arm_of_three_joints_needs_no_artificial_output(arm, curve_b):
+    """The paper's arm with its last joint locked: A = C J is square; it follows the paper's path."""
+    from spfp_core.robots.arm.model import ArmModel
+    from spfp_core.runs.scenario import default_urdf
+
+    three = ArmModel.from_urdf(default_urdf(), locked={arm.joint_names[3]: 0.0})
+    assert three.n == 3
+    q0 = inverse_kinematics(ArmKinematics(three), np.array(curve_b.point(0.0)), np.array([1.29, -0.99, 1.5]))
+    ctrl = ArmController(three, curve_b, ArmGains(), DT)
+    assert ctrl.redundancy == Redundancy((), ()) and not ctrl.paper
+    plant, worst = ArmPlant(three, q0, np.zeros(3)), 0.0
+    for k in range(2000):
+        p = ctrl.observe(plant.q, plant.v)
+        if k * DT >= 1.0:
+            worst = max(worst, p.distance)
+        plant.step(ctrl.command(p, plant.q, plant.v, -5.0 * (p.eta2 - 0.02)), DT, 2)
+    assert worst < 5e-5 and p.zeta == () and abs(p.eta2 - 0.02) < 5e-4
+
+
 def test_an_arm_without_fitting_outputs_is_refused_naming_them(curve_b):
     arm = load("ur5")
     with pytest.raises(ConfigError, match="an arm of 6 joints needs its 3 artificial outputs"):

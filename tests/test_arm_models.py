@@ -131,7 +131,8 @@ def chain_urdf(tmp_path, joints: list[tuple[str, str, str, str]]) -> str:
   <link name="{child}"><inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0"
     iyz="0"/></inertial></link>"""
             seen.add(child)
-        limit = "" if kind == "continuous" else '<limit lower="-2" upper="2" effort="5" velocity="1"/>'
+        effort = "0" if name.startswith("weak") else "5"
+        limit = "" if kind == "continuous" else f'<limit lower="-2" upper="2" effort="{effort}" velocity="1"/>'
         links += f"""
   <joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>
     <origin xyz="0 0 0.3"/><axis xyz="0 1 0"/>{limit}</joint>"""
@@ -166,6 +167,8 @@ def test_a_continuous_joint_is_one_coordinate_without_position_limits(tmp_path):
         ([("a", "revolute", "base", "l1"), ("b", "revolute", "l1", "l2"), ("c", "revolute", "l2", "l3"),
           ("f", "revolute", "l1", "l4")],
          "l3", {}, "manipulator.urdf", "branches off the chain at 'a'"),
+        ([("a", "revolute", "base", "l1"), ("weak", "revolute", "l1", "l2"), ("c", "revolute", "l2", "l3")],
+         "l3", {}, "manipulator.urdf", "joint 'weak' has effort limit 0"),
     ],
 )  # fmt: skip
 def test_what_is_not_a_serial_arm_is_refused_naming_it(tmp_path, joints, tool, locked, field, words):

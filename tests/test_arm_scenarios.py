@@ -79,15 +79,39 @@ def _ur5(**changes: object) -> dict:
         ({"redundancy": {"weights": [[0, 0, 0, 1, 0, 0], [0, 0, 0, 0, 1, 0], [0, 0, 0, 0, 0, 1]],
                          "reference": [-1.9, -1.57, 7.0]}}, "members.arm.curve",
          "joint 'wrist_3_joint' would be at 7.0000 rad, above its limit 6.2832 rad"),
-        # the tool's axis joint alone cannot complete the point's outputs: [J; S] loses its rank
+        # two rows alike: S is not of full row rank
         ({"redundancy": {"weights": [[0, 0, 0, 0, 0, 1], [0, 0, 0, 0, 0, 1], [0, 0, 0, 1, 0, 0]],
-                         "reference": [0.2, 0.2, -1.9]}}, "members.arm.redundancy", "nearly loses its rank"),
+                         "reference": [0.2, 0.2, -1.9]}}, "members.arm.redundancy.weights", "must be independent"),
     ],
 )  # fmt: skip
 def test_an_arms_scenario_fields_are_checked_before_anything_runs(changes, field, words):
     with pytest.raises(ConfigError) as err:
         parse_team(_ur5(**changes))
     assert err.value.field == field and words in err.value.message, str(err.value)
+
+
+def test_an_arm_whose_outputs_lose_the_rank_along_the_path_is_refused(monkeypatch):
+    """The margin check itself: with the least margin raised above the UR5's, its scenario is refused."""
+    import spfp_core.runs.team_scenario as ts
+
+    monkeypatch.setattr(ts, "MIN_DECOUPLING", 10.0)
+    with pytest.raises(ConfigError) as err:
+        parse_team(_ur5())
+    assert err.value.field == "members.arm.redundancy" and "nearly loses its rank" in err.value.message
+
+
+def test_the_pairs_format_refuses_another_kind_of_arm_naming_the_team_format():
+    from spfp_core.robots.arm.urdf_paths import resolve_urdf
+    from spfp_core.runs.scenario import parse_scenario, validate_geometry
+
+    data = yaml.safe_load((SCENARIOS / "paper.yaml").read_text())
+    data["manipulator"]["urdf"] = str(
+        resolve_urdf("package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf")
+    )
+    data["manipulator"]["initial"]["q_guess"] = [0.3, -1.2, 1.5, -1.9, -1.57, 0.2]
+    with pytest.raises(ConfigError) as err:
+        validate_geometry(parse_scenario(data))
+    assert err.value.field == "manipulator.urdf" and "a team scenario" in err.value.message
 
 
 def test_the_pairs_format_keeps_the_papers_arm_and_refuses_an_arms_new_fields():

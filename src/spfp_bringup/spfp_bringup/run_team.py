@@ -125,11 +125,13 @@ def report_team(  # noqa: ANN201
             print(f"  {'PASS' if c['pass'] else 'FAIL'}  {c['name']}: {c['value']:.4g} (limit {c['limit']:.4g})")
     arms = arm_report(log, team)
     for name, a in arms.items():
-        j = int(np.argmin(a["closest_to_limit_rad"]))
-        line = f"  {name}: closest to a joint limit {a['closest_to_limit_rad'][j]:.3f} rad ({a['joints'][j]})"
+        gaps = [np.inf if g is None else g for g in a["closest_to_limit_rad"]]
+        j = int(np.argmin(gaps))
+        line = f"  {name}: closest to a joint limit {gaps[j]:.3f} rad ({a['joints'][j]})"
         if a["effort_peak_fraction"] is not None:
-            e = int(np.argmax(a["effort_peak_fraction"]))
-            line += f", peak effort {100 * a['effort_peak_fraction'][e]:.0f} % of its limit ({a['joints'][e]})"
+            fracs = [-1.0 if f is None else f for f in a["effort_peak_fraction"]]
+            e = int(np.argmax(fracs))
+            line += f", peak effort {100 * fracs[e]:.0f} % of its limit ({a['joints'][e]})"
         print(line + f", {a['clipped_steps']} steps clipped")
     out.mkdir(parents=True, exist_ok=True)
     metrics = {"members": list(team.names), "edges": [e.name for e in team.edges], "end_s": float(log.t[-1]),

@@ -65,26 +65,22 @@ class _Fields:
         return val
 
     def vector(self, key: str, n: int, default: tuple[float, ...] | None = None) -> tuple[float, ...]:
-        name = self._name(key)
-        if key not in self.data:
-            if default is None:
-                raise ConfigError(name, "is required")
-            return default
-        val = self.data.pop(key)
-        if not isinstance(val, (list, tuple)) or len(val) != n:
-            raise ConfigError(name, f"must be a list of {n} numbers, got {val!r}")
-        return tuple(_number(x, f"{name}[{i}]") for i, x in enumerate(val))
+        return self.numbers(key, n, default, exactly=True)
 
-    def numbers(self, key: str, at_least: int, default: tuple[float, ...] | None = None) -> tuple[float, ...]:
-        """A list of `at_least` or more numbers (an arm's joint values: their count is the arm's)."""
+    def numbers(
+        self, key: str, at_least: int, default: tuple[float, ...] | None = None, exactly: bool = False
+    ) -> tuple[float, ...]:
+        """A list of `at_least` or more numbers (`exactly`: of `at_least`; an arm's joint values: their count
+        is the arm's)."""
         name = self._name(key)
         if key not in self.data:
             if default is None:
                 raise ConfigError(name, "is required")
             return default
         val = self.data.pop(key)
-        if not isinstance(val, (list, tuple)) or len(val) < at_least:
-            raise ConfigError(name, f"must be a list of at least {at_least} numbers, got {val!r}")
+        if not isinstance(val, (list, tuple)) or len(val) < at_least or (exactly and len(val) != at_least):
+            how = "" if exactly else "at least "
+            raise ConfigError(name, f"must be a list of {how}{at_least} numbers, got {val!r}")
         return tuple(_number(x, f"{name}[{i}]") for i, x in enumerate(val))
 
     def string(self, key: str, default: str | None = None) -> str:
@@ -501,7 +497,19 @@ def validate_geometry(sc: Scenario) -> None:
         ca.project_global([sc.unicycle_initial.x1, sc.unicycle_initial.x2])
     except ProjectionError as err:
         raise ConfigError("unicycle.initial", str(err)) from None
-    check_arm_path(cb, sc.urdf, sc.arm_wrist_initial, sc.arm_q_guess, "manipulator")
+    kind = "the pair's format takes the paper's kind of arm: 4 revolute joints, a frame 'wrist' on the third"
+    try:
+        arm = ArmModel.from_urdf(sc.urdf)
+    except ConfigError as err:
+        if err.field == "manipulator.urdf" and "no such file" in err.message:
+            raise
+        raise ConfigError("manipulator.urdf", f"{kind} ({err.message}); another arm runs in a team scenario") from None
+    if arm.n != 4 or int(arm.model.frames[arm.frame_id].parentJoint) != 3:
+        raise ConfigError(
+            "manipulator.urdf",
+            f"{kind} (this one has {arm.n} joints); another arm runs in a team scenario (docs/arms.md)",
+        )
+    check_arm_path(cb, arm, sc.arm_wrist_initial, sc.arm_q_guess, "manipulator")
 
 
 def check_arm_path(

@@ -101,8 +101,8 @@ def arm_report(log: TeamLog, team: TeamScenario) -> dict[str, dict]:
             clipped = int(np.sum(np.any(np.abs(tau) >= model.effort_limit * (1.0 - 1e-12), axis=1)))
         out[team.names[i]] = {
             "joints": list(model.joint_names),
-            "closest_to_limit_rad": [float(g) for g in gap],
-            "effort_peak_fraction": None if frac is None else [float(f) for f in frac],
+            "closest_to_limit_rad": [float(g) if math.isfinite(g) else None for g in gap],  # None: unbounded
+            "effort_peak_fraction": None if frac is None else [float(f) if math.isfinite(f) else None for f in frac],
             "clipped_steps": clipped,
         }
     return out

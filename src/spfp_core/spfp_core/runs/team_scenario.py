@@ -200,6 +200,8 @@ def member_outputs(m: ArmMember) -> Redundancy:
     arm = m.model()
     if m.redundancy is None and arm.n == 4 and m.tool == OUTPUT_FRAME:
         return Redundancy(PAPER_OUTPUTS, (m.gains.pitch,))
+    if arm.n == 3:
+        return Redundancy((), ())
     kin = ArmKinematics(arm)
     q0 = inverse_kinematics(kin, np.asarray(m.wrist_in_base()), np.asarray(m.q_guess))
     weights = null_space_weights(kin, path_configurations(kin, m.path(), None, None, q0, 60, f"members.{m.name}"))
@@ -482,7 +484,7 @@ def _speed_metric(f: _Fields, names: list[str]) -> tuple[float, ...] | None:
     raise ConfigError("speed_metric", f"must be euclidean, rms or a mapping member -> weight, got {raw!r}")
 
 
-def check_arm_outputs(m: ArmMember, arm: ArmModel, path: ClosedCurve, where: str, world: Any) -> None:
+def check_arm_outputs(m: ArmMember, arm: ArmModel, path: ClosedCurve, where: str, world: Any) -> list[np.ndarray]:
     """Along the whole path with its outputs held (the configurations (7) keeps it in): every joint within
     its limits and [J; S] well conditioned; ConfigError naming the joint or the margin, and the point."""
     if len(m.qdot) != arm.n:
@@ -510,22 +512,28 @@ def check_arm_outputs(m: ArmMember, arm: ArmModel, path: ClosedCurve, where: str
             f"the decoupling matrix nearly loses its rank along the path (sigma_min of [J; S] = {margin:.3g} "
             f"< {MIN_DECOUPLING}): choose other outputs or another path",
         )
+    return qs
 
 
-def check_plant_step(m: ArmMember, arm: ArmModel, h: float, substeps: int) -> None:
+def check_plant_step(m: ArmMember, arm: ArmModel, qs: list[np.ndarray], h: float, substeps: int) -> None:
     """The plant's RK4 step h [s] resolves the arm's fastest damped mode: h lambda <= RK4_STABLE for the
-    largest eigenvalue lambda of M(q)^-1 D at the arm's start (a light link behind a damped joint and no
-    rotor inertia make it stiff); ConfigError naming the joint and the substeps it needs otherwise."""
+    largest eigenvalue lambda of M(q)^-1 D over the configurations `qs`, at the uncertainty box's worst
+    corner (damping up, inertia down; a light link behind a damped joint and no rotor inertia make it
+    stiff); ConfigError naming the joint and the substeps it needs otherwise."""
     import pinocchio as pin
 
-    q0 = inverse_kinematics(ArmKinematics(arm), np.asarray(m.wrist_in_base()), np.asarray(m.q_guess))
-    mass = pin.crba(arm.model, arm.model.createData(), q0)
-    mass = np.triu(mass) + np.triu(mass, 1).T
-    vals, vecs = np.linalg.eig(np.linalg.solve(mass, np.diag(arm.damping)))
-    k = int(np.argmax(vals.real))
-    lam = float(vals.real[k])
+    u = m.uncertainty
+    worst = (1.0 + u.damping) / (1.0 - max(u.armature, u.mass))
+    data = arm.model.createData()
+    lam, joint = 0.0, arm.joint_names[0]
+    for q in qs:
+        mass = pin.crba(arm.model, data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        vals, vecs = np.linalg.eig(np.linalg.solve(mass, np.diag(arm.damping)))
+        k = int(np.argmax(vals.real))
+        if worst * float(vals.real[k]) > lam:
+            lam, joint = worst * float(vals.real[k]), arm.joint_names[int(np.argmax(np.abs(vecs[:, k])))]
     if h * lam > RK4_STABLE:
-        joint = arm.joint_names[int(np.argmax(np.abs(vecs[:, k])))]
         need = math.ceil(substeps * h * lam / RK4_STABLE)
         raise ConfigError(
             "plant_substeps",
@@ -555,8 +563,8 @@ def validate_team(team: TeamScenario) -> None:
             world = lambda p, r=rot, t=xyz: r @ p + t  # noqa: E731
             arm = m.model()
             check_arm_path(path, arm, m.wrist_in_base(), m.q_guess, where, world)
-            check_arm_outputs(m, arm, path, where, world)
-            check_plant_step(m, arm, team.dt / team.plant_substeps, team.plant_substeps)
+            qs = check_arm_outputs(m, arm, path, where, world)
+            check_plant_step(m, arm, qs[:: max(1, len(qs) // 8)], team.dt / team.plant_substeps, team.plant_substeps)
             starts.append(path.project_global(list(m.wrist_in_base())).s)
         lengths.append(path.length)
     ls, start = tuple(lengths), tuple(starts)

@@ -61,6 +61,8 @@ class Redundancy:
             math.isfinite(r) for r in self.reference
         ):
             raise ConfigError(where, "weights and references must be finite")
+        if n > 3 and float(np.linalg.svd(np.array(self.weights), compute_uv=False)[-1]) < 1e-6:
+            raise ConfigError(f"{where}.weights", "the outputs' rows must be independent (S of full row rank)")
 
 
 ARMPATH_FIELDS = ("eta1", "eta2", "xi", "zeta", "distance", "cj", "b", "lam", "y")
@@ -135,6 +137,8 @@ class ArmController:
         self.curve = curve
         self.gains = gains
         n = arm.n
+        if redundancy is None and n == 3:
+            redundancy = Redundancy((), ())  # the tool point alone makes A square
         if redundancy is None:
             if n != 4:
                 raise ConfigError(

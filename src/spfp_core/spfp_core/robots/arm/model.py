@@ -196,6 +196,11 @@ class ArmModel:
         lower = np.where(free, -np.inf, np.array(model.lowerPositionLimit, dtype=float))
         upper = np.where(free, np.inf, np.array(model.upperPositionLimit, dtype=float))
         effort = np.where([n in unlimited for n in names], np.inf, np.array(model.effortLimit, dtype=float))
+        for name, e in zip(names, effort.tolist()):
+            if not e > 0.0:
+                raise ConfigError(
+                    f"{where}.urdf", f"joint {name!r} has effort limit {e:g}: a driven joint needs one > 0"
+                )
         return cls(model, damping, names, effort, frame_id(model, tool), text, lower, upper)
 
     def with_uncertainty(self, rng: np.random.Generator, armature: float, damping: float, mass: float) -> ArmModel:
